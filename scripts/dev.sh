@@ -1,0 +1,68 @@
+#!/usr/bin/env bash
+# One entry point for users and CI: create/refresh the virtual environment
+# (.venv, packages from PyPI only, versions pinned in requirements.txt), install
+# the project's packages in editable mode, then run what was asked:
+#
+#   bash scripts/dev.sh run ENV DELAY [options]   the main job
+#   bash scripts/dev.sh test [pytest args]        the whole test suite
+#   bash scripts/dev.sh python ARGS...            python inside the venv
+#   bash scripts/dev.sh setup                     set up only
+set -euo pipefail
+root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+venv="$root/.venv"
+py="${PYTHON:-python3}"
+
+packages=(src/pneu_msgs_py src/pneu_sim)
+for p in src/pneu_master src/pneu_slave src/pneu_channel; do
+  [ -f "$root/$p/setup.py" ] && packages+=("$p")
+done
+
+setup() {
+  if ! "$py" -c 'import sys; sys.exit(sys.version_info < (3, 11))' 2>/dev/null; then
+    echo "dev.sh: need Python >= 3.11 as '$py' (set PYTHON=...)" >&2; exit 2
+  fi
+  if [ ! -x "$venv/bin/python" ]; then
+    if ! "$py" -m venv "$venv" 2>/dev/null; then
+      rm -rf "$venv"
+      if [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null; then
+        echo "dev.sh: installing Debian's python3-venv" >&2
+        apt-get update -qq && apt-get install -y -qq python3-venv >/dev/null
+        "$py" -m venv "$venv"
+      else
+        echo "dev.sh: '$py -m venv' failed; install python3-venv (apt-get install python3-venv)" >&2
+        exit 2
+      fi
+    fi
+  fi
+  # Reinstall only when the pins or package metadata changed.
+  local stamp="$venv/.pneu-installed" sum
+  sum=$(cat "$root/requirements.txt" "$root"/src/*/setup.py | sha256sum | cut -d' ' -f1)
+  if [ "$(cat "$stamp" 2>/dev/null)" != "$sum" ]; then
+    "$venv/bin/python" -m pip install -q --disable-pip-version-check -r "$root/requirements.txt"
+    local args=()
+    for p in "${packages[@]}"; do args+=(-e "$root/$p"); done
+    "$venv/bin/python" -m pip install -q --disable-pip-version-check --no-deps --no-build-isolation "${args[@]}"
+    echo "$sum" > "$stamp"
+  fi
+}
+
+cmd="${1:-}"; [ $# -gt 0 ] && shift
+case "$cmd" in
+  setup) setup ;;
+  run)
+    setup
+    if "$venv/bin/python" -c 'import pneu_sim.orchestrate' 2>/dev/null; then
+      exec "$venv/bin/python" -m pneu_sim.orchestrate "$@"
+    fi
+    exec "$venv/bin/python" -m pneu_sim.simulate "$@" ;;
+  test)
+    setup
+    cd "$root"
+    exec "$venv/bin/python" -m pytest -q "$@" ;;
+  python)
+    setup
+    exec "$venv/bin/python" "$@" ;;
+  *)
+    echo "usage: bash scripts/dev.sh {run ENV DELAY [options] | test [pytest args] | python ARGS | setup}" >&2
+    exit 2 ;;
+esac

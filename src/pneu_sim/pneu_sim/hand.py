@@ -1,0 +1,82 @@
+"""Operator's hand: impedance Z_h = K_h + B_h s + M_h s^2 (Eq. 17) on an intended motion.
+
+The hand is a mass ``M_h`` held on the master's rod through the force sensor,
+pulled by a spring ``K_h`` and damper ``B_h`` towards the position the
+operator intends, ``y_h(t)``.  The force sensor reads
+
+    f_h = K_h (y_h - y_m) + B_h (dy_h/dt - dy_m/dt) - M_h d^2y_m/dt^2,
+
+with the acceleration from the dynamics of master and hand integrated
+together (:mod:`pneu_sim.kernel`), not from differencing.
+
+Intended motion: ``y_h(t) = y_0 + A (1 - cos(2 pi f t))``, a smooth
+sinusoidal push starting at rest (the paper applies "a sinusoidal operator
+force").  With the default parameters the slave moves freely for about 1.5 s
+and then reaches the obstacle at y_c = 0.075 m, presses on it, is pulled back
+and presses again.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from .params import finite, non_negative
+
+
+@dataclass(frozen=True)
+class HandParams:
+    """Hand impedance and intended motion.
+
+    Attributes
+    ----------
+    stiffness_N_per_m : float
+        K_h, N/m.
+    damping_Ns_per_m : float
+        B_h, N s/m.
+    mass_kg : float
+        M_h, kg.
+    start_m : float
+        y_0, where the operator starts (master and slave start there too), m.
+    amplitude_m : float
+        A of the intended motion, m (the peak is y_0 + 2A).
+    frequency_Hz : float
+        f of the intended motion, Hz.
+    """
+
+    stiffness_N_per_m: float
+    damping_Ns_per_m: float
+    mass_kg: float
+    start_m: float
+    amplitude_m: float
+    frequency_Hz: float
+
+    def __post_init__(self) -> None:
+        non_negative(self, "stiffness_N_per_m", "damping_Ns_per_m", "mass_kg", "frequency_Hz")
+        finite(self, "start_m", "amplitude_m")
+
+
+class IntendedMotion:
+    """``y_h(t)`` and its derivative; pure function of time."""
+
+    def __init__(self, hand: HandParams) -> None:
+        self._y0 = hand.start_m
+        self._a = hand.amplitude_m
+        self._w = 2.0 * math.pi * hand.frequency_Hz
+
+    def __call__(self, t_s: float) -> tuple[float, float]:
+        """Intended position (m) and velocity (m/s) at time ``t_s`` (s)."""
+        w = self._w
+        return (self._y0 + self._a * (1.0 - math.cos(w * t_s)),
+                self._a * w * math.sin(w * t_s))
+
+    def first_reach(self, position_m: float) -> float | None:
+        """Earliest time (s) at which ``y_h`` reaches ``position_m``, or None."""
+        if self._a == 0.0 or self._w == 0.0:
+            return 0.0 if self._y0 >= position_m else None
+        c = 1.0 - (position_m - self._y0) / self._a
+        if c > 1.0:
+            return 0.0
+        if c < -1.0:
+            return None
+        return math.acos(c) / self._w
+

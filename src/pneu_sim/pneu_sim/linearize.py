@@ -1,0 +1,359 @@
+"""Tangent linearized model, Eq. (5)-(8), and its validation (paper Section I-D).
+
+Around a set point ``(y^e, u^e)`` the chambers rest at the valve's balance
+pressures ``P_p^e = P_bal(u^e)``, ``P_n^e = P_bal(-u^e)`` (zero flow), the
+piston at rest, held by the external force ``S (P_p^e - P_n^e)``.  With
+``x = [dP_p, dP_n, dv, dy]`` (Pa, Pa, m/s, m)::
+
+    A = [[-1/tau_P, 0,        -k P_p S / V_p, 0],
+         [0,        -1/tau_N,  k P_n S / V_n, 0],
+         [S/M,      -S/M,     -b/M,           0],
+         [0,         0,        1,             0]]
+    B = [krT G_p / V_p, -krT G_n / V_n, 0, 0]^T
+
+with ``C_P = -dq/dP`` (> 0) and ``G = dq/du`` (> 0) of each stage at its
+own input (``u_p = u``, ``u_n = -u``: the minus sign of the second row of B
+is the chain rule), ``tau = V / (k r T C_P)``.  The paper's printed Eq. (5)
+has typos (the velocity row must read ``-b/M``, the position row
+``[0 0 1 0]``, the state is y); the signs of its Eq. (6)-(7) are made
+consistent here by taking every ``C_P`` and ``G`` positive.  A test checks
+A and B against a numerical Jacobian of :func:`pneu_sim.plant.cylinder_rhs`.
+
+Eq. (8): the pressure-sum mode of this 4-state model is (nearly, exactly at
+a symmetric set point) cancelled by a zero of Y/U; dropping that pole-zero
+pair with its DC gain gives the third-order ``Λ / (s (s² + 2ξω₀ s + ω₀²))``.
+
+``python -m pneu_sim.linearize [--y M] [--u V]`` prints A, B, Λ, ξ, ω₀ and
+the Section I-D validation: a sine voltage at 1 rad/s and 10 rad/s through
+the nonlinear model and through the linear one, relative error printed.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from dataclasses import dataclass
+
+import numpy as np
+from scipy import linalg, signal
+
+from . import kernel
+from .cli import run_command
+from .errors import ScenarioError
+from .plant import CylinderParams, cylinder_rhs
+from .sim_plant import pack_cylinder
+from .valve import ValvePolynomial, balance_pressure
+
+
+@dataclass(frozen=True)
+class SetPoint:
+    """An equilibrium of Eq. (1).
+
+    Attributes
+    ----------
+    position_m, input_V : float
+        ``y^e`` and ``u^e``.
+    pressure_p_Pa, pressure_n_Pa : float
+        Balance pressures of the chambers.
+    external_force_N : float
+        Force that holds the piston there, ``S (P_p - P_n)``.
+    """
+
+    position_m: float
+    input_V: float
+    pressure_p_Pa: float
+    pressure_n_Pa: float
+    external_force_N: float
+
+    @property
+    def state(self) -> np.ndarray:
+        return np.array([self.pressure_p_Pa, self.pressure_n_Pa, 0.0, self.position_m])
+
+
+def set_point(cyl: CylinderParams, valve: ValvePolynomial, y_m: float, u_V: float = 0.0) -> SetPoint:
+    """The equilibrium at position ``y_m`` with input ``u_V``."""
+    if not 0.0 < y_m < cyl.stroke_m:
+        raise ValueError(f"set point {y_m} m outside the open stroke (0, {cyl.stroke_m})")
+    if abs(u_V) > valve.rated_input_V:
+        raise ValueError(f"set-point input {u_V} V beyond the rated {valve.rated_input_V} V")
+    lo, hi = 0.5 * cyl.exhaust_pressure_Pa, 1.5 * cyl.supply_pressure_Pa
+    p_p = balance_pressure(valve, u_V, lo, hi)
+    p_n = balance_pressure(valve, -u_V, lo, hi)
+    return SetPoint(y_m, u_V, p_p, p_n, cyl.piston_area_m2 * (p_p - p_n))
+
+
+@dataclass(frozen=True)
+class LinearModel:
+    """Eq. (5)-(8) at one set point.
+
+    Attributes
+    ----------
+    point : SetPoint
+    A : ndarray (4, 4)
+    B : ndarray (4,)
+    tau_p_s, tau_n_s : float
+        Eq. (6) time constants, s.
+    lam : float
+        Λ of Eq. (8), m/(V s³).
+    xi : float
+        ξ of Eq. (8).
+    omega0_rad_s : float
+        ω₀ of Eq. (8), rad/s.
+    static_force_gain_N_per_V : float
+        Force per volt of the blocked actuator, ``S (G_p/C_p + G_n/C_n)``, N/V.
+    """
+
+    point: SetPoint
+    A: np.ndarray
+    B: np.ndarray
+    tau_p_s: float
+    tau_n_s: float
+    lam: float
+    xi: float
+    omega0_rad_s: float
+    static_force_gain_N_per_V: float
+
+    def transfer(self) -> tuple[np.ndarray, np.ndarray]:
+        """Exact Y/U of the 4-state model as (num, den) polynomial coefficients."""
+        num, den = signal.ss2tf(self.A, self.B.reshape(4, 1), np.array([[0.0, 0.0, 0.0, 1.0]]),
+                                np.zeros((1, 1)))
+        return np.trim_zeros(num[0], "f"), den
+
+    def third_order(self) -> tuple[np.ndarray, np.ndarray]:
+        """Eq. (8) as (num, den)."""
+        w = self.omega0_rad_s
+        return np.array([self.lam]), np.array([1.0, 2.0 * self.xi * w, w * w, 0.0])
+
+
+def jacobian(cyl: CylinderParams, valve: ValvePolynomial, point: SetPoint) -> tuple[np.ndarray, np.ndarray]:
+    """Analytic A and B of Eq. (5) at ``point``."""
+    s, k, krt, m = cyl.piston_area_m2, cyl.polytropic_index, cyl.krT, cyl.mass_kg
+    v_p, v_n = cyl.volumes(point.position_m)
+    g_p, dq_p = valve.derivatives(point.input_V, point.pressure_p_Pa)
+    g_n, dq_n = valve.derivatives(-point.input_V, point.pressure_n_Pa)
+    a = np.array([
+        [krt * dq_p / v_p, 0.0, -k * point.pressure_p_Pa * s / v_p, 0.0],
+        [0.0, krt * dq_n / v_n, k * point.pressure_n_Pa * s / v_n, 0.0],
+        [s / m, -s / m, -cyl.viscous_friction_Ns_per_m / m, 0.0],
+        [0.0, 0.0, 1.0, 0.0],
+    ])
+    b = np.array([krt * g_p / v_p, -krt * g_n / v_n, 0.0, 0.0])
+    return a, b
+
+
+def numerical_jacobian(cyl: CylinderParams, valve: ValvePolynomial, point: SetPoint,
+                       rel_step: float = 1e-6) -> tuple[np.ndarray, np.ndarray]:
+    """Central-difference Jacobian of :func:`cylinder_rhs` at ``point``."""
+    x0 = point.state
+    f_ext = point.external_force_N
+    flow = lambda u, p: float(valve(u, p))  # noqa: E731
+    f = lambda x, u: cylinder_rhs(0.0, x, u, f_ext, cyl, flow)  # noqa: E731
+    scales = np.array([cyl.supply_pressure_Pa, cyl.supply_pressure_Pa, 1.0, cyl.stroke_m])
+    a = np.zeros((4, 4))
+    for j in range(4):
+        h = rel_step * scales[j]
+        dx = np.zeros(4)
+        dx[j] = h
+        a[:, j] = (f(x0 + dx, point.input_V) - f(x0 - dx, point.input_V)) / (2 * h)
+    h = rel_step * valve.rated_input_V
+    b = (f(x0, point.input_V + h) - f(x0, point.input_V - h)) / (2 * h)
+    return a, b
+
+
+def linearize(cyl: CylinderParams, valve: ValvePolynomial, y_m: float, u_V: float = 0.0) -> LinearModel:
+    """Eq. (5)-(8) at ``(y_m, u_V)``."""
+    point = set_point(cyl, valve, y_m, u_V)
+    a, b = jacobian(cyl, valve, point)
+    v_p, v_n = cyl.volumes(y_m)
+    g_p, dq_p = valve.derivatives(u_V, point.pressure_p_Pa)
+    g_n, dq_n = valve.derivatives(-u_V, point.pressure_n_Pa)
+    c_p, c_n = -dq_p, -dq_n
+    tau_p = v_p / (cyl.krT * c_p)
+    tau_n = v_n / (cyl.krT * c_n)
+    lam, xi, w0 = _reduce(a, b)
+    kf = cyl.piston_area_m2 * (g_p / c_p + g_n / c_n)
+    return LinearModel(point, a, b, tau_p, tau_n, lam, xi, w0, kf)
+
+
+def _reduce(a: np.ndarray, b: np.ndarray) -> tuple[float, float, float]:
+    """Λ, ξ, ω₀ of Eq. (8): drop the real pole of A nearest to a zero of Y/U.
+
+    The dropped factor ``(s - z)/(s - p)`` is replaced by its DC gain ``z/p``;
+    when the zero has cancelled exactly (numerator of degree 0) the dropped
+    pole's factor ``-p/(s - p)`` is replaced by 1.
+    """
+    num, den = signal.ss2tf(a, b.reshape(4, 1), np.array([[0.0, 0.0, 0.0, 1.0]]), np.zeros((1, 1)))
+    num = num[0]
+    tol = 1e-10 * np.max(np.abs(num))
+    num = num[np.argmax(np.abs(num) > tol):]
+    poles = np.roots(den)
+    order = np.argsort(np.abs(poles))
+    poles = poles[order[1:]]  # drop the integrator (pole at 0)
+    gain = num[0] / den[0]
+    real_idx = [i for i, p in enumerate(poles) if abs(p.imag) <= 1e-9 * max(1.0, abs(p))]
+    zeros = np.roots(num)
+    if zeros.size == 0:
+        drop = min(real_idx, key=lambda i: abs(poles[i].real))
+        gain = gain / (-poles[drop].real)
+    else:
+        z = zeros[0].real
+        drop = min(real_idx, key=lambda i: abs(poles[i].real - z))
+        gain = gain * (-z) / (-poles[drop].real)
+    p1, p2 = (poles[i] for i in range(3) if i != drop)
+    w0 = math.sqrt(abs((p1 * p2).real))
+    xi = float(-(p1 + p2).real / (2 * w0))
+    return float(gain), xi, w0
+
+
+def discretize(a: np.ndarray, b: np.ndarray, period_s: float) -> tuple[np.ndarray, np.ndarray]:
+    """Exact zero-order-hold discretization ``(Phi, Gamma)``."""
+    n = a.shape[0]
+    block = np.zeros((n + 1, n + 1))
+    block[:n, :n] = a
+    block[:n, n] = b
+    e = linalg.expm(block * period_s)
+    return e[:n, :n], e[:n, n]
+
+
+@dataclass(frozen=True)
+class Validation:
+    """Nonlinear vs linear response to ``u = U cos(ω t)`` (Section I-D)."""
+
+    omega_rad_s: float
+    amplitude_V: float
+    duration_s: float
+    displacement_amplitude_m: float
+    max_relative_error: float
+    rms_relative_error: float
+    time_s: np.ndarray
+    y_nonlinear_m: np.ndarray
+    y_linear_m: np.ndarray
+
+
+def simulate_nonlinear(cyl: CylinderParams, valve: ValvePolynomial, x0: np.ndarray, u: np.ndarray,
+                       period_s: float, substeps: int, f_ext_N: float = 0.0) -> np.ndarray:
+    """Positions (m) at each period boundary for ZOH inputs ``u`` (bare cylinder, no load).
+
+    A constant external force is applied as a spring-free reference load
+    ``B_L`` of zero with a constant offset, i.e. through ``K_L = 0``; it is
+    represented by shifting the valve-balanced equilibrium (see caller).
+    """
+    if f_ext_N != 0.0:
+        raise NotImplementedError("validation uses symmetric set points (f_ext = 0)")
+    x = kernel.new_state(float(x0[0]), float(x0[1]), float(x0[3]), 2.0 * cyl.stroke_m)
+    x[2] = float(x0[2])
+    work = kernel.new_work()
+    cylp = pack_cylinder(cyl)
+    poly = valve.packed()
+    load = np.zeros(3)
+    env = np.zeros(5)
+    ref = np.zeros(4)
+    out = np.empty(u.size + 1)
+    out[0] = x[3]
+    for i, ui in enumerate(u):
+        kernel.advance(x, float(ui), period_s, substeps, ref, cylp, poly, load, env, work)
+        out[i + 1] = x[3]
+    return out
+
+
+def validate(cyl: CylinderParams, valve: ValvePolynomial, *, y_m: float, omega_rad_s: float,
+             amplitude_V: float, duration_s: float = 10.0, period_s: float = 0.002,
+             substeps: int = 4) -> Validation:
+    """Section I-D: ``u = U cos(ω t)`` (ZOH at ``period_s``) through both models."""
+    lin = linearize(cyl, valve, y_m, 0.0)
+    n = int(round(duration_s / period_s))
+    t = np.arange(n + 1) * period_s
+    u = amplitude_V * np.cos(omega_rad_s * t[:-1])
+    y_nl = simulate_nonlinear(cyl, valve, lin.point.state, u, period_s, substeps)
+    phi, gam = discretize(lin.A, lin.B, period_s)
+    dx = np.zeros(4)
+    y_l = np.empty(n + 1)
+    y_l[0] = y_m
+    for i in range(n):
+        dx = phi @ dx + gam * u[i]
+        y_l[i + 1] = y_m + dx[3]
+    disp = y_nl - y_m
+    err = y_nl - y_l
+    return Validation(omega_rad_s, amplitude_V, duration_s, float(np.max(np.abs(disp))),
+                      float(np.max(np.abs(err)) / np.max(np.abs(disp))),
+                      float(np.sqrt(np.mean(err ** 2)) / np.sqrt(np.mean(disp ** 2))), t, y_nl, y_l)
+
+
+def amplitude_for(lin: LinearModel, omega_rad_s: float, displacement_m: float) -> float:
+    """Input amplitude (V) giving a linear displacement amplitude ``displacement_m`` at ω."""
+    num, den = lin.transfer()
+    s = 1j * omega_rad_s
+    gain = abs(np.polyval(num, s) / np.polyval(den, s))
+    return displacement_m / gain
+
+
+def command(argv: list[str] | None) -> int:
+    from .scenario import load_model
+
+    parser = argparse.ArgumentParser(prog="python -m pneu_sim.linearize",
+                                     description="Tangent linearized model (Eq. 5-8) and its validation.")
+    parser.add_argument("--y", type=float, default=None, help="set-point position, m (default mid-stroke)")
+    parser.add_argument("--u", type=float, default=0.0, help="set-point input, V")
+    parser.add_argument("--stroke-fraction", type=float, default=0.8,
+                        help="1 rad/s validation amplitude as a fraction of the stroke (peak to peak)")
+    parser.add_argument("--params-dir", default=None)
+    parser.add_argument("--json", action="store_true", help="print the figures as one JSON object")
+    args = parser.parse_args(argv)
+    model = load_model(args.params_dir)
+    cyl, valve = model.cylinder, model.valve
+    y = args.y if args.y is not None else 0.5 * cyl.stroke_m
+    if not 0.0 < y < cyl.stroke_m:
+        raise ScenarioError("--y", f"must lie in (0, {cyl.stroke_m}) m")
+    if abs(args.u) > valve.rated_input_V:
+        raise ScenarioError("--u", f"must lie within +-{valve.rated_input_V} V")
+    if not 0.0 < args.stroke_fraction <= 1.0:
+        raise ScenarioError("--stroke-fraction", "must be in (0, 1]")
+    lin = linearize(cyl, valve, y, args.u)
+    a_num, b_num = numerical_jacobian(cyl, valve, lin.point)
+    jac_err = float(np.max(np.abs(a_num - lin.A) / np.maximum(np.abs(lin.A), 1e-12 + np.abs(lin.A).max() * 1e-12)))
+    results = []
+    amp_v = amplitude_for(lin, 1.0, 0.5 * args.stroke_fraction * cyl.stroke_m)
+    if args.u == 0.0:
+        for w in (1.0, 10.0):
+            results.append(validate(cyl, valve, y_m=y, omega_rad_s=w, amplitude_V=amp_v,
+                                    period_s=model.period_ns / 1e9, substeps=model.substeps))
+    out = {
+        "set_point": {"position_m": y, "input_V": args.u, "pressure_p_Pa": lin.point.pressure_p_Pa,
+                      "pressure_n_Pa": lin.point.pressure_n_Pa},
+        "A": lin.A.tolist(), "B": lin.B.tolist(),
+        "tau_p_s": lin.tau_p_s, "tau_n_s": lin.tau_n_s,
+        "Lambda_m_per_Vs3": lin.lam, "xi": lin.xi, "omega0_rad_s": lin.omega0_rad_s,
+        "static_force_gain_N_per_V": lin.static_force_gain_N_per_V,
+        "jacobian_max_rel_diff": jac_err,
+        "validation": [{"omega_rad_s": r.omega_rad_s, "amplitude_V": r.amplitude_V,
+                        "displacement_amplitude_m": r.displacement_amplitude_m,
+                        "max_relative_error": r.max_relative_error,
+                        "rms_relative_error": r.rms_relative_error} for r in results],
+    }
+    if args.json:
+        print(json.dumps(out))
+        return 0
+    np.set_printoptions(precision=4, suppress=False, linewidth=110)
+    print(f"set point y = {y:.4f} m, u = {args.u:g} V: P_p = {lin.point.pressure_p_Pa:.0f} Pa, "
+          f"P_n = {lin.point.pressure_n_Pa:.0f} Pa")
+    print("A =\n" + str(lin.A))
+    print("B = " + str(lin.B))
+    print(f"tau_P = {lin.tau_p_s * 1e3:.2f} ms, tau_N = {lin.tau_n_s * 1e3:.2f} ms")
+    print(f"Eq. (8): Lambda = {lin.lam:.5g} m/(V s^3), xi = {lin.xi:.4f}, omega0 = {lin.omega0_rad_s:.3f} rad/s "
+          f"({lin.omega0_rad_s / (2 * math.pi):.2f} Hz)")
+    print(f"blocked-actuator force gain K_F = {lin.static_force_gain_N_per_V:.3f} N/V")
+    print(f"analytic vs numerical Jacobian: max relative difference {jac_err:.2e}")
+    for r in results:
+        print(f"validation u = {r.amplitude_V:.4f} V cos({r.omega_rad_s:g} t), {r.duration_s:g} s: "
+              f"displacement amplitude {r.displacement_amplitude_m * 1e3:.2f} mm, relative error "
+              f"max {r.max_relative_error:.3e}, RMS {r.rms_relative_error:.3e} (paper: 2.5e-3 at 1 rad/s)")
+    return 0
+
+
+def main(argv: list[str] | None = None) -> None:
+    sys.exit(run_command(command, argv))
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,236 @@
+"""Scenarios: what the user asks for (environment, delay, ...) and the model they run on.
+
+A :class:`Scenario` holds the run's choices, validated with errors that name
+the command-line argument; :class:`Model` holds every parameter read from the
+parameter files.  Both the in-process simulator and the orchestrator take
+their options from :func:`add_arguments`, so the two accept the same ones.
+"""
+from __future__ import annotations
+
+import argparse
+import math
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from .control import ARCHITECTURES, FourChannelGains, GainSet
+from .delay import ORDER_POLICIES, ChannelParams
+from .environment import ENVIRONMENTS, EnvironmentParams
+from .errors import ParameterError, ScenarioError
+from .hand import HandParams
+from .params import build, load, params_dir, read_parameter_file, section
+from .plant import CylinderParams
+from .valve import ValvePolynomial
+
+NS_PER_S = 1_000_000_000
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """The user's choices for one run.
+
+    Attributes
+    ----------
+    environment : str
+        ``free``, ``soft`` or ``stiff``.
+    delay_s : float
+        One-way transmission delay, s.
+    jitter_s : float
+        Standard deviation of the delay jitter, s.
+    loss : float
+        Probability of losing a sample, in [0, 1).
+    gains : str
+        Gain set name in ``params/control.yaml`` (``sim``, ``exp``).
+    architecture : str
+        ``4ch``, ``peb`` or ``dfr``.
+    duration_s : float
+        Length of the run, s.
+    seed : int
+        Seed of the channel's random draws.
+    order : str
+        Channel order policy (``fifo`` or ``latest``).
+    """
+
+    environment: str
+    delay_s: float
+    jitter_s: float = 0.0
+    loss: float = 0.0
+    gains: str = "sim"
+    architecture: str = "4ch"
+    duration_s: float = 10.0
+    seed: int = 0
+    order: str = "fifo"
+
+    def __post_init__(self) -> None:
+        if self.environment not in ENVIRONMENTS:
+            raise ScenarioError("ENV", f"unknown environment {self.environment!r}; "
+                                f"choose one of {', '.join(ENVIRONMENTS)}")
+        _nonneg("DELAY", self.delay_s)
+        if self.delay_s > 10.0:
+            raise ScenarioError("DELAY", f"{self.delay_s} s is longer than 10 s")
+        _nonneg("--jitter", self.jitter_s)
+        if not (isinstance(self.loss, (int, float)) and 0.0 <= self.loss < 1.0):
+            raise ScenarioError("--loss", f"must be in [0, 1), got {self.loss!r}")
+        if self.architecture not in ARCHITECTURES:
+            raise ScenarioError("--arch", f"unknown architecture {self.architecture!r}; "
+                                f"choose one of {', '.join(ARCHITECTURES)}")
+        if not (math.isfinite(self.duration_s) and 0.0 < self.duration_s <= 3600.0):
+            raise ScenarioError("--duration", f"must be in (0, 3600] s, got {self.duration_s!r}")
+        if not isinstance(self.seed, int) or self.seed < 0:
+            raise ScenarioError("--seed", f"must be an integer >= 0, got {self.seed!r}")
+        if self.order not in ORDER_POLICIES:
+            raise ScenarioError("--order", f"choose one of {', '.join(ORDER_POLICIES)}")
+
+    @property
+    def delay_ns(self) -> int:
+        return int(round(self.delay_s * NS_PER_S))
+
+    @property
+    def channel(self) -> ChannelParams:
+        """Channel parameters of each direction."""
+        return ChannelParams(self.delay_ns, int(round(self.jitter_s * NS_PER_S)), float(self.loss),
+                             self.order)
+
+
+def _nonneg(name: str, value: float) -> None:
+    if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0.0):
+        raise ScenarioError(name, f"must be a finite number of seconds >= 0, got {value!r}")
+
+
+@dataclass(frozen=True)
+class Model:
+    """Everything read from the parameter files.
+
+    Attributes
+    ----------
+    cylinder : CylinderParams
+    valve : ValvePolynomial
+    hand : HandParams
+    environments : dict
+        Name -> EnvironmentParams.
+    gain_sets : dict
+        Name -> GainSet.
+    rate_Hz : float
+        Control rate.
+    substeps : int
+        RK4 substeps per control period of the simulated plants.
+    source : str
+        The parameter directory.
+    """
+
+    cylinder: CylinderParams
+    valve: ValvePolynomial
+    hand: HandParams
+    environments: dict[str, EnvironmentParams]
+    gain_sets: dict[str, GainSet]
+    rate_Hz: float
+    substeps: int
+    source: str
+
+    @property
+    def period_ns(self) -> int:
+        return int(round(NS_PER_S / self.rate_Hz))
+
+    def controller(self, scenario: Scenario) -> FourChannelGains:
+        """Controller gains of a scenario."""
+        if scenario.gains not in self.gain_sets:
+            raise ScenarioError("--gains", f"unknown gain set {scenario.gains!r}; choose one of "
+                                f"{', '.join(sorted(self.gain_sets))}")
+        return FourChannelGains.preset(scenario.architecture, self.gain_sets[scenario.gains],
+                                       self.valve.rated_input_V, self.force_gain_N_per_V)
+
+    @property
+    def force_gain_N_per_V(self) -> float:
+        """K_F of the actuator at mid-stroke null (see :mod:`pneu_sim.control`), N/V."""
+        from .linearize import linearize
+
+        return linearize(self.cylinder, self.valve, 0.5 * self.cylinder.stroke_m, 0.0).static_force_gain_N_per_V
+
+
+def load_model(directory: str | Path | None = None) -> Model:
+    """Read and validate every parameter file of ``directory`` (default :func:`params_dir`)."""
+    base = Path(directory) if directory is not None else params_dir()
+    if not base.is_dir():
+        raise ParameterError(str(base), "", "parameter directory not found")
+    cylinder = load(CylinderParams, base / "plant.yaml", "plant")
+    valve = load(ValvePolynomial, base / "valve_fit.yaml", "valve_fit")
+    hand = load(HandParams, base / "hand.yaml", "hand")
+    env_file = base / "environment.yaml"
+    env_params = read_parameter_file(env_file)
+    envs = {}
+    for name in ENVIRONMENTS:
+        envs[name] = build(EnvironmentParams, section(env_params, f"environment.{name}", str(env_file)),
+                           str(env_file), f"environment.{name}")
+        if not 0.0 < envs[name].contact_position_m <= cylinder.stroke_m:
+            raise ParameterError(str(env_file), f"environment.{name}.contact_position_m",
+                                 "must lie inside the stroke")
+    if not 0.0 <= hand.start_m < envs["stiff"].contact_position_m:
+        raise ParameterError(str(base / "hand.yaml"), "hand.start_m",
+                             "must lie in [0, contact position)")
+    ctl_file = base / "control.yaml"
+    ctl = read_parameter_file(ctl_file)
+    control = section(ctl, "control", str(ctl_file))
+    rate = control.get("rate_Hz")
+    if isinstance(rate, bool) or not isinstance(rate, (int, float)) or not 1.0 <= rate <= 20000.0:
+        raise ParameterError(str(ctl_file), "control.rate_Hz", f"must be a number in [1, 20000], got {rate!r}")
+    substeps = control.get("substeps")
+    if isinstance(substeps, bool) or not isinstance(substeps, int) or not 1 <= substeps <= 1000:
+        raise ParameterError(str(ctl_file), "control.substeps", f"must be an integer in [1, 1000], got {substeps!r}")
+    gains_section = section(ctl, "gains", str(ctl_file))
+    gain_sets = {name: build(GainSet, section(gains_section, name, str(ctl_file)), str(ctl_file),
+                             f"gains.{name}") for name in gains_section}
+    return Model(cylinder, valve, hand, envs, gain_sets, float(rate), int(substeps), str(base))
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """The scenario arguments shared by ``simulate`` and ``orchestrate``."""
+    parser.add_argument("env", metavar="ENV", help=f"environment: {', '.join(ENVIRONMENTS)}")
+    parser.add_argument("delay", metavar="DELAY", help="one-way delay, s (e.g. 0.1)")
+    parser.add_argument("--jitter", default="0", metavar="S", help="delay jitter (std. dev.), s")
+    parser.add_argument("--loss", default="0", metavar="P", help="sample loss probability in [0, 1)")
+    parser.add_argument("--gains", default="sim", help="gain set in params/control.yaml (sim, exp)")
+    parser.add_argument("--arch", default="4ch", help=f"architecture: {', '.join(ARCHITECTURES)}")
+    parser.add_argument("--duration", default="10", metavar="S", help="run length, s")
+    parser.add_argument("--seed", default="0", metavar="N", help="seed of the channel's draws")
+    parser.add_argument("--order", default="fifo", help=f"channel order policy: {', '.join(ORDER_POLICIES)}")
+    parser.add_argument("--params-dir", default=None, metavar="DIR",
+                        help="parameter directory (default: the project's params/)")
+
+
+def _number(name: str, text: str) -> float:
+    try:
+        value = float(text)
+    except (TypeError, ValueError):
+        raise ScenarioError(name, f"not a number: {text!r}") from None
+    return value
+
+
+def scenario_from_args(ns: argparse.Namespace) -> Scenario:
+    """Validated :class:`Scenario` from parsed arguments."""
+    try:
+        seed = int(ns.seed)
+    except ValueError:
+        raise ScenarioError("--seed", f"not an integer: {ns.seed!r}") from None
+    return Scenario(environment=ns.env, delay_s=_number("DELAY", ns.delay),
+                    jitter_s=_number("--jitter", ns.jitter), loss=_number("--loss", ns.loss),
+                    gains=ns.gains, architecture=ns.arch, duration_s=_number("--duration", ns.duration),
+                    seed=seed, order=ns.order)
+
+
+def scenario_yaml(scenario: Scenario, model: Model) -> str:
+    """The scenario and every parameter, as the YAML published on ``/scenario``."""
+    doc: dict[str, Any] = {
+        "scenario": asdict(scenario),
+        "model": {
+            "plant": asdict(model.cylinder),
+            "valve_fit": {**asdict(model.valve), "coefficients": list(model.valve.coefficients)},
+            "hand": asdict(model.hand),
+            "environment": asdict(model.environments[scenario.environment]),
+            "controller": asdict(model.controller(scenario)),
+            "rate_Hz": model.rate_Hz,
+            "substeps": model.substeps,
+        },
+    }
+    return yaml.safe_dump(doc, sort_keys=True)

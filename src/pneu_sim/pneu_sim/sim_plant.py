@@ -1,0 +1,139 @@
+"""Simulated cylinder driver: the plant model behind the hardware-driver interface.
+
+A node (or the in-process simulator) talks to its cylinder through four
+calls: :meth:`read` the sensors, :meth:`write` a valve voltage, and, for a
+simulation only, :meth:`advance` time.  :class:`SimulatedCylinder` implements
+them with :mod:`pneu_sim.kernel`: the master's simulated cylinder carries the
+hand (Eq. 17) on its rod, the slave's touches the environment (Eq. 18).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Callable
+
+import numpy as np
+
+from . import kernel
+from .environment import EnvironmentParams
+from .hand import HandParams
+from .plant import CylinderParams
+from .valve import ValvePolynomial, balance_pressure
+
+NS_PER_S = 1_000_000_000
+
+
+@dataclass(frozen=True)
+class Sensors:
+    """One sample of a cylinder's sensors.
+
+    Attributes
+    ----------
+    stamp_ns : int
+        Time the sample was taken, ns.
+    position_m, velocity_m_per_s : float
+        Rod position and velocity.
+    force_N : float
+        Force sensor: on the master the hand's force on the rod along +y
+        (f_h); on the slave the rod's force on the environment along +y (f_e).
+    pressure_p_Pa, pressure_n_Pa : float
+        Chamber pressures, Pa absolute.
+    contact : bool
+        Slave touching the environment (always False on the master).
+    """
+
+    stamp_ns: int
+    position_m: float
+    velocity_m_per_s: float
+    force_N: float
+    pressure_p_Pa: float
+    pressure_n_Pa: float
+    contact: bool
+
+
+def pack_cylinder(p: CylinderParams) -> np.ndarray:
+    """``[krT, k, S, V0, l, b, M]`` for the kernel."""
+    return np.array([p.krT, p.polytropic_index, p.piston_area_m2, p.dead_volume_m3, p.stroke_m,
+                     p.viscous_friction_Ns_per_m, p.mass_kg], dtype=np.float64)
+
+
+Reference = Callable[[float], tuple[float, float]]
+"""``r(t_s) -> (position_m, velocity_m_per_s)`` of the load's reference."""
+
+
+class SimulatedCylinder:
+    """A cylinder with its servovalve and, optionally, a hand or an environment.
+
+    Parameters
+    ----------
+    cylinder : CylinderParams
+    valve : ValvePolynomial
+        Eq. (4) fit used for both chambers.
+    start_m : float
+        Initial position (at rest, chambers at the valve's balance pressure).
+    hand : HandParams, optional
+        Hand on the rod (master).
+    reference : callable, optional
+        Intended motion ``y_h(t)`` of the hand; required with ``hand``.
+    environment : EnvironmentParams, optional
+        Environment in front of the rod (slave); None or a free one: nothing.
+    substeps : int
+        RK4 substeps per :meth:`advance` call.
+    """
+
+    def __init__(self, cylinder: CylinderParams, valve: ValvePolynomial, start_m: float, *,
+                 hand: HandParams | None = None, reference: Reference | None = None,
+                 environment: EnvironmentParams | None = None, substeps: int = 4) -> None:
+        if hand is not None and reference is None:
+            raise ValueError("a hand needs its intended motion (reference)")
+        if not 0.0 <= start_m <= cylinder.stroke_m:
+            raise ValueError(f"start position {start_m} m outside the stroke [0, {cylinder.stroke_m}]")
+        if substeps < 1:
+            raise ValueError("substeps must be >= 1")
+        self._cyl = pack_cylinder(cylinder)
+        self._poly = valve.packed()
+        self._saturation = valve.rated_input_V
+        self._load = np.array([hand.mass_kg, hand.damping_Ns_per_m, hand.stiffness_N_per_m]
+                              if hand is not None else [0.0, 0.0, 0.0], dtype=np.float64)
+        env = environment if environment is not None else EnvironmentParams(1.0, 0.0, 0.0, 0.0)
+        self._env = env.packed()
+        if not env.is_free and start_m > env.contact_position_m:
+            raise ValueError("start position is inside the environment")
+        self._reference = reference if reference is not None else (lambda t: (0.0, 0.0))
+        self._substeps = substeps
+        p0 = balance_pressure(valve, 0.0, cylinder.exhaust_pressure_Pa * 0.5,
+                              cylinder.supply_pressure_Pa * 1.5)
+        self._x = kernel.new_state(p0, p0, start_m, env.contact_position_m)
+        self._work = kernel.new_work()
+        self._ref = np.zeros(4)
+        self._u = 0.0
+        self.impacts = 0
+
+    @property
+    def state(self) -> np.ndarray:
+        """Copy of the kernel state ``[P_p, P_n, v, y, y_e, v_e, contact]``."""
+        return self._x.copy()
+
+    def write(self, u_V: float) -> float:
+        """Set the valve input; returns the voltage actually applied (saturated), V."""
+        lim = self._saturation
+        self._u = lim if u_V > lim else (-lim if u_V < -lim else float(u_V))
+        return self._u
+
+    def read(self, t_ns: int) -> Sensors:
+        """Sensor sample at time ``t_ns`` (the state must be at that time)."""
+        r, dr = self._reference(t_ns / NS_PER_S)
+        f_load, f_env = kernel.sensed_force(self._x, self._u, r, dr, self._cyl, self._poly,
+                                            self._load, self._env, self._work[0])
+        x = self._x
+        force = f_load if self._load[0] > 0.0 or self._load[2] > 0.0 else f_env
+        return Sensors(t_ns, float(x[3]), float(x[2]), float(force), float(x[0]), float(x[1]),
+                       bool(x[6] > 0.5))
+
+    def advance(self, t0_ns: int, t1_ns: int) -> None:
+        """Integrate from ``t0_ns`` to ``t1_ns`` with the input held."""
+        t0, t1 = t0_ns / NS_PER_S, t1_ns / NS_PER_S
+        ref = self._ref
+        ref[0], ref[1] = self._reference(t0)
+        ref[2], ref[3] = self._reference(t1)
+        self.impacts += kernel.advance(self._x, self._u, t1 - t0, self._substeps, ref, self._cyl,
+                                       self._poly, self._load, self._env, self._work)
