@@ -9,11 +9,13 @@ operator intends, ``y_h(t)``.  The force sensor reads
 with the acceleration from the dynamics of master and hand integrated
 together (:mod:`pneu_sim.kernel`), not from differencing.
 
-Intended motion: ``y_h(t) = y_0 + A (1 - cos(2 pi f t))``, a smooth
-sinusoidal push starting at rest (the paper applies "a sinusoidal operator
-force").  With the default parameters the slave moves freely for about 1.5 s
-and then reaches the obstacle at y_c = 0.075 m, presses on it, is pulled back
-and presses again.
+Intended motion: ``y_h(t) = y_0 + A (1 - cos(2 pi f t))`` for ``cycles``
+periods, then ``y_0``: smooth sinusoidal pushes starting and ending at rest
+(the paper applies "a sinusoidal operator force").  With the default
+parameters the slave moves freely for about 1.5 s, reaches the obstacle at
+y_c = 0.075 m, presses on it, is pulled back, and the operator then holds
+still at y_0 for the rest of the run, so that the end of a run shows whether
+the system settles (the stability window of :mod:`pneu_sim.metrics`).
 """
 from __future__ import annotations
 
@@ -41,6 +43,9 @@ class HandParams:
         A of the intended motion, m (the peak is y_0 + 2A).
     frequency_Hz : float
         f of the intended motion, Hz.
+    cycles : float
+        Number of periods of the push; afterwards the hand holds ``y_0``
+        (0: push for ever).
     """
 
     stiffness_N_per_m: float
@@ -49,9 +54,11 @@ class HandParams:
     start_m: float
     amplitude_m: float
     frequency_Hz: float
+    cycles: float
 
     def __post_init__(self) -> None:
-        non_negative(self, "stiffness_N_per_m", "damping_Ns_per_m", "mass_kg", "frequency_Hz")
+        non_negative(self, "stiffness_N_per_m", "damping_Ns_per_m", "mass_kg", "frequency_Hz",
+                     "cycles")
         finite(self, "start_m", "amplitude_m")
 
 
@@ -62,9 +69,12 @@ class IntendedMotion:
         self._y0 = hand.start_m
         self._a = hand.amplitude_m
         self._w = 2.0 * math.pi * hand.frequency_Hz
+        self._end = hand.cycles / hand.frequency_Hz if hand.cycles > 0 and hand.frequency_Hz > 0 else math.inf
 
     def __call__(self, t_s: float) -> tuple[float, float]:
         """Intended position (m) and velocity (m/s) at time ``t_s`` (s)."""
+        if t_s >= self._end:
+            return self._y0, 0.0
         w = self._w
         return (self._y0 + self._a * (1.0 - math.cos(w * t_s)),
                 self._a * w * math.sin(w * t_s))

@@ -172,7 +172,7 @@ def linearize(cyl: CylinderParams, valve: ValvePolynomial, y_m: float, u_V: floa
     tau_p = v_p / (cyl.krT * c_p)
     tau_n = v_n / (cyl.krT * c_n)
     lam, xi, w0 = _reduce(a, b)
-    kf = cyl.piston_area_m2 * (g_p / c_p + g_n / c_n)
+    kf = float(cyl.piston_area_m2 * (g_p / c_p + g_n / c_n))
     return LinearModel(point, a, b, tau_p, tau_n, lam, xi, w0, kf)
 
 

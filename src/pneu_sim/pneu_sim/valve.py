@@ -186,7 +186,7 @@ class ValvePolynomial:
                     dq_du += c[i, j] * i * uh ** (i - 1) * ph ** j
                 if j > 0:
                     dq_dp += c[i, j] * uh ** i * j * ph ** (j - 1)
-        return dq_du / self.u_scale_V, dq_dp / self.p_halfwidth_Pa
+        return float(dq_du / self.u_scale_V), float(dq_dp / self.p_halfwidth_Pa)
 
     def raw_coefficients(self) -> np.ndarray:
         """The ``a_ij`` of Eq. (4), ``q = sum a_ij u^i P^j`` with u in V, P in Pa.

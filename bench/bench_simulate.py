@@ -1,0 +1,171 @@
+"""Benchmark of the in-process simulator (issue: core, "Speed").
+
+    bash scripts/dev.sh python bench/bench_simulate.py [--repeat N] [--no-write]
+
+Measures, in one run on this machine, the wall time of the 10 s ``stiff 0.1``
+scenario (median of N runs after one warm-up that pays imports and JIT
+compilation): without a bag, with the full bag, and with the pure-Python
+kernel (``PNEU_NO_JIT=1``, in a subprocess); profiles the bag run to show
+where the time goes; checks the accuracy of the integrator against a tight
+Radau reference at the same time.  Writes the figures into ``BENCHMARKS.md``
+between the markers of its section.
+"""
+from __future__ import annotations
+
+import argparse
+import cProfile
+import io
+import json
+import os
+import platform
+import pstats
+import shutil
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+BEGIN, END = "<!-- bench_simulate:begin -->", "<!-- bench_simulate:end -->"
+
+
+def _timed_runs(repeat: int, with_bag: bool) -> list[float]:
+    from pneu_sim.scenario import Scenario, load_model
+    from pneu_sim.simulate import simulate
+
+    model = load_model()
+    scenario = Scenario("stiff", 0.1)
+    times = []
+    tmp = Path(tempfile.mkdtemp(prefix="bench_sim_"))
+    try:
+        for i in range(repeat + 1):
+            out = tmp / f"run{i}" if with_bag else None
+            t0 = time.perf_counter()
+            simulate(scenario, model, out)
+            dt = time.perf_counter() - t0
+            if i > 0:  # the first run pays imports and JIT compilation
+                times.append(dt)
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+    return times
+
+
+def _profile() -> list[tuple[str, float]]:
+    from pneu_sim.scenario import Scenario, load_model
+    from pneu_sim.simulate import simulate
+
+    model = load_model()
+    tmp = Path(tempfile.mkdtemp(prefix="bench_prof_"))
+    prof = cProfile.Profile()
+    try:
+        simulate(Scenario("stiff", 0.1), model, tmp / "warm")
+        prof.enable()
+        simulate(Scenario("stiff", 0.1), model, tmp / "run")
+        prof.disable()
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+    stats = pstats.Stats(prof)
+    groups = {"plant kernel (numba)": 0.0, "bag writer (rosbags MCAP)": 0.0,
+              "CDR serialization": 0.0, "delay line": 0.0, "controller": 0.0,
+              "sensor read / driver glue": 0.0, "simulator loop and other": 0.0}
+    total = 0.0
+    for (filename, _line, func), (_cc, _nc, tt, _ct, _callers) in stats.stats.items():
+        total += tt
+        if "rosbags" in filename or "pneu_msgs_py/bag.py" in filename or func in ("write", "write_record"):
+            key = "bag writer (rosbags MCAP)"
+        elif "pneu_msgs_py/cdr.py" in filename:
+            key = "CDR serialization"
+        elif "pneu_sim/delay.py" in filename or "heapq" in filename or func in ("heappush", "heappop"):
+            key = "delay line"
+        elif "pneu_sim/control.py" in filename:
+            key = "controller"
+        elif "pneu_sim/sim_plant.py" in filename or "pneu_sim/hand.py" in filename:
+            key = "sensor read / driver glue"
+        elif "pneu_sim/kernel.py" in filename or "numba" in filename or func in ("advance", "sensed_force"):
+            key = "plant kernel (numba)"
+        else:
+            key = "simulator loop and other"
+        groups[key] += tt
+    return [(k, v / total) for k, v in sorted(groups.items(), key=lambda kv: -kv[1])]
+
+
+def _pure_python_time() -> float:
+    code = ("import time; from pneu_sim.scenario import Scenario, load_model; "
+            "from pneu_sim.simulate import simulate; m = load_model(); "
+            "simulate(Scenario('stiff', 0.1, duration_s=1.0), m, None); t = time.perf_counter(); "
+            "simulate(Scenario('stiff', 0.1), m, None); print(time.perf_counter() - t)")
+    env = dict(os.environ, PNEU_NO_JIT="1")
+    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True)
+    return float(out.stdout.strip().splitlines()[-1])
+
+
+def _accuracy() -> float:
+    sys.path.insert(0, str(ROOT / "tests" / "pneu_sim"))
+    from reference import integrator_error_m  # type: ignore
+
+    return integrator_error_m()
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--repeat", type=int, default=5)
+    parser.add_argument("--no-write", action="store_true", help="print only, do not update BENCHMARKS.md")
+    args = parser.parse_args()
+    print("timing without bag ...", file=sys.stderr)
+    no_bag = _timed_runs(args.repeat, False)
+    print("timing with bag ...", file=sys.stderr)
+    with_bag = _timed_runs(args.repeat, True)
+    print("pure-Python kernel ...", file=sys.stderr)
+    pure = _pure_python_time()
+    print("profiling ...", file=sys.stderr)
+    profile = _profile()
+    print("accuracy ...", file=sys.stderr)
+    err = _accuracy()
+    duration = 10.0
+    m0, m1 = statistics.median(no_bag), statistics.median(with_bag)
+    lines = [
+        BEGIN,
+        "## In-process simulator speed (`bench/bench_simulate.py`)",
+        "",
+        f"Measured {time.strftime('%Y-%m-%d')} on this machine ({os.cpu_count()} cores, "
+        f"Python {platform.python_version()}), one run of "
+        f"`bash scripts/dev.sh python bench/bench_simulate.py --repeat {args.repeat}`. "
+        "Scenario `stiff 0.1`, 10 s simulated at 500 Hz (5 001 control periods, 4 RK4 substeps each, master and slave). "
+        "Median of the runs after one warm-up (imports, JIT compilation and bag-writer set-up of the first run excluded; "
+        "the full command adds about 1-2 s of imports).",
+        "",
+        "| configuration | wall time (median) | faster than real time | runs |",
+        "| --- | --- | --- | --- |",
+        f"| no bag, numba kernel | {m0:.3f} s | {duration / m0:.1f}x | " + ", ".join(f"{t:.3f}" for t in no_bag) + " |",
+        f"| full bag (15 topics, {55_215} messages), numba kernel | {m1:.3f} s | {duration / m1:.1f}x | "
+        + ", ".join(f"{t:.3f}" for t in with_bag) + " |",
+        f"| no bag, pure-Python kernel (`PNEU_NO_JIT=1`) | {pure:.3f} s | {duration / pure:.1f}x | 1 |",
+        "",
+        f"Accuracy at these settings: the integrator's position error against `solve_ivp` (Radau, rtol 1e-10) "
+        f"on the 1 rad/s validation input over 10 s is {err:.2e} m (requirement 1e-6 m).",
+        "",
+        "Where the time of the bag run goes (cProfile, share of total self time):",
+        "",
+        "| part | share |",
+        "| --- | --- |",
+    ] + [f"| {k} | {100 * v:.0f} % |" for k, v in profile] + ["", END]
+    text = "\n".join(lines)
+    print(text)
+    if not args.no_write:
+        path = ROOT / "BENCHMARKS.md"
+        old = path.read_text() if path.exists() else "# Benchmarks\n\nEvery figure here is measured by the script named in its section.\n"
+        if BEGIN in old:
+            head, rest = old.split(BEGIN, 1)
+            tail = rest.split(END, 1)[1]
+            new = head + text + tail
+        else:
+            new = old.rstrip() + "\n\n" + text + "\n"
+        path.write_text(new)
+        print(f"updated {path}", file=sys.stderr)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,289 @@
+"""The topic contract (DESIGN.md section 4): one source of truth for names, types and QoS.
+
+Every node, the channel, the recorder and the analysis tools take topic
+names, message classes and QoS from :data:`TOPICS`; nothing else spells a
+topic name.
+"""
+
+from __future__ import annotations
+
+import re
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Literal
+
+from .msg import Bool, DiagnosticArray, Float64, FluidPressure, JointState, Message, String
+
+__all__ = [
+    'CHANNEL_STATUS',
+    'MASTER_PRESSURE_N',
+    'MASTER_PRESSURE_P',
+    'MASTER_SLAVE_STATE',
+    'MASTER_STATE',
+    'MASTER_STATUS',
+    'MASTER_VALVE_CMD',
+    'QOS_LATCHED',
+    'QOS_STREAM',
+    'QosSpec',
+    'SCENARIO',
+    'SLAVE_CONTACT',
+    'SLAVE_MASTER_STATE',
+    'SLAVE_PRESSURE_N',
+    'SLAVE_PRESSURE_P',
+    'SLAVE_STATE',
+    'SLAVE_STATUS',
+    'SLAVE_VALVE_CMD',
+    'TOPICS',
+    'TopicSpec',
+    'dds_topic_name',
+    'get_topic',
+    'ros_topic_name',
+    'validate_topic_name',
+]
+
+Reliability = Literal['reliable', 'best_effort']
+Durability = Literal['volatile', 'transient_local']
+History = Literal['keep_last']
+
+
+@dataclass(frozen=True, slots=True)
+class QosSpec:
+    """QoS of a topic, in ROS 2 terms (deadline, lifespan, liveliness: defaults).
+
+    Attributes
+    ----------
+    reliability : {'reliable', 'best_effort'}
+        Delivery guarantee.
+    durability : {'volatile', 'transient_local'}
+        Whether late joiners receive the last `depth` samples.
+    history : {'keep_last'}
+        History kind.
+    depth : int
+        History depth, samples (>= 1).
+    """
+
+    reliability: Reliability = 'reliable'
+    durability: Durability = 'volatile'
+    history: History = 'keep_last'
+    depth: int = 10
+
+    def __post_init__(self) -> None:
+        """Validate the fields.
+
+        Raises
+        ------
+        ValueError
+            Unknown policy value or depth < 1.
+        """
+        if self.reliability not in ('reliable', 'best_effort'):
+            raise ValueError(f'reliability must be reliable|best_effort, not {self.reliability!r}')
+        if self.durability not in ('volatile', 'transient_local'):
+            raise ValueError(f'durability must be volatile|transient_local, not {self.durability!r}')
+        if self.history != 'keep_last':
+            raise ValueError(f'history must be keep_last, not {self.history!r}')
+        if isinstance(self.depth, bool) or not isinstance(self.depth, int) or self.depth < 1:
+            raise ValueError(f'depth must be an int >= 1, not {self.depth!r}')
+
+
+QOS_STREAM = QosSpec('reliable', 'volatile', 'keep_last', 10)
+"""Periodic data (state, pressure, valve, contact, status)."""
+QOS_LATCHED = QosSpec('reliable', 'transient_local', 'keep_last', 1)
+"""Published once, delivered to late joiners (``/scenario``)."""
+
+
+@dataclass(frozen=True, slots=True)
+class TopicSpec:
+    """One topic of the contract.
+
+    Attributes
+    ----------
+    name : str
+        Absolute ROS 2 topic name, e.g. ``'/master/state'``.
+    msg_class : type
+        Message class from :mod:`pneu_msgs_py.msg`.
+    qos : QosSpec
+        QoS that publishers offer and subscribers request.
+    description : str
+        Content and units.
+    """
+
+    name: str
+    msg_class: type[Message]
+    qos: QosSpec
+    description: str
+
+    @property
+    def ros_type(self) -> str:
+        """ROS 2 type name, e.g. ``'sensor_msgs/msg/JointState'``."""
+        return self.msg_class.ROS_TYPE
+
+    @property
+    def dds_type(self) -> str:
+        """DDS type name, e.g. ``'sensor_msgs::msg::dds_::JointState_'``."""
+        return self.msg_class.DDS_TYPE
+
+    @property
+    def dds_name(self) -> str:
+        """DDS topic name, e.g. ``'rt/master/state'``."""
+        return 'rt' + self.name
+
+
+MASTER_STATE = '/master/state'
+SLAVE_STATE = '/slave/state'
+SLAVE_MASTER_STATE = '/slave/master_state'
+MASTER_SLAVE_STATE = '/master/slave_state'
+MASTER_PRESSURE_P = '/master/pressure_p'
+MASTER_PRESSURE_N = '/master/pressure_n'
+SLAVE_PRESSURE_P = '/slave/pressure_p'
+SLAVE_PRESSURE_N = '/slave/pressure_n'
+MASTER_VALVE_CMD = '/master/valve_cmd'
+SLAVE_VALVE_CMD = '/slave/valve_cmd'
+SLAVE_CONTACT = '/slave/contact'
+MASTER_STATUS = '/master/status'
+SLAVE_STATUS = '/slave/status'
+CHANNEL_STATUS = '/channel/status'
+SCENARIO = '/scenario'
+
+
+def _specs() -> dict[str, TopicSpec]:
+    s = QOS_STREAM
+    rows: list[tuple[str, type[Message], QosSpec, str]] = [
+        (
+            MASTER_STATE,
+            JointState,
+            s,
+            'name ["master"], position [y_m] m, velocity [dy_m/dt] m/s, effort [f_h] N '
+            '(force of the hand on the master, + along +y)',
+        ),
+        (
+            SLAVE_STATE,
+            JointState,
+            s,
+            'name ["slave"], position [y_s] m, velocity m/s, effort [f_e] N '
+            '(force of the slave on the environment, + along +y)',
+        ),
+        (SLAVE_MASTER_STATE, JointState, s, '/master/state as the slave receives it, after the channel'),
+        (MASTER_SLAVE_STATE, JointState, s, '/slave/state as the master receives it, after the channel'),
+        (MASTER_PRESSURE_P, FluidPressure, s, 'master chamber P pressure, Pa absolute'),
+        (MASTER_PRESSURE_N, FluidPressure, s, 'master chamber N pressure, Pa absolute'),
+        (SLAVE_PRESSURE_P, FluidPressure, s, 'slave chamber P pressure, Pa absolute'),
+        (SLAVE_PRESSURE_N, FluidPressure, s, 'slave chamber N pressure, Pa absolute'),
+        (MASTER_VALVE_CMD, Float64, s, 'master servovalve input voltage u applied (after saturation), V'),
+        (SLAVE_VALVE_CMD, Float64, s, 'slave servovalve input voltage u applied (after saturation), V'),
+        (SLAVE_CONTACT, Bool, s, 'slave in contact with the environment'),
+        (MASTER_STATUS, DiagnosticArray, s, 'master mode, loop timing, counts, rejected samples'),
+        (SLAVE_STATUS, DiagnosticArray, s, 'slave mode, loop timing, counts, rejected samples'),
+        (CHANNEL_STATUS, DiagnosticArray, s, 'channel delay, counts, drops'),
+        (SCENARIO, String, QOS_LATCHED, 'the scenario and all parameters as YAML, published once'),
+    ]
+    return {name: TopicSpec(name, cls, qos, desc) for name, cls, qos, desc in rows}
+
+
+TOPICS: Mapping[str, TopicSpec] = _specs()
+"""Topic name -> :class:`TopicSpec`, in contract order."""
+
+# ROS 2 topic name rules (rcl_validate_topic_name, fully qualified form):
+# absolute, tokens of [A-Za-z0-9_] not starting with a digit, no '//' and no
+# trailing '/'.
+_TOPIC_RE = re.compile(r'^(/[A-Za-z_][A-Za-z0-9_]*)+$')
+
+
+def validate_topic_name(name: str) -> str:
+    """Check that `name` is a fully qualified ROS 2 topic name.
+
+    Parameters
+    ----------
+    name : str
+        Candidate name.
+
+    Returns
+    -------
+    str
+        `name`, unchanged.
+
+    Raises
+    ------
+    ValueError
+        Not absolute, empty token, trailing slash, or invalid character.
+    """
+    if not isinstance(name, str) or not _TOPIC_RE.match(name) or '__' in name:
+        raise ValueError(f'not a fully qualified ROS 2 topic name: {name!r}')
+    return name
+
+
+def get_topic(name: str | TopicSpec) -> TopicSpec:
+    """Look a topic up in the contract.
+
+    Parameters
+    ----------
+    name : str or TopicSpec
+        Topic name (or a spec, returned after checking it is the contract's).
+
+    Returns
+    -------
+    TopicSpec
+        The contract entry.
+
+    Raises
+    ------
+    ValueError
+        The topic is not part of the contract.
+    """
+    key = name.name if isinstance(name, TopicSpec) else name
+    spec = TOPICS.get(key) if isinstance(key, str) else None
+    if spec is None:
+        raise ValueError(f'unknown topic {name!r}; the contract has: {", ".join(TOPICS)}')
+    if isinstance(name, TopicSpec) and name != spec:
+        raise ValueError(f'{name!r} differs from the contract entry {spec!r}')
+    return spec
+
+
+def dds_topic_name(name: str, *, strict: bool = True) -> str:
+    """Mangle a ROS 2 topic name into the DDS topic name ROS 2 uses.
+
+    Parameters
+    ----------
+    name : str
+        Absolute ROS 2 topic name, e.g. ``'/master/state'``.
+    strict : bool, optional
+        If True (default), `name` must be in :data:`TOPICS`; if False any
+        valid ROS 2 topic name is mangled.
+
+    Returns
+    -------
+    str
+        ``'rt' + name``, e.g. ``'rt/master/state'``.
+
+    Raises
+    ------
+    ValueError
+        Unknown topic (strict) or invalid topic name.
+    """
+    if strict:
+        get_topic(name)
+    else:
+        validate_topic_name(name)
+    return 'rt' + name
+
+
+def ros_topic_name(dds_name: str) -> str:
+    """Inverse of :func:`dds_topic_name` for ROS topics.
+
+    Parameters
+    ----------
+    dds_name : str
+        DDS topic name, e.g. ``'rt/master/state'``.
+
+    Returns
+    -------
+    str
+        ROS 2 topic name, e.g. ``'/master/state'``.
+
+    Raises
+    ------
+    ValueError
+        Not a mangled ROS 2 topic (missing ``rt`` prefix or invalid name).
+    """
+    if not dds_name.startswith('rt/'):
+        raise ValueError(f'not a ROS 2 topic DDS name (expected "rt/..."): {dds_name!r}')
+    return validate_topic_name(dds_name[2:])

@@ -1,0 +1,211 @@
+"""Metrics of a run: the one definition every tool uses (DESIGN.md §8).
+
+Inputs are the recorded time series (:class:`RunData`), built identically by
+the in-process simulator from what it writes to the bag and by the analysis
+tools from a bag, so both report the same figures.
+
+Definitions
+-----------
+* **Free motion**: from the first sample to the first sample with the slave
+  in contact (the whole run if it never touches).
+* ``free_tracking_rms_mm``: RMS of ``y_m - y_s`` over free motion, the master
+  position interpolated at the slave's stamps.
+* ``free_force_peak_N``: peak ``|f_h|`` over free motion.
+* ``contact_force_rms_N``: RMS of ``f_h - f_e`` over the samples in contact
+  (``f_h`` interpolated at the slave's stamps); ``contact_tracking_rms_mm``
+  the same for ``y_m - y_s``; ``contact_force_peak_N`` peak ``f_e``.
+* ``delay_ms``: per direction, receive time minus stamp of the samples that
+  crossed the channel: mean, p50, p99, max.
+* ``period_ms``: per side, differences of consecutive state stamps.
+* **Stability**: ``diverged`` if a value is not finite; else the oscillation
+  in the last second (``STABILITY_WINDOW_S``): half the peak-to-peak of the
+  residual of ``y_s`` and of ``f_e`` about a cubic fit.  ``stable`` when both
+  are below ``OSC_POSITION_LIMIT_MM`` and ``OSC_FORCE_LIMIT_N``; else
+  ``settling`` when the position oscillation of the last second is less than
+  ``DECAY_RATIO_LIMIT`` times that of the second before (a transient dying
+  out), else ``oscillating`` (sustained or growing).
+* ``oscillation``: the high-frequency content of ``y_s`` over the whole run
+  (residual about a 0.2 s Savitzky-Golay smoothing): RMS in mm and the
+  frequency of its spectral peak above 2 Hz.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+NS_PER_S = 1_000_000_000
+STABILITY_WINDOW_S = 1.0
+OSC_POSITION_LIMIT_MM = 0.5
+OSC_FORCE_LIMIT_N = 2.0
+DECAY_RATIO_LIMIT = 0.9
+SMOOTHING_WINDOW_S = 0.2
+OSC_MIN_FREQUENCY_HZ = 2.0
+
+
+@dataclass(frozen=True)
+class SideSeries:
+    """State samples of one side: stamps (ns), position (m), velocity (m/s), force (N)."""
+
+    stamp_ns: np.ndarray
+    position_m: np.ndarray
+    velocity_m_per_s: np.ndarray
+    force_N: np.ndarray
+
+
+@dataclass(frozen=True)
+class RunData:
+    """Everything the metrics need.
+
+    Attributes
+    ----------
+    master, slave : SideSeries
+        ``/master/state`` and ``/slave/state``.
+    contact_ns, contact : ndarray
+        ``/slave/contact`` times (ns) and values.
+    delay_to_slave_ns, delay_to_master_ns : ndarray
+        Receive time minus stamp of ``/slave/master_state`` and
+        ``/master/slave_state``, ns.
+    counts : dict
+        Topic -> {"published": int, "recorded": int}.
+    """
+
+    master: SideSeries
+    slave: SideSeries
+    contact_ns: np.ndarray
+    contact: np.ndarray
+    delay_to_slave_ns: np.ndarray
+    delay_to_master_ns: np.ndarray
+    counts: dict[str, dict[str, int]] = field(default_factory=dict)
+
+
+def _stats_ms(values_ns: np.ndarray) -> dict[str, float | None]:
+    if values_ns.size == 0:
+        return {"mean": None, "p50": None, "p99": None, "max": None, "count": 0}
+    v = values_ns.astype(np.float64) / 1e6
+    return {"mean": float(np.mean(v)), "p50": float(np.percentile(v, 50)),
+            "p99": float(np.percentile(v, 99)), "max": float(np.max(v)), "count": int(v.size)}
+
+
+def _rms(x: np.ndarray) -> float | None:
+    return float(np.sqrt(np.mean(x ** 2))) if x.size else None
+
+
+def _residual_amplitude(t_s: np.ndarray, x: np.ndarray) -> float:
+    if x.size < 8:
+        return 0.0
+    tc = t_s - t_s.mean()
+    coef = np.polyfit(tc, x, 3)
+    r = x - np.polyval(coef, tc)
+    return float(0.5 * (r.max() - r.min()))
+
+
+def _oscillation(t_s: np.ndarray, y: np.ndarray) -> tuple[float, float | None]:
+    from scipy.signal import savgol_filter
+
+    if t_s.size < 16:
+        return 0.0, None
+    dt = float(np.median(np.diff(t_s)))
+    win = max(5, int(round(SMOOTHING_WINDOW_S / dt)) | 1)
+    if win >= y.size:
+        return 0.0, None
+    resid = y - savgol_filter(y, win, 3)
+    spec = np.abs(np.fft.rfft(resid * np.hanning(resid.size)))
+    freq = np.fft.rfftfreq(resid.size, dt)
+    band = freq >= OSC_MIN_FREQUENCY_HZ
+    peak = float(freq[band][np.argmax(spec[band])]) if band.any() else None
+    return float(np.sqrt(np.mean(resid ** 2))) * 1e3, peak
+
+
+def compute(run: RunData) -> dict[str, Any]:
+    """All metrics of a run as a JSON-serializable dict (units in the key names)."""
+    m, s = run.master, run.slave
+    if s.stamp_ns.size == 0 or m.stamp_ns.size == 0:
+        raise ValueError("no state samples")
+    t0 = int(min(m.stamp_ns[0], s.stamp_ns[0]))
+    ts = (s.stamp_ns - t0) / NS_PER_S
+    tm = (m.stamp_ns - t0) / NS_PER_S
+    ym_at_s = np.interp(ts, tm, m.position_m)
+    fh_at_s = np.interp(ts, tm, m.force_N)
+    if run.contact.size:
+        tc = (run.contact_ns - t0) / NS_PER_S
+        idx = np.clip(np.searchsorted(tc, ts, side="right") - 1, 0, tc.size - 1)
+        in_contact = run.contact[idx].astype(bool)
+    else:
+        in_contact = np.zeros(ts.size, dtype=bool)
+    first = int(np.argmax(in_contact)) if in_contact.any() else ts.size
+    free = slice(0, first)
+    err = ym_at_s - s.position_m
+    ferr = fh_at_s - s.force_N
+    fh_free = np.abs(m.force_N[tm < (ts[first] if first < ts.size else math.inf)])
+
+    finite = all(np.all(np.isfinite(a)) for a in (m.position_m, s.position_m, m.force_N, s.force_N))
+    window = ts >= ts[-1] - STABILITY_WINDOW_S
+    before = (ts >= ts[-1] - 2 * STABILITY_WINDOW_S) & ~window
+    osc_pos = _residual_amplitude(ts[window], s.position_m[window]) * 1e3 if finite else math.inf
+    osc_force = _residual_amplitude(ts[window], s.force_N[window]) if finite else math.inf
+    osc_before = _residual_amplitude(ts[before], s.position_m[before]) * 1e3 if finite else math.inf
+    decay = osc_pos / osc_before if finite and osc_before > 0 else None
+    if not finite:
+        verdict = "diverged"
+    elif osc_pos < OSC_POSITION_LIMIT_MM and osc_force < OSC_FORCE_LIMIT_N:
+        verdict = "stable"
+    elif decay is not None and decay < DECAY_RATIO_LIMIT:
+        verdict = "settling"
+    else:
+        verdict = "oscillating"
+    osc_rms, osc_hz = _oscillation(ts, s.position_m) if finite else (math.inf, None)
+    return {
+        "duration_s": float(max(ts[-1], tm[-1])),
+        "first_contact_s": float(ts[first]) if first < ts.size else None,
+        "contact_fraction": float(np.mean(in_contact)),
+        "free_tracking_rms_mm": (_rms(err[free]) or 0.0) * 1e3 if first > 0 else None,
+        "free_force_peak_N": float(fh_free.max()) if fh_free.size else None,
+        "contact_force_rms_N": _rms(ferr[in_contact]),
+        "contact_tracking_rms_mm": (_rms(err[in_contact]) * 1e3) if in_contact.any() else None,
+        "contact_force_peak_N": float(s.force_N[in_contact].max()) if in_contact.any() else None,
+        "operator_force_peak_N": float(np.max(np.abs(m.force_N))),
+        "delay_ms": {"master_to_slave": _stats_ms(run.delay_to_slave_ns),
+                     "slave_to_master": _stats_ms(run.delay_to_master_ns)},
+        "period_ms": {"master": _stats_ms(np.diff(m.stamp_ns)), "slave": _stats_ms(np.diff(s.stamp_ns))},
+        "stability": {"verdict": verdict, "window_s": STABILITY_WINDOW_S,
+                      "position_oscillation_mm": osc_pos, "force_oscillation_N": osc_force,
+                      "decay_ratio": decay,
+                      "hf_position_rms_mm": osc_rms, "hf_peak_Hz": osc_hz},
+        "counts": run.counts,
+    }
+
+
+def _f(x: float | None, fmt: str = ".3f") -> str:
+    return "n/a" if x is None else format(x, fmt)
+
+
+def summary(metrics: dict[str, Any]) -> str:
+    """Human-readable summary (the lines the command-line tools print)."""
+    d, st = metrics["delay_ms"], metrics["stability"]
+    lines = [
+        f"first contact            {_f(metrics['first_contact_s'], '.3f')} s",
+        f"free-motion tracking     {_f(metrics['free_tracking_rms_mm'], '.4f')} mm RMS (y_m - y_s)",
+        f"free-motion force peak   {_f(metrics['free_force_peak_N'])} N |f_h|",
+        f"contact force tracking   {_f(metrics['contact_force_rms_N'])} N RMS (f_h - f_e), "
+        f"peak f_e {_f(metrics['contact_force_peak_N'], '.2f')} N",
+        f"contact tracking         {_f(metrics['contact_tracking_rms_mm'], '.3f')} mm RMS",
+    ]
+    for key, label in (("master_to_slave", "master->slave"), ("slave_to_master", "slave->master")):
+        s = d[key]
+        lines.append(f"delay {label:14s}   mean {_f(s['mean'])} p50 {_f(s['p50'])} p99 {_f(s['p99'])} "
+                     f"max {_f(s['max'])} ms ({s['count']} samples)")
+    for side in ("master", "slave"):
+        p = metrics["period_ms"][side]
+        lines.append(f"{side} period {'':10s}   p50 {_f(p['p50'])} p99 {_f(p['p99'])} max {_f(p['max'])} ms")
+    lines.append(f"stability                {st['verdict']}: last {st['window_s']:g} s oscillation "
+                 f"{_f(st['position_oscillation_mm'], '.3f')} mm, {_f(st['force_oscillation_N'], '.3f')} N "
+                 f"(x{_f(st['decay_ratio'], '.2f')} per s); "
+                 f"HF content {_f(st['hf_position_rms_mm'], '.4f')} mm RMS, peak {_f(st['hf_peak_Hz'], '.1f')} Hz")
+    if metrics.get("counts"):
+        pub = sum(c.get("published", 0) for c in metrics["counts"].values())
+        rec = sum(c.get("recorded", 0) for c in metrics["counts"].values())
+        lines.append(f"messages                 {pub} published, {rec} recorded")
+    return "\n".join(lines)

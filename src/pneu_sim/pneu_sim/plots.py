@@ -1,0 +1,81 @@
+"""Figures of a run in the style of the paper's Fig. 8-11.
+
+Positions ``y_m, y_s``; forces ``f_h, f_e``; contact; valve inputs; and the
+histogram of the delay actually experienced.  PNG, labelled axes, SI units
+(mm and N for readability).
+"""
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from .metrics import NS_PER_S, RunData
+
+
+def plot_run(run: RunData, path: Path, title: str = "",
+             valve_cmd: tuple[np.ndarray, np.ndarray] | None = None) -> Path:
+    """Draw ``run`` to ``path`` (PNG) and return the path."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    m, s = run.master, run.slave
+    t0 = int(min(m.stamp_ns[0], s.stamp_ns[0]))
+    tm, ts = (m.stamp_ns - t0) / NS_PER_S, (s.stamp_ns - t0) / NS_PER_S
+    tc = (run.contact_ns - t0) / NS_PER_S
+    rows = 5 if valve_cmd is not None else 4
+    fig = plt.figure(figsize=(10, 2.0 * rows + 0.5), constrained_layout=True)
+    gs = fig.add_gridspec(rows, 2, width_ratios=[3, 1])
+    ax = [fig.add_subplot(gs[i, 0]) for i in range(rows)]
+    for a in ax[1:]:
+        a.sharex(ax[0])
+    ax[0].plot(tm, m.position_m * 1e3, label="master $y_m$")
+    ax[0].plot(ts, s.position_m * 1e3, "--", label="slave $y_s$")
+    ax[0].set_ylabel("position (mm)")
+    ax[0].legend(loc="best", fontsize=8)
+    ax[1].plot(tm, m.force_N, label="operator $f_h$")
+    ax[1].plot(ts, s.force_N, "--", label="environment $f_e$")
+    ax[1].set_ylabel("force (N)")
+    ax[1].legend(loc="best", fontsize=8)
+    ax[2].step(tc, run.contact.astype(float), where="post", color="k")
+    ax[2].set_ylabel("contact")
+    ax[2].set_yticks([0, 1], ["free", "contact"])
+    ax[3].plot(tm, m.force_N, color="C0")
+    free = tm < (tc[np.argmax(run.contact)] if run.contact.any() else np.inf)
+    ax[3].set_ylim(*_limits(m.force_N[free]))
+    ax[3].set_ylabel("$f_h$ (N), zoom")
+    if valve_cmd is not None:
+        ax[4].plot(tm, valve_cmd[0], label="master $u_m$")
+        ax[4].plot(ts, valve_cmd[1], "--", label="slave $u_s$")
+        ax[4].set_ylabel("valve input (V)")
+        ax[4].legend(loc="best", fontsize=8)
+    ax[-1].set_xlabel("time (s)")
+    for a in ax:
+        a.grid(True, alpha=0.3)
+    hx = fig.add_subplot(gs[0:2, 1])
+    for label, d in (("master→slave", run.delay_to_slave_ns), ("slave→master", run.delay_to_master_ns)):
+        if d.size:
+            hx.hist(d / 1e6, bins=40, alpha=0.6, label=label)
+    hx.set_xlabel("experienced delay (ms)")
+    hx.set_ylabel("samples")
+    hx.legend(fontsize=8)
+    hx.set_title("receive time − stamp", fontsize=9)
+    if title:
+        fig.suptitle(title)
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name("." + path.name + ".tmp.png")
+    fig.savefig(tmp, dpi=100)
+    plt.close(fig)
+    tmp.replace(path)
+    return path
+
+
+def _limits(x: np.ndarray) -> tuple[float, float]:
+    if x.size == 0:
+        return -1.0, 1.0
+    lo, hi = float(np.min(x)), float(np.max(x))
+    pad = max(0.1, 0.1 * (hi - lo))
+    return lo - pad, hi + pad

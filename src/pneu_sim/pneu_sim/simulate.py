@@ -1,0 +1,334 @@
+"""In-process simulator: master, channel and slave stepped deterministically.
+
+``python -m pneu_sim.simulate ENV DELAY [--jitter S] [--loss P] [--gains sim|exp]
+[--arch 4ch|4ch-literal|peb|dfr] [--duration S] [--seed N] [--out DIR | --no-bag] [--json]
+[--plot FILE.png]``
+
+The same model (:class:`~pneu_sim.sim_plant.SimulatedCylinder`), controller
+(:mod:`pneu_sim.control`) and delay line (:mod:`pneu_sim.delay`) code that the
+nodes use, stepped in one process at the control rate, faster than real
+time.  Each control tick ``t_k``:
+
+1. both sides read their sensors (state at ``t_k``) and publish their state,
+   stamped ``t_k``, into the channel;
+2. the channel releases every sample due by ``t_k`` (logged at its exact
+   release time, the ``/slave/master_state`` and ``/master/slave_state`` a
+   recorder would see);
+3. each controller computes its valve input from its own sensors and the
+   latest sample received from the other side.  Before the first one arrives
+   it uses the other side's rest state (both start at rest at the same
+   position: the system was at rest before t = 0);
+4. both plants integrate to ``t_{k+1}`` with the inputs held.
+
+Writes a rosbag2 MCAP bag with every topic of the contract, log time =
+simulated time (ns from the start), and prints the metrics of
+:mod:`pneu_sim.metrics`.  Same seed, same bytes in the bag.
+"""
+from __future__ import annotations
+
+import argparse
+import datetime as _dt
+import json
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+
+from pneu_msgs_py import cdr, topics as T
+from pneu_msgs_py.msg import DiagnosticArray, DiagnosticStatus, Header, KeyValue, Time
+
+from . import metrics as M
+from .cli import run_command
+from .control import master_command, slave_command
+from .delay import DelayLine
+from .errors import PneuError, ScenarioError
+from .hand import IntendedMotion
+from .scenario import Model, Scenario, add_arguments, load_model, scenario_from_args, scenario_yaml
+from .sim_plant import SimulatedCylinder
+
+STATUS_PERIOD_NS = 100_000_000  # 10 Hz diagnostics
+
+
+@dataclass(frozen=True)
+class Remote:
+    """A state sample as carried by the channel: stamp (ns), position (m), velocity, force (N)."""
+
+    stamp_ns: int
+    position_m: float
+    velocity_m_per_s: float
+    force_N: float
+
+
+def default_bag_dir(scenario: Scenario, kind: str = "sim") -> Path:
+    """``bags/<kind>_<env>_<delay>_<UTC time>/`` under the current directory."""
+    stamp = _dt.datetime.now(_dt.timezone.utc).strftime("%Y%m%dT%H%M%SZ")
+    return Path("bags") / f"{kind}_{scenario.environment}_{scenario.delay_s:g}_{stamp}"
+
+
+def _status(stamp_ns: int, name: str, values: dict[str, str]) -> bytes:
+    msg = DiagnosticArray(Header(Time.from_ns(stamp_ns), ""), [
+        DiagnosticStatus(DiagnosticStatus.OK, name, values.get("mode", ""), name,
+                         [KeyValue(k, v) for k, v in values.items()])])
+    return cdr.serialize(msg)
+
+
+class Simulation:
+    """One in-process run.
+
+    Parameters
+    ----------
+    scenario : Scenario
+    model : Model
+    """
+
+    def __init__(self, scenario: Scenario, model: Model) -> None:
+        self.scenario = scenario
+        self.model = model
+        self.gains = model.controller(scenario)
+        hand = model.hand
+        self.intent = IntendedMotion(hand)
+        env = model.environments[scenario.environment]
+        self.master = SimulatedCylinder(model.cylinder, model.valve, hand.start_m, hand=hand,
+                                        reference=self.intent, substeps=model.substeps)
+        self.slave = SimulatedCylinder(model.cylinder, model.valve, hand.start_m, environment=env,
+                                       substeps=model.substeps)
+        rng_ms, rng_sm = (np.random.default_rng(s) for s in np.random.SeedSequence(scenario.seed).spawn(2))
+        self.to_slave: DelayLine[Remote] = DelayLine(scenario.channel, rng_ms)
+        self.to_master: DelayLine[Remote] = DelayLine(scenario.channel, rng_sm)
+        self.period_ns = model.period_ns
+        self.steps = int(round(scenario.duration_s * 1e9 / self.period_ns))
+
+    def run(self, bag: "object | None" = None,
+            progress: Callable[[float], None] | None = None) -> M.RunData:
+        """Run to the end; write every message to ``bag`` (a BagWriter) if given."""
+        n = self.steps + 1
+        period = self.period_ns
+        g = self.gains
+        master, slave = self.master, self.slave
+        rec_m = np.empty((n, 6))  # y, v, f, u, P_p, P_n
+        rec_s = np.empty((n, 6))
+        contact = np.zeros(n, dtype=bool)
+        stamps = np.arange(n, dtype=np.int64) * period
+        d_s: list[int] = []
+        d_m: list[int] = []
+        counts = {name: 0 for name in T.TOPICS}
+        write = None
+        if bag is not None:
+            js_m = cdr.joint_state_serializer("master")
+            js_s = cdr.joint_state_serializer("slave")
+            fp = cdr.fluid_pressure_serializer()
+            f64, b8 = cdr.serialize_float64, cdr.serialize_bool
+            write = bag.write  # type: ignore[attr-defined]
+            write(T.SCENARIO, 0, cdr.serialize_string(scenario_yaml(self.scenario, self.model)))
+        counts[T.SCENARIO] += 1
+        s0 = master.read(0)
+        remote_for_slave = Remote(0, s0.position_m, 0.0, 0.0)
+        s0 = slave.read(0)
+        remote_for_master = Remote(0, s0.position_m, 0.0, 0.0)
+        every = max(1, n // 100)
+        for k in range(n):
+            t = k * period
+            sm = master.read(t)
+            ss = slave.read(t)
+            rec_m[k] = (sm.position_m, sm.velocity_m_per_s, sm.force_N, 0.0, sm.pressure_p_Pa,
+                        sm.pressure_n_Pa)
+            rec_s[k] = (ss.position_m, ss.velocity_m_per_s, ss.force_N, 0.0, ss.pressure_p_Pa,
+                        ss.pressure_n_Pa)
+            contact[k] = ss.contact
+            out: list[tuple[int, str, bytes]] = []
+            self.to_slave.push(t, Remote(t, sm.position_m, sm.velocity_m_per_s, sm.force_N))
+            self.to_master.push(t, Remote(t, ss.position_m, ss.velocity_m_per_s, ss.force_N))
+            for rel, item in self.to_slave.pop_due(t):
+                remote_for_slave = item
+                d_s.append(rel - item.stamp_ns)
+                if write is not None:
+                    out.append((rel, T.SLAVE_MASTER_STATE, js_m(item.stamp_ns, item.position_m,
+                                                               item.velocity_m_per_s, item.force_N)))
+            for rel, item in self.to_master.pop_due(t):
+                remote_for_master = item
+                d_m.append(rel - item.stamp_ns)
+                if write is not None:
+                    out.append((rel, T.MASTER_SLAVE_STATE, js_s(item.stamp_ns, item.position_m,
+                                                               item.velocity_m_per_s, item.force_N)))
+            u_m = master.write(master_command(g, sm.position_m, sm.force_N,
+                                              remote_for_master.position_m, remote_for_master.force_N))
+            u_s = slave.write(slave_command(g, ss.position_m, ss.force_N,
+                                            remote_for_slave.position_m, remote_for_slave.force_N))
+            rec_m[k, 3] = u_m
+            rec_s[k, 3] = u_s
+            if write is not None:
+                out.sort(key=lambda e: e[0])
+                for rel, topic, data in out:
+                    write(topic, rel, data)
+                write(T.MASTER_STATE, t, js_m(t, sm.position_m, sm.velocity_m_per_s, sm.force_N))
+                write(T.MASTER_PRESSURE_P, t, fp(t, sm.pressure_p_Pa))
+                write(T.MASTER_PRESSURE_N, t, fp(t, sm.pressure_n_Pa))
+                write(T.MASTER_VALVE_CMD, t, f64(u_m))
+                write(T.SLAVE_STATE, t, js_s(t, ss.position_m, ss.velocity_m_per_s, ss.force_N))
+                write(T.SLAVE_PRESSURE_P, t, fp(t, ss.pressure_p_Pa))
+                write(T.SLAVE_PRESSURE_N, t, fp(t, ss.pressure_n_Pa))
+                write(T.SLAVE_VALVE_CMD, t, f64(u_s))
+                write(T.SLAVE_CONTACT, t, b8(ss.contact))
+                if t % STATUS_PERIOD_NS == 0:
+                    self._write_status(write, t, k)
+            if t % STATUS_PERIOD_NS == 0:
+                for topic in (T.MASTER_STATUS, T.SLAVE_STATUS, T.CHANNEL_STATUS):
+                    counts[topic] += 1
+            if k + 1 < n:
+                master.advance(t, t + period)
+                slave.advance(t, t + period)
+            if progress is not None and k % every == 0:
+                progress(k / (n - 1))
+        for topic in (T.MASTER_STATE, T.SLAVE_STATE, T.MASTER_PRESSURE_P, T.MASTER_PRESSURE_N,
+                      T.SLAVE_PRESSURE_P, T.SLAVE_PRESSURE_N, T.MASTER_VALVE_CMD, T.SLAVE_VALVE_CMD,
+                      T.SLAVE_CONTACT):
+            counts[topic] = n
+        counts[T.SLAVE_MASTER_STATE] = len(d_s)
+        counts[T.MASTER_SLAVE_STATE] = len(d_m)
+        recorded = bag is not None
+        self.valve_cmd = (rec_m[:, 3].copy(), rec_s[:, 3].copy())
+        self.pressures = np.column_stack([rec_m[:, 4:6], rec_s[:, 4:6]])  # Pa: master P, N; slave P, N
+        return M.RunData(
+            master=M.SideSeries(stamps, rec_m[:, 0].copy(), rec_m[:, 1].copy(), rec_m[:, 2].copy()),
+            slave=M.SideSeries(stamps, rec_s[:, 0].copy(), rec_s[:, 1].copy(), rec_s[:, 2].copy()),
+            contact_ns=stamps, contact=contact,
+            delay_to_slave_ns=np.asarray(d_s, dtype=np.int64),
+            delay_to_master_ns=np.asarray(d_m, dtype=np.int64),
+            counts={topic: {"published": c, "recorded": c if recorded else 0}
+                    for topic, c in counts.items()},
+        )
+
+    def _write_status(self, write: Callable[[str, int, bytes], None], t: int, k: int) -> None:
+        period_ms = f"{self.period_ns / 1e6:.3f}"
+        write(T.MASTER_STATUS, t, _status(t, "pneu_master", {
+            "mode": "running", "loop_period_ms": period_ms, "cycles": str(k)}))
+        write(T.SLAVE_STATUS, t, _status(t, "pneu_slave", {
+            "mode": "running", "loop_period_ms": period_ms, "cycles": str(k),
+            "impacts": str(self.slave.impacts)}))
+        st_s, st_m = self.to_slave.stats, self.to_master.stats
+        write(T.CHANNEL_STATUS, t, _status(t, "pneu_channel", {
+            "mode": "running", "delay_s": f"{self.scenario.delay_s:g}",
+            "jitter_s": f"{self.scenario.jitter_s:g}", "loss": f"{self.scenario.loss:g}",
+            "to_slave_pushed": str(st_s.pushed), "to_slave_lost": str(st_s.lost),
+            "to_slave_released": str(st_s.released), "to_master_pushed": str(st_m.pushed),
+            "to_master_lost": str(st_m.lost), "to_master_released": str(st_m.released)}))
+
+
+def simulate(scenario: Scenario, model: Model, out: Path | None,
+             progress: Callable[[float], None] | None = None, plot: Path | None = None) -> dict:
+    """Run a scenario in process; write the bag to ``out`` (None: no bag). Returns the metrics.
+
+    With ``plot``, also draws the run (:func:`pneu_sim.plots.plot_run`) to that PNG.
+    """
+    sim = Simulation(scenario, model)
+    if out is None:
+        data = sim.run(None, progress)
+    else:
+        from pneu_msgs_py.bag import BagWriter
+
+        tmp = out.with_name("." + out.name + ".partial")
+        if out.exists():
+            raise ScenarioError("--out", f"{out} exists; choose a new directory")
+        if tmp.exists():
+            import shutil
+
+            shutil.rmtree(tmp)
+        try:
+            with BagWriter(tmp) as bag:
+                data = sim.run(bag, progress)
+        except BaseException:
+            import shutil
+
+            shutil.rmtree(tmp, ignore_errors=True)
+            raise
+        _finish_bag(tmp, out)
+    result = M.compute(data)
+    if plot is not None:
+        from .plots import plot_run
+
+        plot_run(data, plot, f"{scenario.environment}, delay {scenario.delay_s:g} s, "
+                 f"{scenario.architecture}, gains {scenario.gains}", sim.valve_cmd)
+    result["scenario"] = {"environment": scenario.environment, "delay_s": scenario.delay_s,
+                          "jitter_s": scenario.jitter_s, "loss": scenario.loss, "gains": scenario.gains,
+                          "architecture": scenario.architecture, "duration_s": scenario.duration_s,
+                          "seed": scenario.seed, "order": scenario.order}
+    result["bag"] = str(out) if out is not None else None
+    return result
+
+
+def _finish_bag(tmp: Path, out: Path) -> None:
+    """Move a finished bag into place, renaming its storage file to match the directory."""
+    import yaml
+
+    meta_path = tmp / "metadata.yaml"
+    meta = yaml.safe_load(meta_path.read_text())
+    info = meta["rosbag2_bagfile_information"]
+    new_files = []
+    for rel in info.get("relative_file_paths", []):
+        src = tmp / rel
+        dst_name = out.name + "_0" + Path(rel).suffix
+        src.rename(tmp / dst_name)
+        new_files.append(dst_name)
+    text = meta_path.read_text()
+    for old, new in zip(info.get("relative_file_paths", []), new_files):
+        text = text.replace(old, new)
+    meta_path.write_text(text)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    tmp.rename(out)
+
+
+def command(argv: list[str] | None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m pneu_sim.simulate",
+                                     description="Run a teleoperation scenario in process and record it.")
+    add_arguments(parser)
+    group = parser.add_mutually_exclusive_group()
+    group.add_argument("--out", type=Path, default=None, help="bag directory (default bags/sim_<env>_<delay>_<UTC>)")
+    group.add_argument("--no-bag", action="store_true", help="do not write a bag")
+    parser.add_argument("--json", action="store_true", help="print the metrics as one JSON object")
+    parser.add_argument("--plot", type=Path, default=None, metavar="FILE.png",
+                        help="draw positions, forces, contact, valve inputs and delays")
+    parser.add_argument("--quiet", action="store_true", help="no progress on stderr")
+    args = parser.parse_args(argv)
+    scenario = scenario_from_args(args)
+    model = load_model(args.params_dir)
+    model.controller(scenario)  # validates --gains before anything is written
+    out = None if args.no_bag else (args.out if args.out is not None else default_bag_dir(scenario))
+    if out is not None and out.exists():
+        raise ScenarioError("--out", f"{out} exists; choose a new directory")
+    show = not args.quiet and not args.json and sys.stderr.isatty()
+
+    def progress(frac: float) -> None:
+        print(f"\rsimulating {scenario.environment} {scenario.delay_s:g} s: {100 * frac:5.1f} %",
+              end="", file=sys.stderr, flush=True)
+
+    t0 = time.perf_counter()
+    if args.plot is not None and args.plot.suffix.lower() != ".png":
+        raise ScenarioError("--plot", f"{args.plot} must end in .png")
+    result = simulate(scenario, model, out, progress if show else None, args.plot)
+    wall = time.perf_counter() - t0
+    if show:
+        print(file=sys.stderr)
+    if args.json:
+        print(json.dumps(result, sort_keys=True))
+        return 0
+    sc = result["scenario"]
+    print(f"scenario {sc['environment']}, delay {sc['delay_s']:g} s, jitter {sc['jitter_s']:g} s, "
+          f"loss {sc['loss']:g}, gains {sc['gains']}, {sc['architecture']}, {sc['duration_s']:g} s, "
+          f"seed {sc['seed']}")
+    print(M.summary(result))
+    print(f"simulated {sc['duration_s']:g} s in {wall:.2f} s wall ({sc['duration_s'] / wall:.1f}x real time)")
+    print(f"bag {result['bag']}" if result["bag"] else "bag not written (--no-bag)")
+    if args.plot is not None:
+        print(f"plot {args.plot}")
+    return 0
+
+
+def main(argv: list[str] | None = None) -> None:
+    sys.exit(run_command(command, argv))
+
+
+if __name__ == "__main__":
+    main()

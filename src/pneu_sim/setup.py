@@ -1,0 +1,37 @@
+"""ament_python package: ROS-free core of the pneumatic teleoperator (model, control, simulator)."""
+from glob import glob
+import os
+
+from setuptools import setup
+
+package_name = 'pneu_sim'
+here = os.path.dirname(os.path.abspath(__file__))
+params = sorted(os.path.relpath(p, here) for p in glob(os.path.join(here, '..', '..', 'params', '*.*')))
+
+setup(
+    name=package_name,
+    version='0.1.0',
+    packages=[package_name],
+    data_files=[
+        ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
+        ('share/' + package_name, ['package.xml']),
+        ('share/' + package_name + '/params', params),
+    ],
+    install_requires=['setuptools'],
+    zip_safe=True,
+    maintainer='pneu teleoperation team',
+    maintainer_email='pneu-teleop@example.invalid',
+    description='Pneumatic cylinder and servovalve model, linearization, 4-channel '
+                'controller, hand/environment models, delay line and in-process simulator.',
+    license='Apache-2.0',
+    tests_require=['pytest'],
+    python_requires='>=3.11',
+    entry_points={
+        'console_scripts': [
+            'pneu_simulate = pneu_sim.simulate:main',
+            'pneu_fit_valve = pneu_sim.fit_valve:main',
+            'pneu_valve_table = pneu_sim.valve_table:main',
+            'pneu_linearize = pneu_sim.linearize:main',
+        ],
+    },
+)

@@ -1,0 +1,145 @@
+"""The in-process simulator: the paper's claims, the bag, determinism, bad input."""
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from pneu_sim import metrics
+from pneu_sim.bagdata import BagError, run_data_from_bag
+from pneu_sim.scenario import Scenario
+from pneu_sim.simulate import simulate
+
+_RESULTS: dict[tuple[str, float], dict] = {}
+
+
+def _result(model, env: str, delay: float) -> dict:
+    key = (env, delay)
+    if key not in _RESULTS:
+        _RESULTS[key] = simulate(Scenario(env, delay), model, None)
+    return _RESULTS[key]
+
+
+@pytest.mark.parametrize("env", ["stiff", "soft"])
+def test_zero_delay_meets_the_paper(model, env: str) -> None:
+    r = _result(model, env, 0.0)
+    assert r["stability"]["verdict"] == "stable"
+    assert r["free_force_peak_N"] <= 1.5          # paper: about +-1 N
+    assert r["free_tracking_rms_mm"] <= 1.0       # "the slave follows correctly the master"
+    assert 1.3 < r["first_contact_s"] < 1.8       # about 1.5 s of free motion
+    assert r["contact_force_rms_N"] is not None and r["contact_force_peak_N"] > 1.0
+
+
+@pytest.mark.parametrize("env", ["stiff", "soft"])
+@pytest.mark.parametrize("delay", [0.01, 0.1])
+def test_delayed_runs_stay_bounded(model, env: str, delay: float) -> None:
+    r = _result(model, env, delay)
+    # paper: "we could not observe any instability in simulation" in this range of delays
+    assert r["stability"]["verdict"] in ("stable", "settling")
+    assert r["operator_force_peak_N"] < 100.0
+    assert r["delay_ms"]["master_to_slave"]["p50"] == pytest.approx(delay * 1e3)
+
+
+def test_tracking_degrades_with_delay(model) -> None:
+    rms = [_result(model, "stiff", d)["free_tracking_rms_mm"] for d in (0.0, 0.01, 0.1)]
+    assert rms[0] < rms[1] < rms[2]
+
+
+def test_bag_round_trip_gives_the_printed_metrics(model, tmp_path: Path) -> None:
+    sc = Scenario("stiff", 0.01, jitter_s=0.002, loss=0.05, duration_s=3.0, seed=4)
+    printed = simulate(sc, model, tmp_path / "run")
+    from_bag = metrics.compute(run_data_from_bag(tmp_path / "run"))
+    for key, value in from_bag.items():
+        assert printed[key] == value, key
+    from pneu_msgs_py.bag import BagReader
+    from pneu_msgs_py import topics as T
+
+    info = BagReader(tmp_path / "run").topics()
+    assert set(info) == set(T.TOPICS)  # every topic of the contract
+    assert info[T.MASTER_STATE].count == 1501
+    assert info[T.SCENARIO].count == 1
+
+
+def test_same_seed_same_bytes(model, tmp_path: Path) -> None:
+    sc = Scenario("soft", 0.01, jitter_s=0.003, loss=0.1, duration_s=2.0, seed=11)
+    for d in ("a", "b"):
+        simulate(sc, model, tmp_path / d / "run")
+    files_a = sorted((tmp_path / "a" / "run").iterdir())
+    files_b = sorted((tmp_path / "b" / "run").iterdir())
+    assert [f.name for f in files_a] == [f.name for f in files_b]
+    for fa, fb in zip(files_a, files_b):
+        assert fa.read_bytes() == fb.read_bytes(), fa.name
+    other = simulate(Scenario("soft", 0.01, jitter_s=0.003, loss=0.1, duration_s=2.0, seed=12), model,
+                     tmp_path / "c" / "run")
+    assert other["delay_ms"] != simulate(sc, model, None)["delay_ms"]
+
+
+def test_bag_missing_topics_is_named(tmp_path: Path) -> None:
+    from pneu_msgs_py.bag import BagWriter
+    from pneu_msgs_py import cdr, topics as T
+
+    with BagWriter(tmp_path / "partial", [T.MASTER_STATE]) as bag:
+        bag.write(T.MASTER_STATE, 0, cdr.serialize_joint_state(0, "master", 0.0, 0.0, 0.0))
+    with pytest.raises(BagError, match="/slave/state"):
+        run_data_from_bag(tmp_path / "partial")
+
+
+def _cli(*args: str, cwd: Path) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "pneu_sim.simulate", *args], capture_output=True,
+                          text=True, cwd=cwd)
+
+
+def test_cli_json_and_bag(tmp_path: Path) -> None:
+    res = _cli("free", "0", "--duration", "1", "--json", "--out", "b", "--plot", "p.png", cwd=tmp_path)
+    assert res.returncode == 0, res.stderr
+    out = json.loads(res.stdout)
+    assert out["first_contact_s"] is None and out["scenario"]["environment"] == "free"
+    assert (tmp_path / "b" / "metadata.yaml").is_file()
+    assert (tmp_path / "p.png").read_bytes()[:4] == b"\x89PNG"
+
+
+@pytest.mark.parametrize("args, needle", [
+    (["wall", "0.1"], "argument ENV: unknown environment 'wall'"),
+    (["stiff", "-0.1"], "argument DELAY"),
+    (["stiff", "abc"], "argument DELAY: not a number"),
+    (["stiff", "0.1", "--loss", "1.5"], "argument --loss"),
+    (["stiff", "0.1", "--loss", "1"], "argument --loss"),
+    (["stiff", "0.1", "--jitter", "-1"], "argument --jitter"),
+    (["stiff", "0.1", "--gains", "fast"], "argument --gains: unknown gain set 'fast'"),
+    (["stiff", "0.1", "--arch", "3ch"], "argument --arch"),
+    (["stiff", "0.1", "--duration", "0"], "argument --duration"),
+    (["stiff", "0.1", "--seed", "x"], "argument --seed"),
+])
+def test_cli_bad_arguments(tmp_path: Path, args: list[str], needle: str) -> None:
+    res = _cli(*args, cwd=tmp_path)
+    assert res.returncode == 2
+    assert needle in res.stderr
+    assert len(res.stderr.strip().splitlines()) == 1 and "Traceback" not in res.stderr
+    assert not (tmp_path / "bags").exists()
+
+
+@pytest.mark.parametrize("edit, needle", [
+    (("plant.yaml", "mass_kg: 0.5", "mass_kg: -0.5"), "plant.yaml: plant.mass_kg: must be a finite number > 0"),
+    (("plant.yaml", "piston_area_m2: 1.814e-4", "piston_area_m2: 0.0"), "plant.piston_area_m2"),
+    (("hand.yaml", "      cycles: 1.0                      # one push, then hold still\n", ""), "hand.cycles: missing key"),
+])
+def test_cli_bad_parameter_file(tmp_path: Path, params_copy: Path, edit: tuple[str, str, str], needle: str) -> None:
+    f = params_copy / edit[0]
+    text = f.read_text()
+    assert edit[1] in text
+    f.write_text(text.replace(edit[1], edit[2], 1))
+    res = _cli("stiff", "0.1", "--params-dir", str(params_copy), cwd=tmp_path)
+    assert res.returncode == 2
+    assert needle in res.stderr, res.stderr
+    assert len(res.stderr.strip().splitlines()) == 1
+    assert not (tmp_path / "bags").exists()
+
+
+def test_cli_refuses_existing_out(tmp_path: Path) -> None:
+    (tmp_path / "b").mkdir()
+    res = _cli("stiff", "0", "--out", "b", cwd=tmp_path)
+    assert res.returncode == 2 and "--out" in res.stderr

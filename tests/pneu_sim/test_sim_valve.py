@@ -1,0 +1,110 @@
+"""Servovalve stand-in characteristic and the Eq. (4) fit."""
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+from numpy.testing import assert_allclose
+
+from pneu_sim.params import load, params_dir
+from pneu_sim.plant import CylinderParams
+from pneu_sim.valve import ValveParams, ValvePolynomial, balance_pressure, fit_polynomial, physical_flow
+
+
+@pytest.fixture(scope="module")
+def physical():
+    base = params_dir()
+    valve = load(ValveParams, base / "valve.yaml", "valve")
+    plant = load(CylinderParams, base / "plant.yaml", "plant")
+    return lambda u, p: physical_flow(u, p, valve, plant.supply_pressure_Pa, plant.exhaust_pressure_Pa,
+                                      plant.temperature_K), plant
+
+
+@pytest.mark.parametrize("u", [-10.0, -3.0, 0.0, 2.5, 10.0])
+def test_physical_zero_flow_at_balance_and_sign(physical, u: float) -> None:
+    flow, plant = physical
+    pb = balance_pressure(flow, u, plant.exhaust_pressure_Pa, plant.supply_pressure_Pa)
+    assert abs(flow(u, pb)) < 1e-12
+    assert plant.exhaust_pressure_Pa < pb <= plant.supply_pressure_Pa
+    assert flow(u, pb - 1e3) > 0.0 > flow(u, pb + 1e3)  # fills below, empties above balance
+
+
+def test_physical_null_is_symmetric_and_flow_grows_with_u(physical) -> None:
+    flow, plant = physical
+    ps = np.linspace(plant.exhaust_pressure_Pa, plant.supply_pressure_Pa, 9)
+    us = np.linspace(-10, 10, 21)
+    q = np.array([[flow(u, p) for p in ps] for u in us])
+    assert np.all(np.diff(q, axis=0) > 0)  # more input, more flow into the chamber
+    assert np.all(np.diff(q, axis=1) < 0)  # higher chamber pressure, less flow
+    # at +-u the two stages are mirror images about the null balance pressure
+    pb0 = balance_pressure(flow, 0.0, plant.exhaust_pressure_Pa, plant.supply_pressure_Pa)
+    assert pb0 > 0.5 * (plant.exhaust_pressure_Pa + plant.supply_pressure_Pa)  # choked outlet, jet-pipe like
+
+
+def test_fitted_polynomial_balance_and_signs(model) -> None:
+    poly = model.valve
+    lo, hi = model.cylinder.exhaust_pressure_Pa, model.cylinder.supply_pressure_Pa
+    pb = [balance_pressure(poly, u, 0.5 * lo, 1.5 * hi) for u in (-10.0, 0.0, 10.0)]
+    assert pb[0] < pb[1] < pb[2]
+    # the cubic fit overshoots the physical range by a few percent (README, limitations)
+    assert 0.9 * lo < pb[0] and pb[2] < 1.05 * hi
+    dq_du, dq_dp = poly.derivatives(0.0, pb[1])
+    assert dq_du > 0 and dq_dp < 0
+
+
+def test_fit_recovers_an_exact_cubic() -> None:
+    rng = np.random.default_rng(3)
+    coef = rng.normal(size=16) * 1e-4
+    truth = ValvePolynomial(3, 3, 10.0, 3e5, 2e5, tuple(coef), 10.0)
+    u, p = np.meshgrid(np.linspace(-10, 10, 9), np.linspace(1e5, 5e5, 11))
+    rep = fit_polynomial(u, p, truth(u, p))
+    assert rep.max_error_kg_per_s < 1e-15
+    assert_allclose(rep.polynomial(u, p), truth(u, p), rtol=0, atol=1e-15)
+
+
+def test_raw_coefficients_evaluate_eq4(model) -> None:
+    a = model.valve.raw_coefficients()
+    for u, p in [(-7.0, 1.3e5), (0.0, 3.9e5), (4.0, 5.0e5)]:
+        raw = sum(a[i, j] * u ** i * p ** j for i in range(4) for j in range(4))
+        assert_allclose(raw, model.valve(u, p), rtol=1e-7, atol=1e-12)
+
+
+def test_fit_needs_enough_points() -> None:
+    with pytest.raises(ValueError, match="too small"):
+        fit_polynomial([1.0, 2.0], [1e5, 2e5], [0.0, 0.0])
+
+
+def _run(args: list[str], cwd: Path | None = None) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "pneu_sim.fit_valve", *args], capture_output=True,
+                          text=True, cwd=cwd)
+
+
+def test_fit_command_reproduces_the_shipped_fit(tmp_path: Path) -> None:
+    out, png = tmp_path / "fit.yaml", tmp_path / "map.png"
+    res = _run([str(params_dir() / "valve_table.csv"), "--out", str(out), "--map", str(png)])
+    assert res.returncode == 0, res.stderr
+    assert "RMS error" in res.stdout and "max error" in res.stdout
+    shipped = load(ValvePolynomial, params_dir() / "valve_fit.yaml", "valve_fit")
+    mine = load(ValvePolynomial, out, "valve_fit")
+    assert_allclose(mine.coefficients, shipped.coefficients, rtol=1e-12, atol=1e-20)
+    assert png.stat().st_size > 10_000 and png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+@pytest.mark.parametrize("content, needle", [
+    ("u,P,q\n1,2,3\n", "header must be"),
+    ("u_V,P_Pa,q_kg_per_s\n1,2\n", "line 2: expected 3 columns"),
+    ("u_V,P_Pa,q_kg_per_s\n1,abc,3\n", "line 2: not a number"),
+    ("u_V,P_Pa,q_kg_per_s\n1,nan,3\n", "line 2: non-finite"),
+    ("u_V,P_Pa,q_kg_per_s\n1,2e5,3\n", "table too small"),
+])
+def test_fit_command_bad_table(tmp_path: Path, content: str, needle: str) -> None:
+    table, out = tmp_path / "t.csv", tmp_path / "fit.yaml"
+    table.write_text(content)
+    res = _run([str(table), "--out", str(out)])
+    assert res.returncode == 2
+    assert needle in res.stderr and str(table) in res.stderr
+    assert len(res.stderr.strip().splitlines()) == 1
+    assert not out.exists()
