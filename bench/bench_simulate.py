@@ -101,6 +101,28 @@ def _pure_python_time() -> float:
     return float(out.stdout.strip().splitlines()[-1])
 
 
+def _cold_cli(repeat: int, with_bag: bool) -> list[float]:
+    """Wall time of the whole command in a fresh process (imports and JIT cache load included)."""
+    times = []
+    tmp = Path(tempfile.mkdtemp(prefix="bench_cli_"))
+    try:
+        for i in range(repeat):
+            args = ["--out", str(tmp / f"b{i}")] if with_bag else ["--no-bag"]
+            t0 = time.perf_counter()
+            subprocess.run([sys.executable, "-m", "pneu_sim.simulate", "stiff", "0.1", "--quiet", *args],
+                           check=True, capture_output=True)
+            times.append(time.perf_counter() - t0)
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+    return times
+
+
+def _import_time() -> float:
+    code = "import time; t = time.perf_counter(); import pneu_sim.simulate, pneu_msgs_py.bag, pneu_sim.kernel as k; k.advance; print(time.perf_counter() - t)"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    return float(out.stdout.strip())
+
+
 def _accuracy() -> float:
     sys.path.insert(0, str(ROOT / "tests" / "pneu_sim"))
     from reference import integrator_error_m  # type: ignore
@@ -119,6 +141,9 @@ def main() -> int:
     with_bag = _timed_runs(args.repeat, True)
     print("pure-Python kernel ...", file=sys.stderr)
     pure = _pure_python_time()
+    print("cold command ...", file=sys.stderr)
+    cold0, cold1 = _cold_cli(3, False), _cold_cli(3, True)
+    imports = _import_time()
     print("profiling ...", file=sys.stderr)
     profile = _profile()
     print("accuracy ...", file=sys.stderr)
@@ -142,6 +167,15 @@ def main() -> int:
         f"| full bag (15 topics, {55_215} messages), numba kernel | {m1:.3f} s | {duration / m1:.1f}x | "
         + ", ".join(f"{t:.3f}" for t in with_bag) + " |",
         f"| no bag, pure-Python kernel (`PNEU_NO_JIT=1`) | {pure:.3f} s | {duration / pure:.1f}x | 1 |",
+        f"| whole command `python -m pneu_sim.simulate stiff 0.1 --no-bag`, fresh process | "
+        f"{statistics.median(cold0):.3f} s | {duration / statistics.median(cold0):.1f}x | "
+        + ", ".join(f"{t:.3f}" for t in cold0) + " |",
+        f"| whole command with the bag, fresh process | {statistics.median(cold1):.3f} s | "
+        f"{duration / statistics.median(cold1):.1f}x | " + ", ".join(f"{t:.3f}" for t in cold1) + " |",
+        "",
+        f"A fresh process spends {imports:.2f} s importing numpy, scipy, numba (loading the cached "
+        "compiled kernel), rosbags and the model before the first step; that start-up, not the "
+        "simulation, is most of the whole command's time.",
         "",
         f"Accuracy at these settings: the integrator's position error against `solve_ivp` (Radau, rtol 1e-10) "
         f"on the 1 rad/s validation input over 10 s is {err:.2e} m (requirement 1e-6 m).",

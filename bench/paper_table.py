@@ -20,8 +20,8 @@ def main() -> int:
     parser.add_argument("--delays", default="0,0.01,0.1")
     args = parser.parse_args()
     print("| env | delay (s) | verdict | free tracking RMS (mm) | free-motion peak f_h (N) | contact f_h - f_e RMS (N) "
-          "| peak f_e (N) | contact tracking RMS (mm) | last-1 s oscillation (mm) | HF peak (Hz) |")
-    print("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |")
+          "| peak f_e (N) | contact tracking RMS (mm) | last-1 s oscillation (mm) | HF content y_s RMS (mm) | HF peak (Hz) |")
+    print("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |")
     for env in ("stiff", "soft"):
         for delay in args.delays.split(","):
             cmd = [sys.executable, "-m", "pneu_sim.simulate", env, delay, "--no-bag", "--json",
@@ -33,6 +33,7 @@ def main() -> int:
             print(f"| {env} | {delay} | {st['verdict']} | {r['free_tracking_rms_mm']:.3f} | "
                   f"{r['free_force_peak_N']:.2f} | {r['contact_force_rms_N']:.2f} | {r['contact_force_peak_N']:.1f} | "
                   f"{r['contact_tracking_rms_mm']:.2f} | {st['position_oscillation_mm']:.3f} | "
+                  f"{st['hf_position_rms_mm']:.3f} | "
                   f"{st['hf_peak_Hz']:.1f} |")
     return 0
 

@@ -36,7 +36,6 @@ import sys
 from dataclasses import dataclass
 
 import numpy as np
-from scipy import linalg, signal
 
 from . import kernel
 from .cli import run_command
@@ -116,6 +115,8 @@ class LinearModel:
 
     def transfer(self) -> tuple[np.ndarray, np.ndarray]:
         """Exact Y/U of the 4-state model as (num, den) polynomial coefficients."""
+        from scipy import signal
+
         num, den = signal.ss2tf(self.A, self.B.reshape(4, 1), np.array([[0.0, 0.0, 0.0, 1.0]]),
                                 np.zeros((1, 1)))
         return np.trim_zeros(num[0], "f"), den
@@ -161,6 +162,19 @@ def numerical_jacobian(cyl: CylinderParams, valve: ValvePolynomial, point: SetPo
     return a, b
 
 
+def static_force_gain(cyl: CylinderParams, valve: ValvePolynomial, y_m: float, u_V: float = 0.0) -> float:
+    """K_F: force per volt of the blocked actuator at ``(y_m, u_V)``, ``S (G_p/C_p + G_n/C_n)``, N/V.
+
+    At rest each chamber sits at its balance pressure, so a small input step
+    ``du`` moves it by ``(G/C) du``; the piston force changes by
+    ``S (G_p/C_p + G_n/C_n) du``.
+    """
+    point = set_point(cyl, valve, y_m, u_V)
+    g_p, dq_p = valve.derivatives(u_V, point.pressure_p_Pa)
+    g_n, dq_n = valve.derivatives(-u_V, point.pressure_n_Pa)
+    return float(cyl.piston_area_m2 * (g_p / -dq_p + g_n / -dq_n))
+
+
 def linearize(cyl: CylinderParams, valve: ValvePolynomial, y_m: float, u_V: float = 0.0) -> LinearModel:
     """Eq. (5)-(8) at ``(y_m, u_V)``."""
     point = set_point(cyl, valve, y_m, u_V)
@@ -172,7 +186,7 @@ def linearize(cyl: CylinderParams, valve: ValvePolynomial, y_m: float, u_V: floa
     tau_p = v_p / (cyl.krT * c_p)
     tau_n = v_n / (cyl.krT * c_n)
     lam, xi, w0 = _reduce(a, b)
-    kf = float(cyl.piston_area_m2 * (g_p / c_p + g_n / c_n))
+    kf = static_force_gain(cyl, valve, y_m, u_V)
     return LinearModel(point, a, b, tau_p, tau_n, lam, xi, w0, kf)
 
 
@@ -183,6 +197,8 @@ def _reduce(a: np.ndarray, b: np.ndarray) -> tuple[float, float, float]:
     when the zero has cancelled exactly (numerator of degree 0) the dropped
     pole's factor ``-p/(s - p)`` is replaced by 1.
     """
+    from scipy import signal
+
     num, den = signal.ss2tf(a, b.reshape(4, 1), np.array([[0.0, 0.0, 0.0, 1.0]]), np.zeros((1, 1)))
     num = num[0]
     tol = 1e-10 * np.max(np.abs(num))
@@ -208,6 +224,8 @@ def _reduce(a: np.ndarray, b: np.ndarray) -> tuple[float, float, float]:
 
 def discretize(a: np.ndarray, b: np.ndarray, period_s: float) -> tuple[np.ndarray, np.ndarray]:
     """Exact zero-order-hold discretization ``(Phi, Gamma)``."""
+    from scipy import linalg
+
     n = a.shape[0]
     block = np.zeros((n + 1, n + 1))
     block[:n, :n] = a
@@ -311,7 +329,9 @@ def command(argv: list[str] | None) -> int:
         raise ScenarioError("--stroke-fraction", "must be in (0, 1]")
     lin = linearize(cyl, valve, y, args.u)
     a_num, b_num = numerical_jacobian(cyl, valve, lin.point)
-    jac_err = float(np.max(np.abs(a_num - lin.A) / np.maximum(np.abs(lin.A), 1e-12 + np.abs(lin.A).max() * 1e-12)))
+    row_scale = np.abs(lin.A).max(axis=1, keepdims=True)
+    jac_err = float(max(np.max(np.abs(a_num - lin.A) / row_scale),
+                        np.max(np.abs(b_num - lin.B)) / np.abs(lin.B).max()))
     results = []
     amp_v = amplitude_for(lin, 1.0, 0.5 * args.stroke_fraction * cyl.stroke_m)
     if args.u == 0.0:
@@ -343,7 +363,7 @@ def command(argv: list[str] | None) -> int:
     print(f"Eq. (8): Lambda = {lin.lam:.5g} m/(V s^3), xi = {lin.xi:.4f}, omega0 = {lin.omega0_rad_s:.3f} rad/s "
           f"({lin.omega0_rad_s / (2 * math.pi):.2f} Hz)")
     print(f"blocked-actuator force gain K_F = {lin.static_force_gain_N_per_V:.3f} N/V")
-    print(f"analytic vs numerical Jacobian: max relative difference {jac_err:.2e}")
+    print(f"analytic vs numerical Jacobian: max difference {jac_err:.2e} (relative to each row's largest entry)")
     for r in results:
         print(f"validation u = {r.amplitude_V:.4f} V cos({r.omega_rad_s:g} t), {r.duration_s:g} s: "
               f"displacement amplitude {r.displacement_amplitude_m * 1e3:.2f} mm, relative error "

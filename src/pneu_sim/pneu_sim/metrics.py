@@ -18,8 +18,9 @@ Definitions
   crossed the channel: mean, p50, p99, max.
 * ``period_ms``: per side, differences of consecutive state stamps.
 * **Stability**: ``diverged`` if a value is not finite; else the oscillation
-  in the last second (``STABILITY_WINDOW_S``): half the peak-to-peak of the
-  residual of ``y_s`` and of ``f_e`` about a cubic fit.  ``stable`` when both
+  in the last second (``STABILITY_WINDOW_S``): the amplitude of the
+  equivalent sinusoid (sqrt(2) x RMS) of the residual of ``y_s`` and of
+  ``f_e`` about a cubic fit.  ``stable`` when both
   are below ``OSC_POSITION_LIMIT_MM`` and ``OSC_FORCE_LIMIT_N``; else
   ``settling`` when the position oscillation of the last second is less than
   ``DECAY_RATIO_LIMIT`` times that of the second before (a transient dying
@@ -99,19 +100,27 @@ def _residual_amplitude(t_s: np.ndarray, x: np.ndarray) -> float:
     tc = t_s - t_s.mean()
     coef = np.polyfit(tc, x, 3)
     r = x - np.polyval(coef, tc)
-    return float(0.5 * (r.max() - r.min()))
+    return float(np.sqrt(2.0 * np.mean(r ** 2)))
+
+
+def _savgol_residual(y: np.ndarray, window: int, order: int = 3) -> np.ndarray:
+    """``y`` minus its Savitzky-Golay smoothing, on the interior points (valid part)."""
+    half = window // 2
+    x = np.arange(-half, half + 1, dtype=float)
+    vander = np.vander(x, order + 1, increasing=True)
+    coeff = np.linalg.pinv(vander)[0]  # value of the local fit at its centre
+    smooth = np.convolve(y, coeff[::-1], mode="valid")
+    return y[half:y.size - half] - smooth
 
 
 def _oscillation(t_s: np.ndarray, y: np.ndarray) -> tuple[float, float | None]:
-    from scipy.signal import savgol_filter
-
     if t_s.size < 16:
         return 0.0, None
     dt = float(np.median(np.diff(t_s)))
     win = max(5, int(round(SMOOTHING_WINDOW_S / dt)) | 1)
     if win >= y.size:
         return 0.0, None
-    resid = y - savgol_filter(y, win, 3)
+    resid = _savgol_residual(y, win)
     spec = np.abs(np.fft.rfft(resid * np.hanning(resid.size)))
     freq = np.fft.rfftfreq(resid.size, dt)
     band = freq >= OSC_MIN_FREQUENCY_HZ

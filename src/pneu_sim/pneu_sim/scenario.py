@@ -8,6 +8,7 @@ their options from :func:`add_arguments`, so the two accept the same ones.
 from __future__ import annotations
 
 import argparse
+import functools
 import math
 from dataclasses import asdict, dataclass
 from pathlib import Path
@@ -141,12 +142,12 @@ class Model:
         return FourChannelGains.preset(scenario.architecture, self.gain_sets[scenario.gains],
                                        self.valve.rated_input_V, self.force_gain_N_per_V)
 
-    @property
+    @functools.cached_property
     def force_gain_N_per_V(self) -> float:
         """K_F of the actuator at mid-stroke null (see :mod:`pneu_sim.control`), N/V."""
-        from .linearize import linearize
+        from .linearize import static_force_gain
 
-        return linearize(self.cylinder, self.valve, 0.5 * self.cylinder.stroke_m, 0.0).static_force_gain_N_per_V
+        return static_force_gain(self.cylinder, self.valve, 0.5 * self.cylinder.stroke_m, 0.0)
 
 
 def load_model(directory: str | Path | None = None) -> Model:

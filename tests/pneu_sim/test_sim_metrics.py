@@ -1,0 +1,66 @@
+"""Metric definitions on synthetic series with known answers."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy.signal import savgol_filter
+
+from pneu_sim import metrics as M
+
+
+def _run(y_m, y_s, f_h, f_e, contact, t) -> M.RunData:
+    ns = (t * 1e9).astype(np.int64)
+    z = np.zeros_like(t)
+    return M.RunData(M.SideSeries(ns, y_m, z, f_h), M.SideSeries(ns, y_s, z, f_e), ns, contact,
+                     np.full(10, 5_000_000, dtype=np.int64), np.arange(10, dtype=np.int64) * 1_000_000)
+
+
+def test_known_values() -> None:
+    t = np.arange(0, 10, 0.002)
+    contact = t >= 4.0
+    y_s = 0.05 + 0.001 * np.sin(2 * np.pi * 0.3 * t)
+    y_m = y_s + 0.002  # constant 2 mm lead
+    f_h = np.where(contact, 10.0, 0.5 * np.sin(t))
+    f_e = np.where(contact, 7.0, 0.0)
+    r = M.compute(_run(y_m, y_s, f_h, f_e, contact, t))
+    assert r["first_contact_s"] == pytest.approx(4.0)
+    assert r["free_tracking_rms_mm"] == pytest.approx(2.0)
+    assert r["free_force_peak_N"] == pytest.approx(0.5, rel=1e-3)
+    assert r["contact_force_rms_N"] == pytest.approx(3.0)
+    assert r["delay_ms"]["master_to_slave"]["p50"] == 5.0
+    assert r["delay_ms"]["slave_to_master"]["max"] == 9.0
+    assert r["period_ms"]["master"]["p50"] == pytest.approx(2.0)
+    assert r["stability"]["verdict"] == "stable"
+
+
+def test_sustained_oscillation_is_found_with_its_frequency() -> None:
+    t = np.arange(0, 10, 0.002)
+    y = 0.05 + 0.002 * np.sin(2 * np.pi * 10.0 * t)  # 2 mm at 10 Hz, sustained
+    r = M.compute(_run(y, y, 0 * t, 0 * t, np.zeros(t.size, bool), t))
+    st = r["stability"]
+    assert st["verdict"] == "oscillating"
+    assert st["position_oscillation_mm"] == pytest.approx(2.0, rel=0.05)
+    assert st["hf_peak_Hz"] == pytest.approx(10.0, abs=0.2)
+
+
+def test_decaying_oscillation_is_settling() -> None:
+    t = np.arange(0, 10, 0.002)
+    y = 0.05 + 0.02 * np.exp(-0.3 * t) * np.sin(2 * np.pi * 3.0 * t)
+    r = M.compute(_run(y, y, 0 * t, 0 * t, np.zeros(t.size, bool), t))
+    assert r["stability"]["verdict"] == "settling"
+    assert r["stability"]["decay_ratio"] == pytest.approx(np.exp(-0.3), rel=0.05)
+
+
+def test_non_finite_is_diverged() -> None:
+    t = np.arange(0, 2, 0.002)
+    y = np.full(t.size, 0.05)
+    y[-1] = np.nan
+    assert M.compute(_run(y, y, 0 * t, 0 * t, np.zeros(t.size, bool), t))["stability"]["verdict"] == "diverged"
+
+
+def test_savgol_residual_matches_scipy() -> None:
+    rng = np.random.default_rng(0)
+    y = np.cumsum(rng.normal(size=500))
+    mine = M._savgol_residual(y, 101)
+    ref = (y - savgol_filter(y, 101, 3))[50:-50]
+    np.testing.assert_allclose(mine, ref, rtol=0, atol=1e-9)
