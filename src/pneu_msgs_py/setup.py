@@ -25,4 +25,5 @@ setup(
     license='Apache-2.0',
     tests_require=['pytest'],
     python_requires='>=3.11',
+    entry_points={'console_scripts': ['pneu_recorder = pneu_msgs_py.recorder:main']},
 )

@@ -16,6 +16,7 @@ setup(
         ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
         ('share/' + package_name, ['package.xml']),
         ('share/' + package_name + '/params', params),
+        ('share/' + package_name + '/launch', ['launch/teleop.launch.py']),
     ],
     install_requires=['setuptools'],
     zip_safe=True,
@@ -32,6 +33,7 @@ setup(
             'pneu_fit_valve = pneu_sim.fit_valve:main',
             'pneu_valve_table = pneu_sim.valve_table:main',
             'pneu_linearize = pneu_sim.linearize:main',
+            'pneu_orchestrate = pneu_sim.orchestrate:main',
         ],
     },
 )

@@ -22,8 +22,8 @@ Definitions
   equivalent sinusoid (sqrt(2) x RMS) of the residual of ``y_s`` and of
   ``f_e`` about a cubic fit.  ``stable`` when both
   are below ``OSC_POSITION_LIMIT_MM`` and ``OSC_FORCE_LIMIT_N``; else
-  ``settling`` when the position oscillation of the last second is less than
-  ``DECAY_RATIO_LIMIT`` times that of the second before (a transient dying
+  ``settling`` when both oscillations of the last second are less than
+  ``DECAY_RATIO_LIMIT`` times those of the second before (a transient dying
   out), else ``oscillating`` (sustained or growing).
 * ``oscillation``: the high-frequency content of ``y_s`` over the whole run
   (residual about a 0.2 s Savitzky-Golay smoothing): RMS in mm and the
@@ -156,7 +156,9 @@ def compute(run: RunData) -> dict[str, Any]:
     osc_pos = _residual_amplitude(ts[window], s.position_m[window]) * 1e3 if finite else math.inf
     osc_force = _residual_amplitude(ts[window], s.force_N[window]) if finite else math.inf
     osc_before = _residual_amplitude(ts[before], s.position_m[before]) * 1e3 if finite else math.inf
-    decay = osc_pos / osc_before if finite and osc_before > 0 else None
+    force_before = _residual_amplitude(ts[before], s.force_N[before]) if finite else math.inf
+    ratios = [now / then for now, then in ((osc_pos, osc_before), (osc_force, force_before)) if then > 0]
+    decay = max(ratios) if finite and ratios else None
     if not finite:
         verdict = "diverged"
     elif osc_pos < OSC_POSITION_LIMIT_MM and osc_force < OSC_FORCE_LIMIT_N:

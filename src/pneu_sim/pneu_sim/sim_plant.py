@@ -108,6 +108,17 @@ class SimulatedCylinder:
         self._u = 0.0
         self.impacts = 0
 
+    def warm_up(self) -> None:
+        """Compile (or load from cache) the kernel now, on a scratch copy of the state.
+
+        Nodes call it before their real-time loop starts, so that the first
+        control period does not pay the JIT's start-up.
+        """
+        x = self._x.copy()
+        kernel.sensed_force(x, 0.0, 0.0, 0.0, self._cyl, self._poly, self._load, self._env, self._work[0])
+        kernel.advance(x, 0.0, 1e-4, 1, np.zeros(4), self._cyl, self._poly, self._load, self._env,
+                       kernel.new_work())
+
     @property
     def state(self) -> np.ndarray:
         """Copy of the kernel state ``[P_p, P_n, v, y, y_e, v_e, contact]``."""

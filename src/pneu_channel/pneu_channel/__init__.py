@@ -1,0 +1,1 @@
+"""Channel node: the network between master and slave, with configurable delay, jitter and loss."""

@@ -1,0 +1,59 @@
+"""Start the teleoperation graph with ``ros2 launch`` (ROS 2 Jazzy).
+
+    ros2 launch pneu_sim teleop.launch.py environment:=stiff delay_s:=0.1 duration_s:=10.0
+
+Starts the channel, slave and master nodes with the scenario's parameters
+(the same nodes ``python -m pneu_sim.orchestrate`` starts without ROS) and,
+with ``record:=true`` (default), ``ros2 bag record -s mcap`` of every topic of
+the contract into ``bag`` (default ``bags/launch_<env>_<delay>``).  The nodes
+start on their own once their peers are matched (``start:=auto``); with
+``duration_s:=0.0`` they run until Ctrl-C.
+"""
+from launch import LaunchDescription
+from launch.actions import DeclareLaunchArgument, ExecuteProcess
+from launch.conditions import IfCondition
+from launch.substitutions import LaunchConfiguration, PythonExpression
+from launch_ros.actions import Node
+from launch_ros.parameter_descriptions import ParameterValue
+
+from pneu_msgs_py.topics import TOPICS
+
+
+def generate_launch_description() -> LaunchDescription:
+    def arg(name: str, default: str, description: str, **kw) -> DeclareLaunchArgument:
+        return DeclareLaunchArgument(name, default_value=default, description=description, **kw)
+
+    args = [
+        arg("environment", "stiff", "free, soft or stiff", choices=["free", "soft", "stiff"]),
+        arg("delay_s", "0.1", "one-way delay, s"),
+        arg("jitter_s", "0.0", "delay jitter (standard deviation), s"),
+        arg("loss", "0.0", "sample loss probability in [0, 1)"),
+        arg("order", "fifo", "channel order policy", choices=["fifo", "latest"]),
+        arg("seed", "0", "seed of the channel's draws"),
+        arg("gains", "sim", "gain set of params/control.yaml"),
+        arg("arch", "4ch", "controller architecture", choices=["4ch", "4ch-literal", "peb", "dfr"]),
+        arg("duration_s", "10.0", "run length, s (0: until stopped)"),
+        arg("params_dir", "", "model parameter directory (default: the installed share/pneu_sim/params)"),
+        arg("record", "true", "record every topic with ros2 bag record -s mcap"),
+        arg("bag", PythonExpression(["'bags/launch_' + '", LaunchConfiguration("environment"), "' + '_' + '",
+                                     LaunchConfiguration("delay_s"), "'"]), "bag directory"),
+    ]
+    lc = LaunchConfiguration
+    common = {
+        "params_dir": lc("params_dir"), "gains": lc("gains"), "arch": lc("arch"),
+        "duration_s": ParameterValue(lc("duration_s"), value_type=float), "start": "auto",
+    }
+    channel = Node(package="pneu_channel", executable="pneu_channel", name="pneu_channel", output="screen",
+                   parameters=[{
+                       "delay_s": ParameterValue(lc("delay_s"), value_type=float),
+                       "jitter_s": ParameterValue(lc("jitter_s"), value_type=float),
+                       "loss": ParameterValue(lc("loss"), value_type=float),
+                       "order": lc("order"), "seed": ParameterValue(lc("seed"), value_type=int),
+                       "start": "auto"}])
+    slave = Node(package="pneu_slave", executable="pneu_slave", name="pneu_slave", output="screen",
+                 parameters=[{**common, "environment": lc("environment")}])
+    master = Node(package="pneu_master", executable="pneu_master", name="pneu_master", output="screen",
+                  parameters=[common])
+    record = ExecuteProcess(cmd=["ros2", "bag", "record", "-s", "mcap", "-o", lc("bag"), *TOPICS],
+                            output="screen", condition=IfCondition(lc("record")))
+    return LaunchDescription([*args, record, channel, slave, master])

@@ -1,0 +1,389 @@
+"""Orchestrator: runs a scenario on the node graph, in real time, and records it.
+
+``python -m pneu_sim.orchestrate ENV DELAY [--jitter S] [--loss P] [--gains G] [--arch A]
+[--duration S] [--seed N] [--order O] [--domain-id N] [--out DIR] [--json] [--plot FILE.png]``
+
+Starts the recorder, the channel, the slave and the master as separate OS
+processes on one DDS domain (default: a free one, found by probing the
+domain's discovery ports on loopback), waits until every node has matched
+its peers (each prints ``READY``), starts them on the same instant
+(``START <t0_ns>`` on their stdin), shows progress, stops everything cleanly
+and prints the metrics of :mod:`pneu_sim.metrics` computed from the bag,
+plus the bag path (``bags/<env>_<delay>_<UTC time>/`` by default).
+
+No process outlives it: children run in their own process group, are told
+to die with it (``PR_SET_PDEATHSIG``), and are stopped (SIGINT, then SIGKILL)
+on every way out, Ctrl-C included.  If a node dies or cannot start, the run
+stops, the node is named, and the exit code is 1.  Bad arguments or
+parameter files stop it before any process starts (exit code 2).
+
+This module is ROS-free: it only handles processes, files and the bag.
+"""
+from __future__ import annotations
+
+import argparse
+import ctypes
+import datetime as _dt
+import json
+import os
+import random
+import signal
+import socket
+import subprocess
+import sys
+import tempfile
+import threading
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from . import metrics as M
+from .cli import run_command
+from .errors import PneuError, ScenarioError
+from .scenario import Scenario, add_arguments, load_model, scenario_from_args, scenario_yaml
+
+READY_TIMEOUT_S = 60.0
+START_MARGIN_S = 0.5
+
+
+class RunError(PneuError):
+    """A node failed during an orchestrated run (exit code 1)."""
+
+
+def _domain_in_use(domain: int) -> bool:
+    """True if a DDS participant on this host already holds one of the domain's first unicast ports."""
+    base = 7400 + 250 * domain
+    for port in [base] + [base + 10 + 2 * i for i in range(4)]:
+        s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        try:
+            s.bind(("127.0.0.1", port))
+        except OSError:
+            return True
+        finally:
+            s.close()
+    return False
+
+
+def free_domain(rng: random.Random | None = None) -> int:
+    """A DDS domain id in [1, 230] that no participant on this host uses."""
+    rng = rng or random.Random(os.getpid() ^ time.time_ns())
+    candidates = list(range(1, 231))
+    rng.shuffle(candidates)
+    for d in candidates:
+        if not _domain_in_use(d):
+            return d
+    raise RunError("no free DDS domain id on this host")
+
+
+def _die_with_parent() -> None:  # pragma: no cover - runs in the child
+    os.setpgrp()
+    try:
+        libc = ctypes.CDLL("libc.so.6", use_errno=True)
+        libc.prctl(1, signal.SIGTERM)  # PR_SET_PDEATHSIG
+    except OSError:
+        pass
+
+
+@dataclass
+class Child:
+    """One node process and what it said."""
+
+    name: str
+    cmd: list[str]
+    proc: subprocess.Popen | None = None
+    ready: threading.Event = field(default_factory=threading.Event)
+    done: threading.Event = field(default_factory=threading.Event)
+    result: dict = field(default_factory=dict)
+    stderr_tail: list[str] = field(default_factory=list)
+
+    def start(self, env: dict[str, str]) -> None:
+        self.proc = subprocess.Popen(self.cmd, stdin=subprocess.PIPE, stdout=subprocess.PIPE,
+                                     stderr=subprocess.PIPE, text=True, bufsize=1, env=env,
+                                     preexec_fn=_die_with_parent)
+        threading.Thread(target=self._read_stdout, daemon=True).start()
+        threading.Thread(target=self._read_stderr, daemon=True).start()
+
+    def _read_stdout(self) -> None:
+        assert self.proc is not None and self.proc.stdout is not None
+        for line in self.proc.stdout:
+            line = line.strip()
+            if line == "READY":
+                self.ready.set()
+            elif line.startswith("DONE "):
+                try:
+                    self.result = json.loads(line[5:])
+                except json.JSONDecodeError:
+                    self.result = {}
+                self.done.set()
+
+    def _read_stderr(self) -> None:
+        assert self.proc is not None and self.proc.stderr is not None
+        for line in self.proc.stderr:
+            self.stderr_tail = (self.stderr_tail + [line.rstrip()])[-20:]
+
+    def send(self, line: str) -> None:
+        if self.proc is not None and self.proc.poll() is None and self.proc.stdin is not None:
+            try:
+                self.proc.stdin.write(line + "\n")
+                self.proc.stdin.flush()
+            except (BrokenPipeError, OSError):
+                pass
+
+    def exited(self) -> int | None:
+        return None if self.proc is None else self.proc.poll()
+
+    def why(self) -> str:
+        last = [l for l in self.stderr_tail if l.strip()]
+        return last[-1] if last else "no message"
+
+    def cpu_s(self) -> float | None:
+        """CPU time (user + system, s) the process has used so far, from /proc."""
+        if self.proc is None:
+            return None
+        try:
+            fields = Path(f"/proc/{self.proc.pid}/stat").read_text().rsplit(")", 1)[1].split()
+        except OSError:
+            return None
+        return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+    def stop(self, timeout_s: float = 5.0) -> None:
+        """SIGINT to its process group, then SIGKILL."""
+        if self.proc is None or self.proc.poll() is not None:
+            return
+        try:
+            os.killpg(self.proc.pid, signal.SIGINT)
+        except ProcessLookupError:
+            return
+        try:
+            self.proc.wait(timeout_s)
+        except subprocess.TimeoutExpired:
+            try:
+                os.killpg(self.proc.pid, signal.SIGKILL)
+            except ProcessLookupError:
+                pass
+            self.proc.wait(5.0)
+
+
+def node_commands(scenario: Scenario, params_dir: str, bag: Path, scenario_file: Path) -> list[Child]:
+    """The four processes of a run, in start order."""
+    py = [sys.executable, "-m"]
+    common = ["-p", f"params_dir:={params_dir}", "-p", f"gains:={scenario.gains}",
+              "-p", f"arch:={scenario.architecture}", "-p", f"duration_s:={scenario.duration_s!r}",
+              "-p", "start:=stdin"]
+    return [
+        Child("pneu_recorder", py + ["pneu_msgs_py.recorder", "--ros-args", "-p", f"output:={bag}",
+                                     "-p", f"scenario_file:={scenario_file}", "-p", "start:=stdin"]),
+        Child("pneu_channel", py + ["pneu_channel.node", "--ros-args",
+                                    "-p", f"delay_s:={scenario.delay_s!r}", "-p", f"jitter_s:={scenario.jitter_s!r}",
+                                    "-p", f"loss:={float(scenario.loss)!r}", "-p", f"order:={scenario.order}",
+                                    "-p", f"seed:={scenario.seed}", "-p", "start:=stdin"]),
+        Child("pneu_slave", py + ["pneu_slave.node", "--ros-args", "-p", f"environment:={scenario.environment}",
+                                  *common]),
+        Child("pneu_master", py + ["pneu_master.node", "--ros-args", *common]),
+    ]
+
+
+def _default_bag(scenario: Scenario) -> Path:
+    stamp = _dt.datetime.now(_dt.timezone.utc).strftime("%Y%m%dT%H%M%SZ")
+    return Path("bags") / f"{scenario.environment}_{scenario.delay_s:g}_{stamp}"
+
+
+class Orchestrator:
+    """One orchestrated run."""
+
+    def __init__(self, scenario: Scenario, params_dir: str, bag: Path, domain: int,
+                 progress: bool = True) -> None:
+        self.scenario = scenario
+        self.params_dir = params_dir
+        self.bag = bag
+        self.domain = domain
+        self.progress = progress
+        self.children: list[Child] = []
+        self.interrupted = threading.Event()
+
+    def _check(self) -> None:
+        for c in self.children:
+            code = c.exited()
+            if code is not None and not c.done.is_set():
+                raise RunError(f"node {c.name} exited with code {code}: {c.why()}")
+        if self.interrupted.is_set():
+            raise KeyboardInterrupt
+
+    def _wait(self, event_of, timeout_s: float, what: str) -> None:
+        end = time.monotonic() + timeout_s
+        while not all(event_of(c).is_set() for c in self._waiting):
+            self._check()
+            if time.monotonic() > end:
+                late = [c.name for c in self._waiting if not event_of(c).is_set()]
+                raise RunError(f"{what} timed out after {timeout_s:g} s waiting for {', '.join(late)}")
+            time.sleep(0.02)
+
+    def run(self, model) -> dict:
+        env = dict(os.environ, ROS_DOMAIN_ID=str(self.domain), PYTHONUNBUFFERED="1")
+        self.bag.parent.mkdir(parents=True, exist_ok=True)
+        with tempfile.TemporaryDirectory(prefix="pneu_orch_") as tmp:
+            scen_file = Path(tmp) / "scenario.yaml"
+            scen_file.write_text(scenario_yaml(self.scenario, model))
+            self.children = node_commands(self.scenario, self.params_dir, self.bag, scen_file)
+            try:
+                for c in self.children:
+                    try:
+                        c.start(env)
+                    except OSError as exc:
+                        raise RunError(f"node {c.name} cannot start: {exc}") from None
+                self._waiting = self.children
+                self._say(f"domain {self.domain}: waiting for {len(self.children)} nodes to discover each other")
+                self._wait(lambda c: c.ready, READY_TIMEOUT_S, "discovery")
+                t0 = time.time_ns() + int(START_MARGIN_S * 1e9)
+                for c in self.children[1:]:
+                    c.send(f"START {t0}")
+                cpu0 = {c.name: c.cpu_s() for c in self.children}
+                self._follow(t0)
+                self._waiting = [c for c in self.children if c.name in ("pneu_master", "pneu_slave")]
+                self._wait(lambda c: c.done, 30.0, "end of run")
+                cpu1 = {c.name: c.cpu_s() for c in self.children}
+                wall = (time.time_ns() - t0) / 1e9
+                channel, recorder = self.children[1], self.children[0]
+                channel.send("STOP")
+                self._waiting = [channel]
+                self._wait(lambda c: c.done, 10.0, "channel stop")
+                time.sleep(0.3)  # last messages in flight reach the recorder
+                recorder.send("STOP")
+                self._waiting = [recorder]
+                self._wait(lambda c: c.done, 60.0, "bag finalization")
+                for c in self.children:
+                    c.proc.wait(10.0)
+                    if c.proc.returncode != 0:
+                        raise RunError(f"node {c.name} exited with code {c.proc.returncode}: {c.why()}")
+            finally:
+                for c in reversed(self.children):
+                    c.stop()
+        out = {c.name: dict(c.result) for c in self.children}
+        for name, r in out.items():
+            if cpu0.get(name) is not None and cpu1.get(name) is not None and wall > 0:
+                r["cpu_fraction"] = (cpu1[name] - cpu0[name]) / wall  # of one core, during the run
+        return out
+
+    def _follow(self, t0: int) -> None:
+        end = t0 + int(self.scenario.duration_s * 1e9)
+        last = 0.0
+        while time.time_ns() < end:
+            self._check()
+            now = time.time_ns()
+            if self.progress and time.monotonic() - last > 0.25:
+                frac = min(1.0, max(0.0, (now - t0) / (end - t0)))
+                print(f"\rrunning {self.scenario.environment} {self.scenario.delay_s:g} s on domain "
+                      f"{self.domain}: {frac * 100:5.1f} %", end="", file=sys.stderr, flush=True)
+                last = time.monotonic()
+            time.sleep(0.05)
+        if self.progress:
+            print(file=sys.stderr)
+
+    def _say(self, text: str) -> None:
+        if self.progress:
+            print(text, file=sys.stderr)
+
+
+def published_counts(results: dict) -> dict[str, int]:
+    """Messages each node published, from its ``DONE`` report (one of each stream per cycle)."""
+    from pneu_msgs_py import topics as T
+
+    m = results.get("pneu_master", {}).get("cycles", 0)
+    s = results.get("pneu_slave", {}).get("cycles", 0)
+    ch = results.get("pneu_channel", {})
+    out = {T.MASTER_STATE: m, T.MASTER_PRESSURE_P: m, T.MASTER_PRESSURE_N: m, T.MASTER_VALVE_CMD: m,
+           T.SLAVE_STATE: s, T.SLAVE_PRESSURE_P: s, T.SLAVE_PRESSURE_N: s, T.SLAVE_VALVE_CMD: s,
+           T.SLAVE_CONTACT: s, T.SLAVE_MASTER_STATE: ch.get("to_slave_released", 0),
+           T.MASTER_SLAVE_STATE: ch.get("to_master_released", 0), T.SCENARIO: 1}
+    return out
+
+
+def orchestrate(scenario: Scenario, model, bag: Path, domain: int, progress: bool = True,
+                plot: Path | None = None) -> dict:
+    """Run ``scenario`` on the graph; return the metrics (from the bag) with run details."""
+    from .bagdata import run_data_from_bag
+
+    orch = Orchestrator(scenario, model.source, bag, domain, progress)
+    results = orch.run(model)
+    data = run_data_from_bag(bag)
+    recorded = results.get("pneu_recorder", {}).get("recorded", {})
+    published = published_counts(results)
+    counts = {t: {"published": published.get(t, 0), "recorded": recorded.get(t, 0)}
+              for t in published}
+    data = M.RunData(data.master, data.slave, data.contact_ns, data.contact, data.delay_to_slave_ns,
+                     data.delay_to_master_ns, counts)
+    result = M.compute(data)
+    if plot is not None:
+        from .plots import plot_run
+
+        plot_run(data, plot, f"graph: {scenario.environment}, delay {scenario.delay_s:g} s, "
+                 f"{scenario.architecture}, gains {scenario.gains}")
+    result["scenario"] = {"environment": scenario.environment, "delay_s": scenario.delay_s,
+                          "jitter_s": scenario.jitter_s, "loss": scenario.loss, "gains": scenario.gains,
+                          "architecture": scenario.architecture, "duration_s": scenario.duration_s,
+                          "seed": scenario.seed, "order": scenario.order}
+    result["bag"] = str(bag)
+    result["domain_id"] = domain
+    result["nodes"] = results
+    return result
+
+
+def command(argv: list[str] | None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m pneu_sim.orchestrate",
+                                     description="Run a scenario on the node graph in real time and record it.")
+    add_arguments(parser)
+    parser.add_argument("--domain-id", default=None, metavar="N", help="DDS domain (default: a free one)")
+    parser.add_argument("--out", type=Path, default=None, help="bag directory (default bags/<env>_<delay>_<UTC>)")
+    parser.add_argument("--json", action="store_true", help="print the metrics as one JSON object")
+    parser.add_argument("--plot", type=Path, default=None, metavar="FILE.png")
+    args = parser.parse_args(argv)
+    scenario = scenario_from_args(args)
+    model = load_model(args.params_dir)
+    model.controller(scenario)
+    if args.domain_id is not None:
+        try:
+            domain = int(args.domain_id)
+        except ValueError:
+            raise ScenarioError("--domain-id", f"not an integer: {args.domain_id!r}") from None
+        if not 0 <= domain <= 230:
+            raise ScenarioError("--domain-id", f"must be in [0, 230], got {domain}")
+    else:
+        domain = free_domain()
+    bag = args.out if args.out is not None else _default_bag(scenario)
+    if bag.exists():
+        raise ScenarioError("--out", f"{bag} exists; choose a new directory")
+    if args.plot is not None and args.plot.suffix.lower() != ".png":
+        raise ScenarioError("--plot", f"{args.plot} must end in .png")
+    orch_interrupt = {"hit": False}
+
+    def on_signal(signum, _frame):  # Ctrl-C / SIGTERM: stop the children, then leave
+        orch_interrupt["hit"] = True
+        raise KeyboardInterrupt
+
+    signal.signal(signal.SIGTERM, on_signal)
+    try:
+        result = orchestrate(scenario, model, bag, domain, progress=not args.json and sys.stderr.isatty(),
+                             plot=args.plot)
+    except RunError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 1
+    if args.json:
+        print(json.dumps(result, sort_keys=True))
+        return 0
+    sc = result["scenario"]
+    print(f"graph run {sc['environment']}, delay {sc['delay_s']:g} s, jitter {sc['jitter_s']:g} s, "
+          f"loss {sc['loss']:g}, gains {sc['gains']}, {sc['architecture']}, {sc['duration_s']:g} s, "
+          f"domain {result['domain_id']}")
+    print(M.summary(result))
+    print(f"bag {result['bag']}")
+    if args.plot is not None:
+        print(f"plot {args.plot}")
+    return 0
+
+
+def main(argv: list[str] | None = None) -> None:
+    sys.exit(run_command(command, argv))
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,137 @@
+"""Slave node: runs the slave half of the 4-channel law at the control rate.
+
+``pneu_slave [--ros-args -p NAME:=VALUE ...]`` (or ``python -m pneu_slave.node``)
+
+Each period it reads the slave's driver (the simulated cylinder in front of
+its environment, :func:`pneu_sim.sides.slave_driver`), publishes
+``/slave/state`` (stamped with the time the sample was taken), the chamber
+pressures, the valve input actually applied and ``/slave/contact``, and
+computes that input from its sensors and the latest ``/slave/master_state``
+received.  Physics and control live in :mod:`pneu_sim`.
+
+Parameters: ``environment`` (``free``/``soft``/``stiff``), ``params_dir``,
+``gains``, ``arch``, ``duration_s`` (0: until stopped), ``start``
+(``auto``/``stdin``).
+"""
+from __future__ import annotations
+
+import json
+import signal
+import sys
+import threading
+import time
+
+from pneu_msgs_py import cdr, topics as T
+from pneu_msgs_py.middleware import MiddlewareError, create_node
+from pneu_msgs_py.node_runtime import SWITCH_INTERVAL_S, DelayStats, LoopClock, NodeArgumentError, Parameters, StartGate, \
+    parse_ros_args, say, status_message
+
+from pneu_sim.control import ARCHITECTURES, FourChannelGains
+from pneu_sim.environment import ENVIRONMENTS
+from pneu_sim.errors import PneuError
+from pneu_sim.scenario import load_model
+from pneu_sim.sides import ControlSide, Remote, slave_driver
+
+STATUS_EVERY_S = 0.1
+
+
+class SlaveNode:
+    """The slave process: parameters, driver, controller side and topics."""
+
+    def __init__(self, argv: list[str]) -> None:
+        name, given, _rest = parse_ros_args(argv, "pneu_slave")
+        p = Parameters(name, given)
+        p.declare({"environment": "stiff", "params_dir": "", "gains": "sim", "arch": "4ch",
+                   "duration_s": 0.0, "start": "auto"})
+        p.check_unknown()
+        self.name = name
+        model = load_model(p.str("params_dir") or None)
+        env = p.str("environment", ENVIRONMENTS)
+        gains_name = p.str("gains", sorted(model.gain_sets))
+        arch = p.str("arch", ARCHITECTURES)
+        self.duration_s = p.float("duration_s", 0.0, 1e6)
+        self.period_ns = model.period_ns
+        gains = FourChannelGains.preset(arch, model.gain_sets[gains_name], model.valve.rated_input_V,
+                                        model.force_gain_N_per_V)
+        self.driver = slave_driver(model, env)
+        self.driver.warm_up()
+        self.side = ControlSide("slave", gains, model.hand.start_m)
+        self.stop = threading.Event()
+        self.delays = DelayStats()
+        node = create_node(name)
+        self.node = node
+        self.pub_state = node.publisher(T.TOPICS[T.SLAVE_STATE])
+        self.pub_pp = node.publisher(T.TOPICS[T.SLAVE_PRESSURE_P])
+        self.pub_pn = node.publisher(T.TOPICS[T.SLAVE_PRESSURE_N])
+        self.pub_u = node.publisher(T.TOPICS[T.SLAVE_VALVE_CMD])
+        self.pub_contact = node.publisher(T.TOPICS[T.SLAVE_CONTACT])
+        self.pub_status = node.publisher(T.TOPICS[T.SLAVE_STATUS])
+        self.sub = node.subscribe(T.TOPICS[T.SLAVE_MASTER_STATE], self._on_master_state)
+        self.gate = StartGate(p.str("start", ("auto", "stdin")), self._peers_ready)
+
+    def _peers_ready(self) -> bool:
+        return self.sub.matched() > 0 and self.pub_state.matched() > 0
+
+    def _on_master_state(self, data: bytes, received_ns: int) -> None:
+        msg = cdr.deserialize(data, T.TOPICS[T.SLAVE_MASTER_STATE].ros_type)
+        stamp = msg.header.stamp.to_ns()
+        self.side.receive(Remote(stamp, msg.position[0], msg.velocity[0], msg.effort[0]))
+        self.delays.add(received_ns - stamp)
+
+    def run(self) -> int:
+        """Wait for the start, run the loop, publish a last status; return the exit code."""
+        t0 = self.gate.wait(self.stop)
+        if t0 is None:
+            return 0
+        clock = LoopClock(t0, self.period_ns)
+        steps = int(round(self.duration_s * 1e9 / self.period_ns)) if self.duration_s > 0 else None
+        js = cdr.joint_state_serializer("slave")
+        fp = cdr.fluid_pressure_serializer()
+        status_every = max(1, int(round(STATUS_EVERY_S * 1e9 / self.period_ns)))
+        k = 0
+        while steps is None or k <= steps:
+            now = clock.wait_next(self.stop)
+            if now is None:
+                break
+            sim_t = k * self.period_ns
+            s = self.driver.read(sim_t)
+            self.pub_state.publish(js(now, s.position_m, s.velocity_m_per_s, s.force_N))
+            self.pub_pp.publish(fp(now, s.pressure_p_Pa))
+            self.pub_pn.publish(fp(now, s.pressure_n_Pa))
+            self.pub_contact.publish(cdr.serialize_bool(s.contact))
+            applied = self.driver.write(self.side.command(s))
+            self.pub_u.publish(cdr.serialize_float64(applied))
+            if k % status_every == 0:
+                self._status(now, clock, "running")
+            self.driver.advance(sim_t, sim_t + self.period_ns)
+            k += 1
+        self._status(time.time_ns(), clock, "stopped")
+        say("DONE " + json.dumps({"node": self.name, "cycles": k, "received": self.side.received,
+                                  "overruns": clock.overruns, **clock.stats_ms(), **self.delays.summary_ms()}))
+        return 0
+
+    def _status(self, now: int, clock: LoopClock, mode: str) -> None:
+        self.pub_status.publish(status_message(now, self.name, mode, {
+            "cycles": str(clock.k), "received": str(self.side.received), "overruns": str(clock.overruns),
+            "impacts": str(self.driver.impacts), **{k: f"{v:.3f}" for k, v in clock.stats_ms().items()}}))
+
+
+def main(argv: list[str] | None = None) -> None:
+    argv = sys.argv[1:] if argv is None else argv
+    sys.setswitchinterval(SWITCH_INTERVAL_S)
+    try:
+        node = SlaveNode(argv)
+    except (NodeArgumentError, PneuError, MiddlewareError) as exc:
+        print(f"error: pneu_slave: {exc}", file=sys.stderr)
+        sys.exit(2)
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, lambda *_: node.stop.set())
+    try:
+        code = node.run()
+    finally:
+        node.node.close()
+    sys.exit(code)
+
+
+if __name__ == "__main__":
+    main()

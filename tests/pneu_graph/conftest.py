@@ -1,0 +1,44 @@
+"""Fixtures that run the node graph (real time, separate processes, loopback DDS)."""
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from graph_scenarios import SCENARIOS
+
+
+def orchestrate(*args: str, timeout: float = 120.0) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "pneu_sim.orchestrate", *args], capture_output=True,
+                          text=True, timeout=timeout)
+
+
+@pytest.fixture(scope="session")
+def graph_runs(tmp_path_factory: pytest.TempPathFactory) -> dict[tuple[str, str], dict]:
+    """The paper's four graph scenarios (10 s each), with their bags; in-process runs beside them."""
+    base = tmp_path_factory.mktemp("graph")
+    out = {}
+    for env, delay in SCENARIOS:
+        bag = base / f"{env}_{delay}"
+        res = orchestrate(env, delay, "--out", str(bag), "--json")
+        assert res.returncode == 0, res.stderr[-2000:]
+        graph = json.loads(res.stdout)
+        sim = subprocess.run([sys.executable, "-m", "pneu_sim.simulate", env, delay, "--no-bag", "--json"],
+                             capture_output=True, text=True, check=True)
+        out[(env, delay)] = {"graph": graph, "sim": json.loads(sim.stdout), "bag": bag}
+    return out
+
+
+@pytest.fixture()
+def params_copy(tmp_path: Path) -> Path:
+    """A writable copy of params/."""
+    import shutil
+
+    from pneu_sim.params import params_dir
+
+    dst = tmp_path / "params"
+    shutil.copytree(params_dir(), dst)
+    return dst

@@ -1,0 +1,83 @@
+"""The graph's runs: rates, bags readable without our code, agreement with the in-process simulator."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from graph_scenarios import SCENARIOS
+
+# The graph is asynchronous: the other side's sample reaches a controller 0-2 ms
+# later than in the in-process simulator, loops wake with jitter, and the
+# contact phase at 500 Hz chatters (README), so contact figures scatter more.
+TOLERANCES = {
+    "first_contact_s": (0.03, 0.0),          # absolute s, relative
+    "free_tracking_rms_mm": (0.05, 0.25),
+    "free_force_peak_N": (0.15, 0.25),
+    "contact_force_peak_N": (3.0, 0.5),
+    "operator_force_peak_N": (3.0, 0.5),
+}
+
+
+@pytest.mark.parametrize("scenario", SCENARIOS, ids=["_".join(s) for s in SCENARIOS])
+def test_graph_agrees_with_in_process(graph_runs, scenario) -> None:
+    run = graph_runs[scenario]
+    g, s = run["graph"], run["sim"]
+    for key, (atol, rtol) in TOLERANCES.items():
+        assert abs(g[key] - s[key]) <= atol + rtol * abs(s[key]), (key, g[key], s[key])
+    assert g["stability"]["verdict"] == s["stability"]["verdict"] == "stable"
+    assert g["contact_force_rms_N"] < 2.0 * s["contact_force_rms_N"] + 1.0
+
+
+@pytest.mark.parametrize("scenario", SCENARIOS, ids=["_".join(s) for s in SCENARIOS])
+def test_state_topics_at_500_hz(graph_runs, scenario) -> None:
+    from pneu_msgs_py.bag import read_arrays
+
+    arrays = read_arrays(graph_runs[scenario]["bag"], ["/master/state", "/slave/state"])
+    for topic, a in arrays.items():
+        stamps = np.sort(a.stamp_ns)
+        rate = (stamps.size - 1) / ((stamps[-1] - stamps[0]) / 1e9)
+        assert abs(rate - 500.0) <= 5.0, (topic, rate)
+        assert stamps.size >= 4990
+
+
+def test_experienced_delay_matches_request(graph_runs) -> None:
+    for (env, delay), run in graph_runs.items():
+        d = run["graph"]["delay_ms"]["master_to_slave"]
+        assert d["p50"] == pytest.approx(float(delay) * 1e3, abs=2.0)
+        assert d["p50"] >= float(delay) * 1e3
+
+
+def test_nothing_lost_on_loopback(graph_runs) -> None:
+    for run in graph_runs.values():
+        for topic, c in run["graph"]["counts"].items():
+            assert c["recorded"] == c["published"], topic
+
+
+def test_bag_readable_by_mcap_ros2(graph_runs) -> None:
+    """Independent of our reader: mcap + mcap-ros2-support decode the JointState stream."""
+    from mcap.reader import make_reader
+    from mcap_ros2.decoder import DecoderFactory
+
+    bag = graph_runs[("stiff", "0.1")]["bag"]
+    (mcap_file,) = bag.glob("*.mcap")
+    n = 0
+    with open(mcap_file, "rb") as fh:
+        reader = make_reader(fh, decoder_factories=[DecoderFactory()])
+        for schema, channel, _message, ros_msg in reader.iter_decoded_messages(topics=["/master/state"]):
+            assert schema.name == "sensor_msgs/msg/JointState"
+            assert list(ros_msg.name) == ["master"] and 0.0 <= ros_msg.position[0] <= 0.1
+            n += 1
+    assert n >= 4990
+
+
+def test_bag_readable_by_rosbags(graph_runs) -> None:
+    from rosbags.highlevel import AnyReader
+
+    bag = graph_runs[("soft", "0")]["bag"]
+    with AnyReader([bag]) as reader:
+        topics = {c.topic: c.msgtype for c in reader.connections}
+        assert topics["/slave/contact"] == "std_msgs/msg/Bool"
+        conns = [c for c in reader.connections if c.topic == "/scenario"]
+        (_, _, raw), = list(reader.messages(connections=conns))
+        text = reader.deserialize(raw, "std_msgs/msg/String").data
+        assert "environment: soft" in text
