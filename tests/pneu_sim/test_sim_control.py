@@ -39,7 +39,7 @@ def test_contact_force_resists_operator(g: FourChannelGains) -> None:
     assert master_command(g, 0.075, 0.0, 0.075, 5.0) < 0.0
     assert slave_command(g, 0.075, 5.0, 0.075, 0.0) < 0.0
     # transparent balance: equal forces cancel (up to 1/K_F) on the master
-    assert abs(master_command(g, 0.075, 5.0, 0.075, 5.0)) == pytest.approx(5.0 / KF)
+    assert master_command(g, 0.075, 5.0, 0.075, 5.0) == pytest.approx(-5.0 / KF)
 
 
 def test_saturation(g: FourChannelGains) -> None:

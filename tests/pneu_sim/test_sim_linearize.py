@@ -74,3 +74,29 @@ def test_section_1d_validation(model, omega: float) -> None:
     # paper: 2.5e-3 at 1 rad/s over a 10 s, stroke-long sine
     assert res.max_relative_error < 5e-3
     assert res.displacement_amplitude_m > (0.035 if omega == 1.0 else 0.002)
+
+
+def test_linearize_command_prints_the_figures() -> None:
+    import json
+    import subprocess
+    import sys
+
+    res = subprocess.run([sys.executable, "-m", "pneu_sim.linearize", "--json"], capture_output=True, text=True)
+    assert res.returncode == 0, res.stderr
+    out = json.loads(res.stdout)
+    assert out["jacobian_max_rel_diff"] < 1e-6
+    assert [v["omega_rad_s"] for v in out["validation"]] == [1.0, 10.0]
+    assert out["validation"][0]["max_relative_error"] < 5e-3
+    assert out["static_force_gain_N_per_V"] > 0 and out["omega0_rad_s"] > 0
+
+
+@pytest.mark.parametrize("args, needle", [(["--y", "2"], "--y"), (["--y", "nan"], "--y"), (["--u", "nan"], "--u"),
+                                          (["--u", "11"], "--u"), (["--stroke-fraction", "0"], "--stroke-fraction"),
+                                          (["--params-dir", "/nonexistent"], "/nonexistent")])
+def test_linearize_command_bad_input(args: list[str], needle: str) -> None:
+    import subprocess
+    import sys
+
+    res = subprocess.run([sys.executable, "-m", "pneu_sim.linearize", *args], capture_output=True, text=True)
+    assert res.returncode == 2 and needle in res.stderr
+    assert len(res.stderr.strip().splitlines()) == 1

@@ -40,7 +40,8 @@ def test_delayed_runs_stay_bounded(model, env: str, delay: float) -> None:
     r = _result(model, env, delay)
     # paper: "we could not observe any instability in simulation" in this range of delays
     assert r["stability"]["verdict"] in ("stable", "settling")
-    assert r["operator_force_peak_N"] < 100.0
+    # not pinned at the actuator's blocked force at full input (S (P_bal(10 V) - P_bal(-10 V)) = 79 N)
+    assert r["operator_force_peak_N"] < 60.0 and r["contact_force_peak_N"] < 60.0
     assert r["delay_ms"]["master_to_slave"]["p50"] == pytest.approx(delay * 1e3)
 
 
@@ -65,6 +66,7 @@ def test_bag_round_trip_gives_the_printed_metrics(model, tmp_path: Path) -> None
 
 
 def test_same_seed_same_bytes(model, tmp_path: Path) -> None:
+    """Same seed, same bytes (the bag directory's name is part of its metadata, so it is kept)."""
     sc = Scenario("soft", 0.01, jitter_s=0.003, loss=0.1, duration_s=2.0, seed=11)
     for d in ("a", "b"):
         simulate(sc, model, tmp_path / d / "run")
@@ -143,3 +145,20 @@ def test_cli_refuses_existing_out(tmp_path: Path) -> None:
     (tmp_path / "b").mkdir()
     res = _cli("stiff", "0", "--out", "b", cwd=tmp_path)
     assert res.returncode == 2 and "--out" in res.stderr
+
+
+@pytest.mark.parametrize("args, needle", [
+    (["--out", "/nonexistent/dir/b"], "argument --out: directory /nonexistent/dir does not exist"),
+    (["--out", "b", "--plot", "/nonexistent/p.png"], "argument --plot: directory /nonexistent does not exist"),
+    (["--out", "b", "--plot", "p.svg"], "argument --plot"),
+])
+def test_cli_unwritable_outputs(tmp_path: Path, args: list[str], needle: str) -> None:
+    res = _cli("stiff", "0", "--duration", "0.5", *args, cwd=tmp_path)
+    assert res.returncode == 2 and needle in res.stderr, res.stderr
+    assert not list(tmp_path.iterdir())
+
+
+def test_run_shorter_than_the_delay_still_reads_back(model, tmp_path: Path) -> None:
+    printed = simulate(Scenario("stiff", 5.0, duration_s=1.0), model, tmp_path / "short")
+    again = metrics.compute(run_data_from_bag(tmp_path / "short"))
+    assert printed["delay_ms"] == again["delay_ms"] and again["delay_ms"]["master_to_slave"]["count"] == 0

@@ -39,9 +39,9 @@ def test_physical_null_is_symmetric_and_flow_grows_with_u(physical) -> None:
     q = np.array([[flow(u, p) for p in ps] for u in us])
     assert np.all(np.diff(q, axis=0) > 0)  # more input, more flow into the chamber
     assert np.all(np.diff(q, axis=1) < 0)  # higher chamber pressure, less flow
-    # at +-u the two stages are mirror images about the null balance pressure
+    # choked outlet: the null balance sits above the mid pressure, as for a jet-pipe stage
     pb0 = balance_pressure(flow, 0.0, plant.exhaust_pressure_Pa, plant.supply_pressure_Pa)
-    assert pb0 > 0.5 * (plant.exhaust_pressure_Pa + plant.supply_pressure_Pa)  # choked outlet, jet-pipe like
+    assert pb0 > 0.5 * (plant.exhaust_pressure_Pa + plant.supply_pressure_Pa)
 
 
 def test_fitted_polynomial_balance_and_signs(model) -> None:
@@ -108,3 +108,47 @@ def test_fit_command_bad_table(tmp_path: Path, content: str, needle: str) -> Non
     assert needle in res.stderr and str(table) in res.stderr
     assert len(res.stderr.strip().splitlines()) == 1
     assert not out.exists()
+
+
+def test_fit_command_refuses_a_table_measured_out_of_the_chamber(tmp_path: Path) -> None:
+    table = tmp_path / "flipped.csv"
+    lines = (params_dir() / "valve_table.csv").read_text().splitlines()
+    flipped = [lines[0]] + [",".join(r.split(",")[:2] + [repr(-float(r.split(",")[2]))]) for r in lines[1:]]
+    table.write_text("\n".join(flipped) + "\n")
+    res = _run([str(table), "--out", str(tmp_path / "fit.yaml")])
+    assert res.returncode == 2 and "into the chamber" in res.stderr
+    assert not (tmp_path / "fit.yaml").exists()
+
+
+def test_fit_command_unwritable_outputs(tmp_path: Path) -> None:
+    table = str(params_dir() / "valve_table.csv")
+    for args, needle in ((["--out", "/nonexistent/f.yaml"], "--out"),
+                         (["--out", str(tmp_path / "f.yaml"), "--map", "/nonexistent/m.png"], "--map"),
+                         (["--out", str(tmp_path / "f.yaml"), "--map", str(tmp_path / "m.jpg")], "--map")):
+        res = _run([table, *args])
+        assert res.returncode == 2 and needle in res.stderr and "Traceback" not in res.stderr
+    assert not list(tmp_path.iterdir())
+
+
+def test_model_with_an_unusable_fit_is_refused(params_copy: Path) -> None:
+    from pneu_sim.errors import ParameterError
+    from pneu_sim.scenario import load_model
+
+    f = params_copy / "valve_fit.yaml"
+    text = f.read_text()
+    start = text.index("coefficients: [") + len("coefficients: [")
+    f.write_text(text[:start] + "0.01, " + text[start:].split(", ", 1)[1])  # c00 = 0.01 kg/s: never zero
+    with pytest.raises(ParameterError, match="valve_fit.coefficients: no zero flow"):
+        load_model(params_copy)
+
+
+def test_valve_table_command(tmp_path: Path) -> None:
+    out = tmp_path / "t.csv"
+    res = subprocess.run([sys.executable, "-m", "pneu_sim.valve_table", "--out", str(out), "--points-u", "5",
+                          "--points-p", "6"], capture_output=True, text=True)
+    assert res.returncode == 0, res.stderr
+    rows = out.read_text().splitlines()
+    assert rows[0] == "u_V,P_Pa,q_kg_per_s" and len(rows) == 31
+    bad = subprocess.run([sys.executable, "-m", "pneu_sim.valve_table", "--out", str(tmp_path / "x.csv"),
+                          "--points-u", "2"], capture_output=True, text=True)
+    assert bad.returncode == 2 and "--points-u" in bad.stderr and not (tmp_path / "x.csv").exists()

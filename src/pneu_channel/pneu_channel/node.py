@@ -28,7 +28,7 @@ import numpy as np
 
 from pneu_msgs_py import topics as T
 from pneu_msgs_py.middleware import MiddlewareError, create_node
-from pneu_msgs_py.node_runtime import SWITCH_INTERVAL_S, DelayStats, NodeArgumentError, Parameters, StartGate, log, parse_ros_args, say, \
+from pneu_msgs_py.node_runtime import SWITCH_INTERVAL_S, set_realtime, DelayStats, NodeArgumentError, Parameters, StartGate, log, parse_ros_args, say, \
     status_message
 
 from pneu_sim.delay import ORDER_POLICIES, ChannelParams, DelayLine
@@ -63,8 +63,10 @@ class ChannelNode:
         name, given, _rest = parse_ros_args(argv, "pneu_channel")
         p = Parameters(name, given)
         p.declare({"delay_s": 0.0, "jitter_s": 0.0, "loss": 0.0, "order": "fifo", "seed": 0,
-                   "duration_s": 0.0, "start": "auto"})
+                   "duration_s": 0.0, "start": "auto", "rt_priority": 0})
         p.check_unknown()
+        self.rt_priority = p.int("rt_priority", 0, 99)
+        set_realtime(self.rt_priority, name)
         self.name = name
         self.params = self._channel_params(p)
         seed = p.int("seed", 0)
@@ -116,6 +118,8 @@ class ChannelNode:
         is noticed; the lock is not held while sleeping, so the receiving
         callbacks are never blocked by this thread.
         """
+        if self.rt_priority > 0:
+            set_realtime(min(99, self.rt_priority + 1), self.name)  # above the receiving threads
         while not self.stop.is_set():
             with self.lock:
                 due = [d.line.next_release_ns() for d in (self.to_slave, self.to_master)]

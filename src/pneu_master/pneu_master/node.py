@@ -24,7 +24,7 @@ import time
 
 from pneu_msgs_py import cdr, topics as T
 from pneu_msgs_py.middleware import MiddlewareError, create_node
-from pneu_msgs_py.node_runtime import SWITCH_INTERVAL_S, DelayStats, LoopClock, NodeArgumentError, Parameters, StartGate, \
+from pneu_msgs_py.node_runtime import SWITCH_INTERVAL_S, set_realtime, DelayStats, LoopClock, NodeArgumentError, Parameters, StartGate, \
     parse_ros_args, say, status_message
 
 from pneu_sim.control import ARCHITECTURES, FourChannelGains
@@ -41,8 +41,13 @@ class MasterNode:
     def __init__(self, argv: list[str]) -> None:
         name, given, _rest = parse_ros_args(argv, "pneu_master")
         p = Parameters(name, given)
-        p.declare({"params_dir": "", "gains": "sim", "arch": "4ch", "duration_s": 0.0, "start": "auto"})
+        p.declare({"params_dir": "", "gains": "sim", "arch": "4ch", "duration_s": 0.0, "start": "auto",
+                   "rt_priority": 0})
         p.check_unknown()
+        rt = p.int("rt_priority", 0, 98)
+        # the middleware's threads (created with the node below) run one level above the
+        # control loop, so that samples are taken in and stamped on arrival
+        set_realtime(rt + 1 if rt else 0, name)
         self.name = name
         model = load_model(p.str("params_dir") or None)
         gains_name = p.str("gains", sorted(model.gain_sets))
@@ -63,6 +68,7 @@ class MasterNode:
         self.pub_pn = node.publisher(T.TOPICS[T.MASTER_PRESSURE_N])
         self.pub_u = node.publisher(T.TOPICS[T.MASTER_VALVE_CMD])
         self.pub_status = node.publisher(T.TOPICS[T.MASTER_STATUS])
+        set_realtime(rt, name)
         self.sub = node.subscribe(T.TOPICS[T.MASTER_SLAVE_STATE], self._on_slave_state)
         self.gate = StartGate(p.str("start", ("auto", "stdin")), self._peers_ready)
 

@@ -105,6 +105,7 @@ class DdsNode:
             raise MiddlewareError(f'cannot join DDS domain {domain_id}: {exc}') from None
         self._topics: dict[str, Any] = {}
         self._entities: list[Any] = []
+        self._closing = False
 
     def _topic(self, spec: TopicSpec) -> Any:
         from cyclonedds.topic import Topic
@@ -133,6 +134,8 @@ class DdsNode:
 
         def on_data_available(reader: Any) -> None:
             received = now()
+            if self._closing:
+                return
             ret = ddspy_take(reader._ref, mask, 64)
             if isinstance(ret, int):
                 return
@@ -146,6 +149,25 @@ class DdsNode:
         return _Reader(r)
 
     def close(self) -> None:
+        """Detach the listeners, then delete the participant and everything in it.
+
+        The order matters: a listener's C callback must never outlive the
+        Python function it calls (interpreter teardown frees them in any
+        order, and a middleware thread still delivering data then crashes).
+        """
+        if self._participant is None:
+            return
+        self._closing = True
+        for entity in self._entities:
+            if isinstance(entity, tuple):
+                try:
+                    entity[0].set_listener(None)
+                except Exception:  # noqa: BLE001 - best effort during shutdown
+                    pass
+        try:
+            self._participant.__del__()  # dds_delete: the participant and all its children
+        except Exception:  # noqa: BLE001
+            pass
         self._entities.clear()
         self._topics.clear()
         self._participant = None

@@ -33,6 +33,25 @@ SWITCH_INTERVAL_S = 0.0002
 middleware callback thread hold up the control loop for several periods)."""
 
 
+def set_realtime(priority: int, node: str) -> bool:
+    """Run the calling thread (and the threads it creates afterwards) under SCHED_FIFO.
+
+    ``priority`` 0 keeps the normal scheduler.  Needs CAP_SYS_NICE (root, or
+    ``ulimit -r``); without it the node warns and runs normally.  Call it
+    before the middleware starts its threads, so that they inherit it.
+    """
+    if priority <= 0:
+        return False
+    import os
+
+    try:
+        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))
+    except (PermissionError, OSError) as exc:
+        log(node, f"real-time priority {priority} refused ({exc}); running with the normal scheduler")
+        return False
+    return True
+
+
 class NodeArgumentError(ValueError):
     """A node parameter or argument is invalid (exit code 2, one line)."""
 

@@ -14,7 +14,9 @@ from pneu_msgs_py import topics as T
 from .errors import PneuError
 from .metrics import RunData, SideSeries
 
-REQUIRED = (T.MASTER_STATE, T.SLAVE_STATE, T.SLAVE_CONTACT, T.SLAVE_MASTER_STATE, T.MASTER_SLAVE_STATE)
+REQUIRED = (T.MASTER_STATE, T.SLAVE_STATE, T.SLAVE_CONTACT)
+CHANNEL = (T.SLAVE_MASTER_STATE, T.MASTER_SLAVE_STATE)
+"""Optional: a run shorter than the delay has no sample through the channel."""
 
 
 class BagError(PneuError):
@@ -35,7 +37,8 @@ def run_data_from_bag(path: str | Path) -> RunData:
     missing = [t for t in REQUIRED if t not in info or info[t].count == 0]
     if missing:
         raise BagError(f"{path}: bag lacks topics {', '.join(missing)}")
-    arrays = read_arrays(path, [t for t in REQUIRED])
+    present = [t for t in CHANNEL if t in info and info[t].count > 0]
+    arrays = read_arrays(path, [*REQUIRED, *present])
 
     def side(topic: str) -> SideSeries:
         a = arrays[topic]
@@ -43,12 +46,18 @@ def run_data_from_bag(path: str | Path) -> RunData:
         return SideSeries(a.stamp_ns[order], a.position[order], a.velocity[order], a.effort[order])
 
     contact = arrays[T.SLAVE_CONTACT]
-    ms, sm = arrays[T.SLAVE_MASTER_STATE], arrays[T.MASTER_SLAVE_STATE]
+
+    def delays(topic: str) -> np.ndarray:
+        if topic not in arrays:
+            return np.zeros(0, dtype=np.int64)
+        a = arrays[topic]
+        return a.log_time_ns - a.stamp_ns
+
     counts = {topic: {"published": ti.count, "recorded": ti.count} for topic, ti in info.items()}
     return RunData(
         master=side(T.MASTER_STATE), slave=side(T.SLAVE_STATE),
         contact_ns=contact.log_time_ns, contact=np.asarray(contact.value, dtype=bool),
-        delay_to_slave_ns=ms.log_time_ns - ms.stamp_ns,
-        delay_to_master_ns=sm.log_time_ns - sm.stamp_ns,
+        delay_to_slave_ns=delays(T.SLAVE_MASTER_STATE),
+        delay_to_master_ns=delays(T.MASTER_SLAVE_STATE),
         counts=counts,
     )

@@ -22,6 +22,22 @@ def run_command(command: Callable[[list[str] | None], int], argv: list[str] | No
         return 130
 
 
+def check_writable(argument: str, path: Path, suffix: str | None = None) -> None:
+    """Refuse (exit 2) an output path whose directory does not exist or cannot be written."""
+    from .errors import ScenarioError
+
+    path = Path(path)
+    if suffix is not None and path.suffix.lower() != suffix:
+        raise ScenarioError(argument, f"{path} must end in {suffix}")
+    parent = path.parent if str(path.parent) else Path(".")
+    if not parent.is_dir():
+        raise ScenarioError(argument, f"directory {parent} does not exist")
+    if not os.access(parent, os.W_OK):
+        raise ScenarioError(argument, f"directory {parent} is not writable")
+    if path.is_dir():
+        raise ScenarioError(argument, f"{path} is a directory")
+
+
 def write_atomic(path: Path, data: str | bytes) -> None:
     """Write ``data`` to ``path`` through a temporary file and rename (no partial output)."""
     path = Path(path)

@@ -20,7 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .cli import run_command, write_atomic
+from .cli import check_writable, run_command, write_atomic
 from .errors import ParameterError, ScenarioError
 from .params import params_dir
 from .valve import FitReport, ValvePolynomial, fit_polynomial
@@ -135,6 +135,16 @@ def draw_error_map(report: FitReport, u: np.ndarray, pressure: np.ndarray, q: np
     tmp.replace(path)
 
 
+def _fit_problem(poly: ValvePolynomial, pressure: np.ndarray) -> str | None:
+    from .plant import CylinderParams
+    from .scenario import valve_problem
+
+    lo, hi = float(pressure.min()), float(pressure.max())
+    # only the supply/exhaust range of the table matters here
+    cyl = CylinderParams(1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 0.0, hi, lo)
+    return valve_problem(poly, cyl)
+
+
 def command(argv: list[str] | None) -> int:
     parser = argparse.ArgumentParser(prog="python -m pneu_sim.fit_valve",
                                      description=__doc__.split("\n\n")[0])
@@ -150,11 +160,17 @@ def command(argv: list[str] | None) -> int:
     if not 0 <= args.degree_p <= 8:
         raise ScenarioError("--degree-p", "must be in 0..8")
     out = args.out if args.out is not None else params_dir() / "valve_fit.yaml"
+    check_writable("--out", out)
+    if args.map is not None:
+        check_writable("--map", args.map, ".png")
     u, pressure, q = read_table(args.table)
     try:
         report = fit_polynomial(u, pressure, q, degree_u=args.degree_u, degree_p=args.degree_p)
     except ValueError as exc:
         raise ParameterError(str(args.table), "", str(exc)) from None
+    problem = _fit_problem(report.polynomial, pressure)
+    if problem:
+        raise ParameterError(str(args.table), "", f"the fitted characteristic is unusable: {problem}")
     text = parameter_file_text(report, args.table.name)
     if args.map is not None:
         draw_error_map(report, u, pressure, q, args.map)

@@ -16,9 +16,9 @@ of Eq. (1)-(2) with
 * an *environment body* behind a unilateral contact at ``y_e``: mass ``M_e``,
   damper ``B_e`` and spring ``K_e`` to its rest position (Eq. 18).  When the
   slave reaches it the two collide inelastically (momentum conserved, the
-  contact instant located by secant within the substep) and move as one body
-  until the contact force would pull; then they separate and the body relaxes
-  on its own.  The slave uses it; for a free environment it is disabled.
+  contact instant located by regula falsi within the substep) and move as one body
+  until the contact force would pull; then they separate (the instant located
+  the same way) and the body relaxes on its own.  The slave uses it; for a free environment it is disabled.
 * physical end stops at 0 and ``l``: inelastic, no penetration.
 
 Integration: classical RK4 with ``n_sub`` equal substeps per period.  The
@@ -59,6 +59,13 @@ def _jit(func):
         return _numba.njit(cache=True, nogil=True)(func)
     return func
 
+
+EVENT_ITERATIONS = 8
+"""Regula-falsi iterations that locate an impact or a separation inside a substep."""
+MAX_EVENTS = 6
+"""Contact events (impacts, separations) resolved inside one substep; more are left to the next."""
+GAP_TOLERANCE_M = 1e-10
+FORCE_TOLERANCE_N = 1e-6
 
 # State indices.
 PP, PN, V, Y, YE, VE, CONTACT = 0, 1, 2, 3, 4, 5, 6
@@ -176,8 +183,53 @@ def contact_force(x, a, env):
 
 
 @_jit
+def _env_force(x, u, tau, period, ref, cyl, poly, load, env, out):
+    """Contact force (N) the piston applies to the body at state ``x`` and normalized time ``tau``."""
+    r, dr = _hermite(ref, tau, period)
+    a = _stop_reaction(x, rhs(x, u, r, dr, cyl, poly, load, env, out), cyl[4])
+    return contact_force(x, a, env)
+
+
+@_jit
+def _locate(x, x0, u, tau0, frac, period, ref, cyl, poly, load, env, k1, k2, k3, k4, tmp, e0, e1, kind):
+    """Regula falsi for the event inside ``[tau0, tau0 + frac]``; leaves ``x`` at the event.
+
+    ``kind`` 0: the gap ``y_e - y`` falls through zero; 1: the contact force
+    does.  ``e0 >= 0 > e1`` are the event function at the ends.  Returns the
+    fraction of the interval at which the event happens.
+    """
+    lo, elo, hi, ehi = 0.0, e0, 1.0, e1
+    theta = lo - elo * (hi - lo) / (ehi - elo)
+    for _it in range(EVENT_ITERATIONS):
+        for i in range(STATE_SIZE):
+            x[i] = x0[i]
+        _rk4(x, u, tau0, theta * frac, period, ref, cyl, poly, load, env, k1, k2, k3, k4, tmp)
+        if kind == 0:
+            e = x[4] - x[3]
+            tol = GAP_TOLERANCE_M
+        else:
+            e = _env_force(x, u, tau0 + theta * frac, period, ref, cyl, poly, load, env, k1)
+            tol = FORCE_TOLERANCE_N
+        if abs(e) <= tol:
+            break
+        if e > 0.0:
+            lo, elo = theta, e
+        else:
+            hi, ehi = theta, e
+        theta = lo - elo * (hi - lo) / (ehi - elo)
+    return theta
+
+
+@_jit
 def advance(x, u, period, n_sub, ref, cyl, poly, load, env, work):
     """Integrate ``x`` in place over one period with input ``u`` held.
+
+    Contact events inside a substep are located by regula falsi on the event
+    function (:func:`_locate`) and the substep is split there, then resumed
+    (at most :data:`MAX_EVENTS` events a substep): an impact (gap
+    ``y_e - y`` falling through zero) merges piston and body with momentum
+    conserved; a separation (contact force falling through zero) releases
+    them with their common velocity.
 
     Parameters
     ----------
@@ -209,35 +261,53 @@ def advance(x, u, period, n_sub, ref, cyl, poly, load, env, work):
     x0 = work[5]
     impacts = 0
     dtau = 1.0 / n_sub
+    m_s = cyl[6] + load[0]
+    m_e = env[1]
     for step in range(n_sub):
-        tau0 = step * dtau
-        for i in range(STATE_SIZE):
-            x0[i] = x[i]
-        _rk4(x, u, tau0, dtau, period, ref, cyl, poly, load, env, k1, k2, k3, k4, tmp)
-        if x[6] < 0.5 and env[0] > 0.5:
-            g0 = x0[4] - x0[3]
-            g1 = x[4] - x[3]
-            if g1 < 0.0 and g0 >= 0.0:
-                theta = g0 / (g0 - g1)
-                for i in range(STATE_SIZE):
-                    x[i] = x0[i]
-                _rk4(x, u, tau0, theta * dtau, period, ref, cyl, poly, load, env,
-                     k1, k2, k3, k4, tmp)
-                m_s = cyl[6] + load[0]
-                m_e = env[1]
-                v_common = (m_s * x[2] + m_e * x[5]) / (m_s + m_e)
-                x[2] = v_common
-                x[4] = x[3]
-                x[5] = v_common
-                x[6] = 1.0
-                impacts += 1
-                _rk4(x, u, tau0 + theta * dtau, (1.0 - theta) * dtau, period, ref, cyl, poly,
-                     load, env, k1, k2, k3, k4, tmp)
-        elif x[6] > 0.5:
-            r, dr = _hermite(ref, tau0 + dtau, period)
-            a = _stop_reaction(x, rhs(x, u, r, dr, cyl, poly, load, env, k1), cyl[4])
-            if contact_force(x, a, env) < 0.0:
-                x[6] = 0.0
+        tau = step * dtau
+        remaining = dtau
+        events = 0
+        while remaining > 0.0:
+            for i in range(STATE_SIZE):
+                x0[i] = x[i]
+            watch = env[0] > 0.5 and events < MAX_EVENTS
+            if x[6] < 0.5:
+                _rk4(x, u, tau, remaining, period, ref, cyl, poly, load, env, k1, k2, k3, k4, tmp)
+                g0 = x0[4] - x0[3]
+                g1 = x[4] - x[3]
+                if watch and g1 < 0.0 and g0 >= 0.0:
+                    theta = _locate(x, x0, u, tau, remaining, period, ref, cyl, poly, load, env,
+                                    k1, k2, k3, k4, tmp, g0, g1, 0)
+                    v_common = (m_s * x[2] + m_e * x[5]) / (m_s + m_e)
+                    x[2] = v_common
+                    x[4] = x[3]
+                    x[5] = v_common
+                    x[6] = 1.0
+                    impacts += 1
+                    events += 1
+                    tau += theta * remaining
+                    remaining -= theta * remaining
+                    continue
+            else:
+                f0 = _env_force(x0, u, tau, period, ref, cyl, poly, load, env, k1)
+                _rk4(x, u, tau, remaining, period, ref, cyl, poly, load, env, k1, k2, k3, k4, tmp)
+                f1 = _env_force(x, u, tau + remaining, period, ref, cyl, poly, load, env, k1)
+                if watch and f1 < 0.0:
+                    theta = 0.0
+                    if f0 > 0.0:
+                        theta = _locate(x, x0, u, tau, remaining, period, ref, cyl, poly, load, env,
+                                        k1, k2, k3, k4, tmp, f0, f1, 1)
+                    else:
+                        for i in range(STATE_SIZE):
+                            x[i] = x0[i]
+                    x[6] = 0.0
+                    x[4] = x[3]
+                    x[5] = x[2]
+                    events += 1
+                    tau += theta * remaining
+                    remaining -= theta * remaining
+                    continue
+            remaining = 0.0
         _end_stops(x, cyl[4])
     return impacts
 

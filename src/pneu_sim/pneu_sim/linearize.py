@@ -236,7 +236,13 @@ def discretize(a: np.ndarray, b: np.ndarray, period_s: float) -> tuple[np.ndarra
 
 @dataclass(frozen=True)
 class Validation:
-    """Nonlinear vs linear response to ``u = U cos(ω t)`` (Section I-D)."""
+    """Nonlinear vs linear response to ``u = U cos(ω t)`` (Section I-D).
+
+    ``max_relative_error`` and ``rms_relative_error`` compare the error with
+    the displacement from the set point (the stricter figures);
+    ``paper_relative_error`` is the paper's ``|x_NL - x_L| / |x_NL|`` with
+    absolute positions, as 2-norms over the run.
+    """
 
     omega_rad_s: float
     amplitude_V: float
@@ -244,6 +250,7 @@ class Validation:
     displacement_amplitude_m: float
     max_relative_error: float
     rms_relative_error: float
+    paper_relative_error: float
     time_s: np.ndarray
     y_nonlinear_m: np.ndarray
     y_linear_m: np.ndarray
@@ -295,7 +302,8 @@ def validate(cyl: CylinderParams, valve: ValvePolynomial, *, y_m: float, omega_r
     err = y_nl - y_l
     return Validation(omega_rad_s, amplitude_V, duration_s, float(np.max(np.abs(disp))),
                       float(np.max(np.abs(err)) / np.max(np.abs(disp))),
-                      float(np.sqrt(np.mean(err ** 2)) / np.sqrt(np.mean(disp ** 2))), t, y_nl, y_l)
+                      float(np.sqrt(np.mean(err ** 2)) / np.sqrt(np.mean(disp ** 2))),
+                      float(np.linalg.norm(err) / np.linalg.norm(y_nl)), t, y_nl, y_l)
 
 
 def amplitude_for(lin: LinearModel, omega_rad_s: float, displacement_m: float) -> float:
@@ -314,18 +322,19 @@ def command(argv: list[str] | None) -> int:
     parser.add_argument("--y", type=float, default=None, help="set-point position, m (default mid-stroke)")
     parser.add_argument("--u", type=float, default=0.0, help="set-point input, V")
     parser.add_argument("--stroke-fraction", type=float, default=0.8,
-                        help="1 rad/s validation amplitude as a fraction of the stroke (peak to peak)")
+                        help="1 rad/s validation amplitude as a fraction of the distance from the set "
+                             "point to the nearer end stop (default 0.8: 40 mm at mid-stroke)")
     parser.add_argument("--params-dir", default=None)
     parser.add_argument("--json", action="store_true", help="print the figures as one JSON object")
     args = parser.parse_args(argv)
     model = load_model(args.params_dir)
     cyl, valve = model.cylinder, model.valve
     y = args.y if args.y is not None else 0.5 * cyl.stroke_m
-    if not 0.0 < y < cyl.stroke_m:
+    if not (math.isfinite(y) and 0.0 < y < cyl.stroke_m):
         raise ScenarioError("--y", f"must lie in (0, {cyl.stroke_m}) m")
-    if abs(args.u) > valve.rated_input_V:
+    if not (math.isfinite(args.u) and abs(args.u) <= valve.rated_input_V):
         raise ScenarioError("--u", f"must lie within +-{valve.rated_input_V} V")
-    if not 0.0 < args.stroke_fraction <= 1.0:
+    if not (math.isfinite(args.stroke_fraction) and 0.0 < args.stroke_fraction <= 1.0):
         raise ScenarioError("--stroke-fraction", "must be in (0, 1]")
     lin = linearize(cyl, valve, y, args.u)
     a_num, b_num = numerical_jacobian(cyl, valve, lin.point)
@@ -333,7 +342,7 @@ def command(argv: list[str] | None) -> int:
     jac_err = float(max(np.max(np.abs(a_num - lin.A) / row_scale),
                         np.max(np.abs(b_num - lin.B)) / np.abs(lin.B).max()))
     results = []
-    amp_v = amplitude_for(lin, 1.0, 0.5 * args.stroke_fraction * cyl.stroke_m)
+    amp_v = amplitude_for(lin, 1.0, args.stroke_fraction * min(y, cyl.stroke_m - y))
     if args.u == 0.0:
         for w in (1.0, 10.0):
             results.append(validate(cyl, valve, y_m=y, omega_rad_s=w, amplitude_V=amp_v,
@@ -349,7 +358,8 @@ def command(argv: list[str] | None) -> int:
         "validation": [{"omega_rad_s": r.omega_rad_s, "amplitude_V": r.amplitude_V,
                         "displacement_amplitude_m": r.displacement_amplitude_m,
                         "max_relative_error": r.max_relative_error,
-                        "rms_relative_error": r.rms_relative_error} for r in results],
+                        "rms_relative_error": r.rms_relative_error,
+                        "paper_relative_error": r.paper_relative_error} for r in results],
     }
     if args.json:
         print(json.dumps(out))
@@ -364,10 +374,13 @@ def command(argv: list[str] | None) -> int:
           f"({lin.omega0_rad_s / (2 * math.pi):.2f} Hz)")
     print(f"blocked-actuator force gain K_F = {lin.static_force_gain_N_per_V:.3f} N/V")
     print(f"analytic vs numerical Jacobian: max difference {jac_err:.2e} (relative to each row's largest entry)")
+    if not results:
+        print("validation: only at a null set point (--u 0), where the piston rests without an external force")
     for r in results:
         print(f"validation u = {r.amplitude_V:.4f} V cos({r.omega_rad_s:g} t), {r.duration_s:g} s: "
-              f"displacement amplitude {r.displacement_amplitude_m * 1e3:.2f} mm, relative error "
-              f"max {r.max_relative_error:.3e}, RMS {r.rms_relative_error:.3e} (paper: 2.5e-3 at 1 rad/s)")
+              f"displacement amplitude {r.displacement_amplitude_m * 1e3:.2f} mm; relative error of the "
+              f"displacement max {r.max_relative_error:.3e}, RMS {r.rms_relative_error:.3e}; "
+              f"paper's |y_NL - y_L| / |y_NL| {r.paper_relative_error:.3e} (paper: 2.5e-3 at 1 rad/s)")
     return 0
 
 

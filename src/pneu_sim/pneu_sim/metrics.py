@@ -14,8 +14,12 @@ Definitions
 * ``contact_force_rms_N``: RMS of ``f_h - f_e`` over the samples in contact
   (``f_h`` interpolated at the slave's stamps); ``contact_tracking_rms_mm``
   the same for ``y_m - y_s``; ``contact_force_peak_N`` peak ``f_e``.
+* ``operator_force_peak_N``: peak ``|f_h|`` over the whole run.
 * ``delay_ms``: per direction, receive time minus stamp of the samples that
-  crossed the channel: mean, p50, p99, max.
+  crossed the channel: mean, p50, p99, max.  In the in-process simulator the
+  receive time is the channel's exact release time; the controller uses the
+  sample at its next tick, up to one period later.  In a graph bag it is the
+  recorder's receive time.
 * ``period_ms``: per side, differences of consecutive state stamps.
 * **Stability**: ``diverged`` if a value is not finite; else the oscillation
   in the last second (``STABILITY_WINDOW_S``): the amplitude of the

@@ -38,11 +38,12 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from . import metrics as M
-from .cli import run_command
+from .cli import check_writable, run_command
 from .errors import PneuError, ScenarioError
 from .scenario import Scenario, add_arguments, load_model, scenario_from_args, scenario_yaml
 
 READY_TIMEOUT_S = 60.0
+DEFAULT_RT_PRIORITY = 20
 START_MARGIN_S = 0.5
 
 
@@ -100,8 +101,10 @@ class Child:
         self.proc = subprocess.Popen(self.cmd, stdin=subprocess.PIPE, stdout=subprocess.PIPE,
                                      stderr=subprocess.PIPE, text=True, bufsize=1, env=env,
                                      preexec_fn=_die_with_parent)
-        threading.Thread(target=self._read_stdout, daemon=True).start()
-        threading.Thread(target=self._read_stderr, daemon=True).start()
+        self._readers = [threading.Thread(target=self._read_stdout, daemon=True),
+                         threading.Thread(target=self._read_stderr, daemon=True)]
+        for t in self._readers:
+            t.start()
 
     def _read_stdout(self) -> None:
         assert self.proc is not None and self.proc.stdout is not None
@@ -130,7 +133,12 @@ class Child:
                 pass
 
     def exited(self) -> int | None:
-        return None if self.proc is None else self.proc.poll()
+        """Exit code once the process has ended and everything it printed has been read."""
+        if self.proc is None or self.proc.poll() is None:
+            return None
+        for t in self._readers:
+            t.join(timeout=2.0)
+        return self.proc.returncode
 
     def why(self) -> str:
         last = [l for l in self.stderr_tail if l.strip()]
@@ -164,19 +172,21 @@ class Child:
             self.proc.wait(5.0)
 
 
-def node_commands(scenario: Scenario, params_dir: str, bag: Path, scenario_file: Path) -> list[Child]:
+def node_commands(scenario: Scenario, params_dir: str, bag: Path, scenario_file: Path,
+                  rt_priority: int = 0) -> list[Child]:
     """The four processes of a run, in start order."""
     py = [sys.executable, "-m"]
+    rt = ["-p", f"rt_priority:={rt_priority}"]
     common = ["-p", f"params_dir:={params_dir}", "-p", f"gains:={scenario.gains}",
               "-p", f"arch:={scenario.architecture}", "-p", f"duration_s:={scenario.duration_s!r}",
-              "-p", "start:=stdin"]
+              "-p", "start:=stdin", *rt]
     return [
         Child("pneu_recorder", py + ["pneu_msgs_py.recorder", "--ros-args", "-p", f"output:={bag}",
                                      "-p", f"scenario_file:={scenario_file}", "-p", "start:=stdin"]),
         Child("pneu_channel", py + ["pneu_channel.node", "--ros-args",
                                     "-p", f"delay_s:={scenario.delay_s!r}", "-p", f"jitter_s:={scenario.jitter_s!r}",
                                     "-p", f"loss:={float(scenario.loss)!r}", "-p", f"order:={scenario.order}",
-                                    "-p", f"seed:={scenario.seed}", "-p", "start:=stdin"]),
+                                    "-p", f"seed:={scenario.seed}", "-p", "start:=stdin", *rt]),
         Child("pneu_slave", py + ["pneu_slave.node", "--ros-args", "-p", f"environment:={scenario.environment}",
                                   *common]),
         Child("pneu_master", py + ["pneu_master.node", "--ros-args", *common]),
@@ -192,7 +202,8 @@ class Orchestrator:
     """One orchestrated run."""
 
     def __init__(self, scenario: Scenario, params_dir: str, bag: Path, domain: int,
-                 progress: bool = True) -> None:
+                 progress: bool = True, rt_priority: int = 0) -> None:
+        self.rt_priority = rt_priority
         self.scenario = scenario
         self.params_dir = params_dir
         self.bag = bag
@@ -224,7 +235,7 @@ class Orchestrator:
         with tempfile.TemporaryDirectory(prefix="pneu_orch_") as tmp:
             scen_file = Path(tmp) / "scenario.yaml"
             scen_file.write_text(scenario_yaml(self.scenario, model))
-            self.children = node_commands(self.scenario, self.params_dir, self.bag, scen_file)
+            self.children = node_commands(self.scenario, self.params_dir, self.bag, scen_file, self.rt_priority)
             try:
                 for c in self.children:
                     try:
@@ -299,11 +310,11 @@ def published_counts(results: dict) -> dict[str, int]:
 
 
 def orchestrate(scenario: Scenario, model, bag: Path, domain: int, progress: bool = True,
-                plot: Path | None = None) -> dict:
+                plot: Path | None = None, rt_priority: int = 0) -> dict:
     """Run ``scenario`` on the graph; return the metrics (from the bag) with run details."""
     from .bagdata import run_data_from_bag
 
-    orch = Orchestrator(scenario, model.source, bag, domain, progress)
+    orch = Orchestrator(scenario, model.source, bag, domain, progress, rt_priority)
     results = orch.run(model)
     data = run_data_from_bag(bag)
     recorded = results.get("pneu_recorder", {}).get("recorded", {})
@@ -336,6 +347,10 @@ def command(argv: list[str] | None) -> int:
     parser.add_argument("--out", type=Path, default=None, help="bag directory (default bags/<env>_<delay>_<UTC>)")
     parser.add_argument("--json", action="store_true", help="print the metrics as one JSON object")
     parser.add_argument("--plot", type=Path, default=None, metavar="FILE.png")
+    parser.add_argument("--rt-priority", default=str(DEFAULT_RT_PRIORITY), metavar="N",
+                        help="SCHED_FIFO priority 1-98 of master, slave and channel (default "
+                             f"{DEFAULT_RT_PRIORITY}; 0: the normal scheduler; without the privilege "
+                             "the nodes warn and use the normal scheduler)")
     args = parser.parse_args(argv)
     scenario = scenario_from_args(args)
     model = load_model(args.params_dir)
@@ -349,11 +364,18 @@ def command(argv: list[str] | None) -> int:
             raise ScenarioError("--domain-id", f"must be in [0, 230], got {domain}")
     else:
         domain = free_domain()
+    try:
+        rt_priority = int(args.rt_priority)
+    except ValueError:
+        raise ScenarioError("--rt-priority", f"not an integer: {args.rt_priority!r}") from None
+    if not 0 <= rt_priority <= 98:
+        raise ScenarioError("--rt-priority", f"must be in [0, 98], got {rt_priority}")
     bag = args.out if args.out is not None else _default_bag(scenario)
     if bag.exists():
         raise ScenarioError("--out", f"{bag} exists; choose a new directory")
-    if args.plot is not None and args.plot.suffix.lower() != ".png":
-        raise ScenarioError("--plot", f"{args.plot} must end in .png")
+    if args.plot is not None:
+        check_writable("--plot", args.plot, ".png")
+    check_writable("--out", bag) if bag.parent.exists() else None
     orch_interrupt = {"hit": False}
 
     def on_signal(signum, _frame):  # Ctrl-C / SIGTERM: stop the children, then leave
@@ -363,7 +385,7 @@ def command(argv: list[str] | None) -> int:
     signal.signal(signal.SIGTERM, on_signal)
     try:
         result = orchestrate(scenario, model, bag, domain, progress=not args.json and sys.stderr.isatty(),
-                             plot=args.plot)
+                             plot=args.plot, rt_priority=rt_priority)
     except RunError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 1

@@ -18,7 +18,7 @@ from typing import Callable
 
 import numpy as np
 
-from .params import InvalidField, positive
+from .params import InvalidField, non_negative, positive
 
 
 @dataclass(frozen=True)
@@ -64,8 +64,7 @@ class CylinderParams:
         positive(self, "gas_constant_J_per_kgK", "polytropic_index", "temperature_K", "mass_kg",
                  "piston_area_m2", "dead_volume_m3", "stroke_m", "supply_pressure_Pa",
                  "exhaust_pressure_Pa")
-        if not (self.viscous_friction_Ns_per_m >= 0):
-            raise InvalidField("viscous_friction_Ns_per_m", "must be >= 0")
+        non_negative(self, "viscous_friction_Ns_per_m")
         if self.supply_pressure_Pa <= self.exhaust_pressure_Pa:
             raise InvalidField("supply_pressure_Pa", "must exceed exhaust_pressure_Pa")
 

@@ -157,6 +157,9 @@ def load_model(directory: str | Path | None = None) -> Model:
         raise ParameterError(str(base), "", "parameter directory not found")
     cylinder = load(CylinderParams, base / "plant.yaml", "plant")
     valve = load(ValvePolynomial, base / "valve_fit.yaml", "valve_fit")
+    problem = valve_problem(valve, cylinder)
+    if problem:
+        raise ParameterError(str(base / "valve_fit.yaml"), "valve_fit.coefficients", problem)
     hand = load(HandParams, base / "hand.yaml", "hand")
     env_file = base / "environment.yaml"
     env_params = read_parameter_file(env_file)
@@ -180,9 +183,36 @@ def load_model(directory: str | Path | None = None) -> Model:
     if isinstance(substeps, bool) or not isinstance(substeps, int) or not 1 <= substeps <= 1000:
         raise ParameterError(str(ctl_file), "control.substeps", f"must be an integer in [1, 1000], got {substeps!r}")
     gains_section = section(ctl, "gains", str(ctl_file))
-    gain_sets = {name: build(GainSet, section(gains_section, name, str(ctl_file)), str(ctl_file),
+    gain_sets = {name: build(GainSet, section(ctl, f"gains.{name}", str(ctl_file)), str(ctl_file),
                              f"gains.{name}") for name in gains_section}
+    if not gain_sets:
+        raise ParameterError(str(ctl_file), "gains", "no gain set")
     return Model(cylinder, valve, hand, envs, gain_sets, float(rate), int(substeps), str(base))
+
+
+def valve_problem(valve: ValvePolynomial, cylinder: CylinderParams) -> str | None:
+    """Why an Eq. (4) characteristic cannot drive a cylinder, or None if it can.
+
+    It must have a balance pressure (zero flow) inside ``[P_e/2, 1.5 P_s]``
+    at null and at full input either way, give more flow for more input and
+    less flow at higher chamber pressure at the null balance point (flow
+    measured *into* the chamber).
+    """
+    from .valve import balance_pressure
+
+    lo, hi = 0.5 * cylinder.exhaust_pressure_Pa, 1.5 * cylinder.supply_pressure_Pa
+    for u in (-valve.rated_input_V, 0.0, valve.rated_input_V):
+        try:
+            p_bal = balance_pressure(valve, u, lo, hi)
+        except ValueError:
+            return f"no zero flow between {lo:g} and {hi:g} Pa at u = {u:g} V"
+        if u == 0.0:
+            dq_du, dq_dp = valve.derivatives(0.0, p_bal)
+            if not dq_du > 0.0:
+                return "flow does not grow with the input at the null balance (is q measured into the chamber?)"
+            if not dq_dp < 0.0:
+                return "flow does not fall with the chamber pressure at the null balance"
+    return None
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:

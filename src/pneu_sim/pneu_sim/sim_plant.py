@@ -92,6 +92,7 @@ class SimulatedCylinder:
         self._cyl = pack_cylinder(cylinder)
         self._poly = valve.packed()
         self._saturation = valve.rated_input_V
+        self._has_hand = hand is not None
         self._load = np.array([hand.mass_kg, hand.damping_Ns_per_m, hand.stiffness_N_per_m]
                               if hand is not None else [0.0, 0.0, 0.0], dtype=np.float64)
         env = environment if environment is not None else EnvironmentParams(1.0, 0.0, 0.0, 0.0)
@@ -136,7 +137,7 @@ class SimulatedCylinder:
         f_load, f_env = kernel.sensed_force(self._x, self._u, r, dr, self._cyl, self._poly,
                                             self._load, self._env, self._work[0])
         x = self._x
-        force = f_load if self._load[0] > 0.0 or self._load[2] > 0.0 else f_env
+        force = f_load if self._has_hand else f_env
         return Sensors(t_ns, float(x[3]), float(x[2]), float(force), float(x[0]), float(x[1]),
                        bool(x[6] > 0.5))
 

@@ -41,7 +41,7 @@ from pneu_msgs_py import cdr, topics as T
 from pneu_msgs_py.msg import DiagnosticArray, DiagnosticStatus, Header, KeyValue, Time
 
 from . import metrics as M
-from .cli import run_command
+from .cli import check_writable, run_command
 from .control import master_command, slave_command
 from .delay import DelayLine
 from .errors import PneuError, ScenarioError
@@ -49,7 +49,7 @@ from .hand import IntendedMotion
 from .scenario import Model, Scenario, add_arguments, load_model, scenario_from_args, scenario_yaml
 from .sim_plant import SimulatedCylinder
 
-STATUS_PERIOD_NS = 100_000_000  # 10 Hz diagnostics
+STATUS_PERIOD_S = 0.1  # 10 Hz diagnostics (every round(0.1 s / period) ticks)
 
 
 @dataclass(frozen=True)
@@ -129,6 +129,7 @@ class Simulation:
         s0 = slave.read(0)
         remote_for_master = Remote(0, s0.position_m, 0.0, 0.0)
         every = max(1, n // 100)
+        status_every = max(1, int(round(STATUS_PERIOD_S * 1e9 / period)))
         for k in range(n):
             t = k * period
             sm = master.read(t)
@@ -172,9 +173,9 @@ class Simulation:
                 write(T.SLAVE_PRESSURE_N, t, fp(t, ss.pressure_n_Pa))
                 write(T.SLAVE_VALVE_CMD, t, f64(u_s))
                 write(T.SLAVE_CONTACT, t, b8(ss.contact))
-                if t % STATUS_PERIOD_NS == 0:
+                if k % status_every == 0:
                     self._write_status(write, t, k)
-            if t % STATUS_PERIOD_NS == 0:
+            if k % status_every == 0:
                 for topic in (T.MASTER_STATUS, T.SLAVE_STATUS, T.CHANNEL_STATUS):
                     counts[topic] += 1
             if k + 1 < n:
@@ -213,71 +214,58 @@ class Simulation:
             "mode": "running", "delay_s": f"{self.scenario.delay_s:g}",
             "jitter_s": f"{self.scenario.jitter_s:g}", "loss": f"{self.scenario.loss:g}",
             "to_slave_pushed": str(st_s.pushed), "to_slave_lost": str(st_s.lost),
-            "to_slave_released": str(st_s.released), "to_master_pushed": str(st_m.pushed),
-            "to_master_lost": str(st_m.lost), "to_master_released": str(st_m.released)}))
+            "to_slave_released": str(st_s.released), "to_slave_stale": str(st_s.stale),
+            "to_master_pushed": str(st_m.pushed), "to_master_lost": str(st_m.lost),
+            "to_master_released": str(st_m.released), "to_master_stale": str(st_m.stale)}))
 
 
 def simulate(scenario: Scenario, model: Model, out: Path | None,
              progress: Callable[[float], None] | None = None, plot: Path | None = None) -> dict:
     """Run a scenario in process; write the bag to ``out`` (None: no bag). Returns the metrics.
 
-    With ``plot``, also draws the run (:func:`pneu_sim.plots.plot_run`) to that PNG.
+    With ``plot``, also draws the run (:func:`pneu_sim.plots.plot_run`) to that PNG.  The bag
+    is written under its final name inside a hidden temporary directory beside ``out`` and
+    moved into place only when everything (plot included) succeeded: no partial output.
     """
     sim = Simulation(scenario, model)
+    title = (f"{scenario.environment}, delay {scenario.delay_s:g} s, {scenario.architecture}, "
+             f"gains {scenario.gains}")
     if out is None:
         data = sim.run(None, progress)
+        if plot is not None:
+            from .plots import plot_run
+
+            plot_run(data, plot, title, sim.valve_cmd)
     else:
+        import shutil
+
         from pneu_msgs_py.bag import BagWriter
 
-        tmp = out.with_name("." + out.name + ".partial")
         if out.exists():
             raise ScenarioError("--out", f"{out} exists; choose a new directory")
-        if tmp.exists():
-            import shutil
-
-            shutil.rmtree(tmp)
+        staging = out.parent / f".{out.name}.partial"
         try:
-            with BagWriter(tmp) as bag:
+            shutil.rmtree(staging, ignore_errors=True)
+            staging.mkdir(parents=True)
+        except OSError as exc:
+            raise ScenarioError("--out", f"cannot create {out} ({exc.strerror})") from None
+        try:
+            with BagWriter(staging / out.name) as bag:
                 data = sim.run(bag, progress)
-        except BaseException:
-            import shutil
+            if plot is not None:
+                from .plots import plot_run
 
-            shutil.rmtree(tmp, ignore_errors=True)
-            raise
-        _finish_bag(tmp, out)
+                plot_run(data, plot, title, sim.valve_cmd)
+            (staging / out.name).rename(out)
+        finally:
+            shutil.rmtree(staging, ignore_errors=True)
     result = M.compute(data)
-    if plot is not None:
-        from .plots import plot_run
-
-        plot_run(data, plot, f"{scenario.environment}, delay {scenario.delay_s:g} s, "
-                 f"{scenario.architecture}, gains {scenario.gains}", sim.valve_cmd)
     result["scenario"] = {"environment": scenario.environment, "delay_s": scenario.delay_s,
                           "jitter_s": scenario.jitter_s, "loss": scenario.loss, "gains": scenario.gains,
                           "architecture": scenario.architecture, "duration_s": scenario.duration_s,
                           "seed": scenario.seed, "order": scenario.order}
     result["bag"] = str(out) if out is not None else None
     return result
-
-
-def _finish_bag(tmp: Path, out: Path) -> None:
-    """Move a finished bag into place, renaming its storage file to match the directory."""
-    import yaml
-
-    meta_path = tmp / "metadata.yaml"
-    meta = yaml.safe_load(meta_path.read_text())
-    info = meta["rosbag2_bagfile_information"]
-    new_files = []
-    for rel in info.get("relative_file_paths", []):
-        src = tmp / rel
-        dst_name = out.name + "_0" + Path(rel).suffix
-        src.rename(tmp / dst_name)
-        new_files.append(dst_name)
-    text = meta_path.read_text()
-    for old, new in zip(info.get("relative_file_paths", []), new_files):
-        text = text.replace(old, new)
-    meta_path.write_text(text)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    tmp.rename(out)
 
 
 def command(argv: list[str] | None) -> int:
@@ -305,8 +293,10 @@ def command(argv: list[str] | None) -> int:
               end="", file=sys.stderr, flush=True)
 
     t0 = time.perf_counter()
-    if args.plot is not None and args.plot.suffix.lower() != ".png":
-        raise ScenarioError("--plot", f"{args.plot} must end in .png")
+    if args.plot is not None:
+        check_writable("--plot", args.plot, ".png")
+    if out is not None:
+        check_writable("--out", out)
     result = simulate(scenario, model, out, progress if show else None, args.plot)
     wall = time.perf_counter() - t0
     if show:
