@@ -36,14 +36,16 @@ middleware callback thread hold up the control loop for several periods)."""
 def set_realtime(priority: int, node: str) -> bool:
     """Run the calling thread (and the threads it creates afterwards) under SCHED_FIFO.
 
-    ``priority`` 0 keeps the normal scheduler.  Needs CAP_SYS_NICE (root, or
+    ``priority`` 0 selects the normal scheduler (and leaves SCHED_FIFO if the thread was in it).  Needs CAP_SYS_NICE (root, or
     ``ulimit -r``); without it the node warns and runs normally.  Call it
     before the middleware starts its threads, so that they inherit it.
     """
-    if priority <= 0:
-        return False
     import os
 
+    if priority <= 0:
+        if os.sched_getscheduler(0) == os.SCHED_FIFO:
+            os.sched_setscheduler(0, os.SCHED_OTHER, os.sched_param(0))
+        return False
     try:
         os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))
     except (PermissionError, OSError) as exc:

@@ -10,6 +10,9 @@ joiners get it.  SIGINT, SIGTERM or ``STOP`` on stdin finalize the bag
 (summary, ``metadata.yaml``); it then prints ``DONE {"recorded": {...}}``.
 With ``start:=stdin`` it prints ``READY`` once every expected topic has a
 matched publisher (the orchestrator waits for that before starting the run).
+``rt_priority`` runs the receiving threads under SCHED_FIFO (the bag writing
+stays on the normal scheduler), so that log times are arrival times even
+when the control nodes run under SCHED_FIFO too.
 """
 from __future__ import annotations
 
@@ -24,7 +27,7 @@ from pathlib import Path
 from . import cdr, topics as T
 from .bag import BagWriter
 from .middleware import MiddlewareError, create_node
-from .node_runtime import SWITCH_INTERVAL_S, NodeArgumentError, Parameters, log, parse_ros_args, say
+from .node_runtime import SWITCH_INTERVAL_S, set_realtime, NodeArgumentError, Parameters, log, parse_ros_args, say
 
 
 class RecorderNode:
@@ -33,8 +36,9 @@ class RecorderNode:
     def __init__(self, argv: list[str]) -> None:
         name, given, _rest = parse_ros_args(argv, "pneu_recorder")
         p = Parameters(name, given)
-        p.declare({"output": "", "scenario_file": "", "start": "auto", "expect": "all"})
+        p.declare({"output": "", "scenario_file": "", "start": "auto", "rt_priority": 0})
         p.check_unknown()
+        rt = p.int("rt_priority", 0, 98)
         self.name = name
         out = p.str("output")
         if not out:
@@ -53,7 +57,11 @@ class RecorderNode:
         self.stop = threading.Event()
         self.queue: collections.deque[tuple[str, int, bytes]] = collections.deque()
         self.counts = {t: 0 for t in T.TOPICS}
+        # receiving threads (created with the participant) under SCHED_FIFO, so that messages are
+        # stamped on arrival; the thread that writes the bag goes back to the normal scheduler
+        set_realtime(rt, name)
         self.node = create_node(name)
+        set_realtime(0, name)
         self.subs = {}
         for topic, spec in T.TOPICS.items():
             self.subs[topic] = self.node.subscribe(spec, lambda d, rx, t=topic: self.queue.append((t, rx, d)))

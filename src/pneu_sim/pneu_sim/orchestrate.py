@@ -182,7 +182,7 @@ def node_commands(scenario: Scenario, params_dir: str, bag: Path, scenario_file:
               "-p", "start:=stdin", *rt]
     return [
         Child("pneu_recorder", py + ["pneu_msgs_py.recorder", "--ros-args", "-p", f"output:={bag}",
-                                     "-p", f"scenario_file:={scenario_file}", "-p", "start:=stdin"]),
+                                     "-p", f"scenario_file:={scenario_file}", "-p", "start:=stdin", *rt]),
         Child("pneu_channel", py + ["pneu_channel.node", "--ros-args",
                                     "-p", f"delay_s:={scenario.delay_s!r}", "-p", f"jitter_s:={scenario.jitter_s!r}",
                                     "-p", f"loss:={float(scenario.loss)!r}", "-p", f"order:={scenario.order}",
