@@ -159,7 +159,7 @@ def main() -> int:
         f"`bash scripts/dev.sh python bench/bench_simulate.py --repeat {args.repeat}`. "
         "Scenario `stiff 0.1`, 10 s simulated at 500 Hz (5 001 control periods, 4 RK4 substeps each, master and slave). "
         "Median of the runs after one warm-up (imports, JIT compilation and bag-writer set-up of the first run excluded; "
-        "the full command adds about 1-2 s of imports).",
+        "the whole command in a fresh process is in the last two rows).",
         "",
         "| configuration | wall time (median) | faster than real time | runs |",
         "| --- | --- | --- | --- |",
@@ -173,9 +173,10 @@ def main() -> int:
         f"| whole command with the bag, fresh process | {statistics.median(cold1):.3f} s | "
         f"{duration / statistics.median(cold1):.1f}x | " + ", ".join(f"{t:.3f}" for t in cold1) + " |",
         "",
-        f"A fresh process spends {imports:.2f} s importing numpy, scipy, numba (loading the cached "
-        "compiled kernel), rosbags and the model before the first step; that start-up, not the "
-        "simulation, is most of the whole command's time.",
+        f"A fresh process's time is mostly start-up: {imports:.2f} s of imports (numpy, scipy, numba, "
+        "rosbags), then reading and checking the parameter files (the valve fit's balance pressures) "
+        "and loading the compiled kernel from numba's cache; the simulation itself is the "
+        f"{m0:.2f} s (no bag) and {m1:.2f} s (bag) of the first rows.",
         "",
         f"Accuracy at these settings: the integrator's position error against `solve_ivp` (Radau, rtol 1e-10) "
         f"on the 1 rad/s validation input over 10 s is {err:.2e} m (requirement 1e-6 m).",
