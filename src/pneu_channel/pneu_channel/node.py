@@ -11,9 +11,10 @@ on arrival goes out at once.  Statistics on ``/channel/status`` (10 Hz).
 
 Parameters: ``delay_s``, ``jitter_s``, ``loss``, ``order`` (``fifo``/``latest``),
 ``seed``, ``duration_s`` (0: until stopped), ``start`` (``auto``/``stdin``).
-While running, ``delay_s``, ``jitter_s`` and ``loss`` can be changed: with
-``start:=stdin`` by the line ``SET <name> <value>`` on stdin (the
-orchestrator's protocol).
+While running, ``delay_s``, ``jitter_s`` and ``loss`` can be changed: on
+ROS 2 with ``ros2 param set /pneu_channel delay_s 0.05``; on plain DDS, with
+``start:=stdin``, by the line ``SET <name> <value>`` on stdin (the
+orchestrator's protocol).  New values apply to samples received afterwards.
 """
 from __future__ import annotations
 
@@ -86,6 +87,8 @@ class ChannelNode:
         self.sub_s = node.subscribe(T.TOPICS[T.SLAVE_STATE], lambda d, rx: self._on_sample(self.to_master, d, rx))
         self.start_mode = p.str("start", ("auto", "stdin"))
         self.gate = StartGate(self.start_mode, self._peers_ready)
+        node.watch_parameters({"delay_s": self.params.delay_ns / 1e9, "jitter_s": self.params.jitter_ns / 1e9,
+                               "loss": self.params.loss}, self.set_parameter)
 
     @staticmethod
     def _channel_params(p: Parameters) -> ChannelParams:
@@ -136,8 +139,8 @@ class ChannelNode:
                         d.publish(item)
                         d.release_late.add(time.time_ns() - release)
 
-    def set_parameter(self, name: str, value: str) -> None:
-        """Change ``delay_s``, ``jitter_s`` or ``loss`` while running."""
+    def set_parameter(self, name: str, value: str) -> bool:
+        """Change ``delay_s``, ``jitter_s`` or ``loss`` while running; False if refused."""
         cur = self.params
         try:
             v = float(value)
@@ -149,14 +152,15 @@ class ChannelNode:
                 new = ChannelParams(cur.delay_ns, cur.jitter_ns, v, cur.order)
             else:
                 raise NodeArgumentError(f"cannot change {name!r} while running")
-        except (ValueError, InvalidField) as exc:
+        except (ValueError, InvalidField, NodeArgumentError) as exc:
             log(self.name, f"SET {name} {value} refused: {exc}")
-            return
+            return False
         with self.lock:
             self.params = new
             self.to_slave.line.set_params(new)
             self.to_master.line.set_params(new)
         log(self.name, f"{name} set to {value}")
+        return True
 
     def _stdin_commands(self) -> None:
         for line in sys.stdin:

@@ -148,6 +148,9 @@ class DdsNode:
         self._entities.append((r, listener))
         return _Reader(r)
 
+    def watch_parameters(self, current: dict[str, Any], callback: Any) -> None:
+        """No parameter services on plain DDS (see :meth:`pneu_msgs_py.middleware.Node.watch_parameters`)."""
+
     def close(self) -> None:
         """Detach the listeners, then delete the participant and everything in it.
 

@@ -61,6 +61,16 @@ class Node(Protocol):
     def subscribe(self, topic: TopicSpec, callback: RawCallback) -> Subscription:
         """Call ``callback(bytes, receive_time_ns)`` for each message received."""
 
+    def watch_parameters(self, current: dict[str, float | int | str],
+                         callback: Callable[[str, str], bool]) -> None:
+        """Expose ``current`` as parameters that can be changed while running.
+
+        On ``rclpy`` they are declared ROS 2 parameters (``ros2 param set``);
+        ``callback(name, text)`` applies a change and returns whether it was
+        accepted.  The DDS backend has no parameter services: nodes offer
+        another way there (the channel reads ``SET name value`` on stdin).
+        """
+
     def close(self) -> None:
         """Release every entity."""
 

@@ -80,6 +80,19 @@ class RclpyNode:
                                        lambda data: callback(bytes(data), now()), _qos(topic.qos), raw=True)
         return _Sub(self._node, topic.name)
 
+    def watch_parameters(self, current: dict[str, Any], callback: Any) -> None:
+        from rcl_interfaces.msg import SetParametersResult
+
+        for name, value in current.items():
+            if not self._node.has_parameter(name):
+                self._node.declare_parameter(name, value)
+
+        def on_set(params: list[Any]) -> Any:
+            ok = all(callback(p.name, str(p.value)) for p in params if p.name in current)
+            return SetParametersResult(successful=ok, reason='' if ok else 'value refused')
+
+        self._node.add_on_set_parameters_callback(on_set)
+
     def close(self) -> None:
         import rclpy
 
