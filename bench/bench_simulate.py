@@ -14,8 +14,6 @@ from __future__ import annotations
 
 import argparse
 import cProfile
-import io
-import json
 import os
 import platform
 import pstats

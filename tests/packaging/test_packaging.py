@@ -35,7 +35,6 @@ def test_no_dependency_cycle() -> None:
     for name in PACKAGES:
         pkg = parse_package(ROOT / "src" / name / "package.xml")
         deps[name] = {d.name for d in pkg.exec_depends + pkg.build_depends} & set(PACKAGES)
-    seen: set[str] = set()
 
     def visit(n: str, stack: tuple[str, ...]) -> None:
         assert n not in stack, f"cycle {stack + (n,)}"

@@ -1,7 +1,6 @@
 """The channel node's own logic: stamps, live parameter changes, the release path."""
 from __future__ import annotations
 
-import os
 import time
 
 import pytest

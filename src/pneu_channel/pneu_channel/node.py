@@ -19,7 +19,6 @@ orchestrator's protocol).  New values apply to samples received afterwards.
 from __future__ import annotations
 
 import json
-import signal
 import struct
 import sys
 import threading
@@ -28,9 +27,9 @@ import time
 import numpy as np
 
 from pneu_msgs_py import topics as T
-from pneu_msgs_py.middleware import MiddlewareError, create_node
-from pneu_msgs_py.node_runtime import SWITCH_INTERVAL_S, set_realtime, DelayStats, NodeArgumentError, Parameters, StartGate, log, parse_ros_args, say, \
-    status_message
+from pneu_msgs_py.middleware import create_node
+from pneu_msgs_py.node_runtime import DelayStats, NodeArgumentError, Parameters, StartGate, log, node_main, \
+    parse_ros_args, say, set_realtime, status_message
 
 from pneu_sim.delay import ORDER_POLICIES, ChannelParams, DelayLine
 from pneu_sim.params import InvalidField
@@ -214,20 +213,7 @@ class ChannelNode:
 
 
 def main(argv: list[str] | None = None) -> None:
-    argv = sys.argv[1:] if argv is None else argv
-    sys.setswitchinterval(SWITCH_INTERVAL_S)
-    try:
-        node = ChannelNode(argv)
-    except (NodeArgumentError, MiddlewareError) as exc:
-        print(f"error: pneu_channel: {exc}", file=sys.stderr)
-        sys.exit(2)
-    for sig in (signal.SIGINT, signal.SIGTERM):
-        signal.signal(sig, lambda *_: node.stop.set())
-    try:
-        code = node.run()
-    finally:
-        node.node.close()
-    sys.exit(code)
+    node_main(ChannelNode, "pneu_channel", argv)
 
 
 if __name__ == "__main__":

@@ -16,23 +16,17 @@ Parameters: ``params_dir`` (model parameter files, default the project's
 """
 from __future__ import annotations
 
-import json
-import signal
-import sys
 import threading
-import time
 
 from pneu_msgs_py import cdr, topics as T
-from pneu_msgs_py.middleware import MiddlewareError, create_node
-from pneu_msgs_py.node_runtime import SWITCH_INTERVAL_S, set_realtime, DelayStats, LoopClock, NodeArgumentError, Parameters, StartGate, \
-    parse_ros_args, say, status_message
+from pneu_msgs_py.middleware import create_node
+from pneu_msgs_py.node_runtime import DelayStats, LoopClock, Parameters, StartGate, node_main, parse_ros_args, \
+    periodic_run, set_realtime, status_message
 
 from pneu_sim.control import ARCHITECTURES, FourChannelGains
 from pneu_sim.errors import PneuError
 from pneu_sim.scenario import load_model
 from pneu_sim.sides import ControlSide, Remote, master_driver
-
-STATUS_EVERY_S = 0.1
 
 
 class MasterNode:
@@ -71,6 +65,8 @@ class MasterNode:
         set_realtime(rt, name)
         self.sub = node.subscribe(T.TOPICS[T.MASTER_SLAVE_STATE], self._on_slave_state)
         self.gate = StartGate(p.str("start", ("auto", "stdin")), self._peers_ready)
+        self._js = cdr.joint_state_serializer("master")
+        self._fp = cdr.fluid_pressure_serializer()
 
     def _peers_ready(self) -> bool:
         return self.sub.matched() > 0 and self.pub_state.matched() > 0
@@ -83,34 +79,19 @@ class MasterNode:
 
     def run(self) -> int:
         """Wait for the start, run the loop, publish a last status; return the exit code."""
-        t0 = self.gate.wait(self.stop)
-        if t0 is None:
-            return 0
-        clock = LoopClock(t0, self.period_ns)
-        steps = int(round(self.duration_s * 1e9 / self.period_ns)) if self.duration_s > 0 else None
-        js = cdr.joint_state_serializer("master")
-        fp = cdr.fluid_pressure_serializer()
-        status_every = max(1, int(round(STATUS_EVERY_S * 1e9 / self.period_ns)))
-        k = 0
-        while steps is None or k <= steps:
-            now = clock.wait_next(self.stop)
-            if now is None:
-                break
-            sim_t = k * self.period_ns
-            s = self.driver.read(sim_t)
-            self.pub_state.publish(js(now, s.position_m, s.velocity_m_per_s, s.force_N))
-            self.pub_pp.publish(fp(now, s.pressure_p_Pa))
-            self.pub_pn.publish(fp(now, s.pressure_n_Pa))
-            applied = self.driver.write(self.side.command(s))
-            self.pub_u.publish(cdr.serialize_float64(applied))
-            if k % status_every == 0:
-                self._status(now, clock, "running")
-            self.driver.advance(sim_t, sim_t + self.period_ns)
-            k += 1
-        self._status(time.time_ns(), clock, "stopped")
-        say("DONE " + json.dumps({"node": self.name, "cycles": k, "received": self.side.received,
-                                  "overruns": clock.overruns, **clock.stats_ms(), **self.delays.summary_ms()}))
-        return 0
+        return periodic_run(self.name, self.gate, self.stop, self.period_ns, self.duration_s, self._tick,
+                            self._status, lambda: {"received": self.side.received, **self.delays.summary_ms()})
+
+    def _tick(self, k: int, now: int) -> None:
+        """One control period: sample, publish, command the valve, advance the simulated plant."""
+        sim_t = k * self.period_ns
+        s = self.driver.read(sim_t)
+        self.pub_state.publish(self._js(now, s.position_m, s.velocity_m_per_s, s.force_N))
+        self.pub_pp.publish(self._fp(now, s.pressure_p_Pa))
+        self.pub_pn.publish(self._fp(now, s.pressure_n_Pa))
+        applied = self.driver.write(self.side.command(s))
+        self.pub_u.publish(cdr.serialize_float64(applied))
+        self.driver.advance(sim_t, sim_t + self.period_ns)
 
     def _status(self, now: int, clock: LoopClock, mode: str) -> None:
         self.pub_status.publish(status_message(now, self.name, mode, {
@@ -119,20 +100,7 @@ class MasterNode:
 
 
 def main(argv: list[str] | None = None) -> None:
-    argv = sys.argv[1:] if argv is None else argv
-    sys.setswitchinterval(SWITCH_INTERVAL_S)
-    try:
-        node = MasterNode(argv)
-    except (NodeArgumentError, PneuError, MiddlewareError) as exc:
-        print(f"error: pneu_master: {exc}", file=sys.stderr)
-        sys.exit(2)
-    for sig in (signal.SIGINT, signal.SIGTERM):
-        signal.signal(sig, lambda *_: node.stop.set())
-    try:
-        code = node.run()
-    finally:
-        node.node.close()
-    sys.exit(code)
+    node_main(MasterNode, "pneu_master", argv, (PneuError,))
 
 
 if __name__ == "__main__":

@@ -306,3 +306,66 @@ def status_message(stamp_ns: int, name: str, mode: str, values: dict[str, Any], 
     msg = DiagnosticArray(Header(Time.from_ns(stamp_ns), ''),
                           [DiagnosticStatus(level, name, mode, name, kv)])
     return cdr.serialize(msg)
+
+
+STATUS_EVERY_S = 0.1
+"""Period of the nodes' ``/…/status`` messages (10 Hz)."""
+
+
+def periodic_run(name: str, gate: StartGate, stop: threading.Event, period_ns: int, duration_s: float,
+                 tick: Callable[[int, int], None], status: Callable[[int, LoopClock, str], None],
+                 report: Callable[[], dict[str, Any]]) -> int:
+    """The control loop of a side node.
+
+    Waits for the start, then calls ``tick(k, wake_time_ns)`` every period
+    (``duration_s`` 0: until ``stop``), ``status(now, clock, mode)`` at 10 Hz
+    and once more with mode ``stopped``, and prints ``DONE {...}`` with the
+    loop's timing and ``report()``.  Returns the exit code.
+    """
+    t0 = gate.wait(stop)
+    if t0 is None:
+        return 0
+    clock = LoopClock(t0, period_ns)
+    steps = int(round(duration_s * 1e9 / period_ns)) if duration_s > 0 else None
+    status_every = max(1, int(round(STATUS_EVERY_S * 1e9 / period_ns)))
+    k = 0
+    while steps is None or k <= steps:
+        now = clock.wait_next(stop)
+        if now is None:
+            break
+        tick(k, now)
+        if k % status_every == 0:
+            status(now, clock, 'running')
+        k += 1
+    status(time.time_ns(), clock, 'stopped')
+    say('DONE ' + json.dumps({'node': name, 'cycles': k, 'overruns': clock.overruns, **clock.stats_ms(),
+                              **report()}))
+    return 0
+
+
+def node_main(factory: Callable[[list[str]], Any], label: str, argv: list[str] | None,
+              errors: tuple[type[BaseException], ...] = ()) -> None:
+    """Entry point shared by the node processes.
+
+    Builds the node from ``argv`` (a bad parameter: one line on stderr, exit
+    code 2), stops it on SIGINT/SIGTERM, runs it, closes its middleware
+    entities, exits with its code.
+    """
+    import signal
+
+    from .middleware import MiddlewareError
+
+    argv = sys.argv[1:] if argv is None else argv
+    sys.setswitchinterval(SWITCH_INTERVAL_S)
+    try:
+        node = factory(argv)
+    except (NodeArgumentError, MiddlewareError, *errors) as exc:
+        print(f'error: {label}: {exc}', file=sys.stderr)
+        sys.exit(2)
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, lambda *_: node.stop.set())
+    try:
+        code = node.run()
+    finally:
+        node.node.close()
+    sys.exit(code)

@@ -18,7 +18,6 @@ from __future__ import annotations
 
 import collections
 import json
-import signal
 import sys
 import threading
 import time
@@ -26,8 +25,8 @@ from pathlib import Path
 
 from . import cdr, topics as T
 from .bag import BagWriter
-from .middleware import MiddlewareError, create_node
-from .node_runtime import SWITCH_INTERVAL_S, set_realtime, NodeArgumentError, Parameters, log, parse_ros_args, say
+from .middleware import create_node
+from .node_runtime import NodeArgumentError, Parameters, node_main, parse_ros_args, say, set_realtime
 
 
 class RecorderNode:
@@ -103,20 +102,7 @@ class RecorderNode:
 
 
 def main(argv: list[str] | None = None) -> None:
-    argv = sys.argv[1:] if argv is None else argv
-    sys.setswitchinterval(SWITCH_INTERVAL_S)
-    try:
-        node = RecorderNode(argv)
-    except (NodeArgumentError, MiddlewareError) as exc:
-        print(f"error: pneu_recorder: {exc}", file=sys.stderr)
-        sys.exit(2)
-    for sig in (signal.SIGINT, signal.SIGTERM):
-        signal.signal(sig, lambda *_: node.stop.set())
-    try:
-        code = node.run()
-    finally:
-        node.node.close()
-    sys.exit(code)
+    node_main(RecorderNode, "pneu_recorder", argv)
 
 
 if __name__ == "__main__":

@@ -14,10 +14,11 @@ time.  Each control tick ``t_k``:
 2. the channel releases every sample due by ``t_k`` (logged at its exact
    release time, the ``/slave/master_state`` and ``/master/slave_state`` a
    recorder would see);
-3. each controller computes its valve input from its own sensors and the
-   latest sample received from the other side.  Before the first one arrives
-   it uses the other side's rest state (both start at rest at the same
-   position: the system was at rest before t = 0);
+3. each controller (:class:`pneu_sim.sides.ControlSide`, as in the nodes)
+   computes its valve input from its own sensors and the latest sample
+   received from the other side.  Before the first one arrives it uses the
+   other side's rest state (both start at rest at the same position: the
+   system was at rest before t = 0);
 4. both plants integrate to ``t_{k+1}`` with the inputs held.
 
 Writes a rosbag2 MCAP bag with every topic of the contract, log time =
@@ -31,7 +32,6 @@ import datetime as _dt
 import json
 import sys
 import time
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable
 
@@ -42,24 +42,12 @@ from pneu_msgs_py.msg import DiagnosticArray, DiagnosticStatus, Header, KeyValue
 
 from . import metrics as M
 from .cli import check_writable, run_command
-from .control import master_command, slave_command
 from .delay import DelayLine
-from .errors import PneuError, ScenarioError
-from .hand import IntendedMotion
+from .errors import ScenarioError
 from .scenario import Model, Scenario, add_arguments, load_model, scenario_from_args, scenario_yaml
-from .sim_plant import SimulatedCylinder
+from .sides import ControlSide, Remote, master_driver, slave_driver
 
 STATUS_PERIOD_S = 0.1  # 10 Hz diagnostics (every round(0.1 s / period) ticks)
-
-
-@dataclass(frozen=True)
-class Remote:
-    """A state sample as carried by the channel: stamp (ns), position (m), velocity, force (N)."""
-
-    stamp_ns: int
-    position_m: float
-    velocity_m_per_s: float
-    force_N: float
 
 
 def default_bag_dir(scenario: Scenario, kind: str = "sim") -> Path:
@@ -87,14 +75,11 @@ class Simulation:
     def __init__(self, scenario: Scenario, model: Model) -> None:
         self.scenario = scenario
         self.model = model
-        self.gains = model.controller(scenario)
-        hand = model.hand
-        self.intent = IntendedMotion(hand)
-        env = model.environments[scenario.environment]
-        self.master = SimulatedCylinder(model.cylinder, model.valve, hand.start_m, hand=hand,
-                                        reference=self.intent, substeps=model.substeps)
-        self.slave = SimulatedCylinder(model.cylinder, model.valve, hand.start_m, environment=env,
-                                       substeps=model.substeps)
+        gains = model.controller(scenario)
+        self.master = master_driver(model)
+        self.slave = slave_driver(model, scenario.environment)
+        self.master_side = ControlSide("master", gains, model.hand.start_m)
+        self.slave_side = ControlSide("slave", gains, model.hand.start_m)
         rng_ms, rng_sm = (np.random.default_rng(s) for s in np.random.SeedSequence(scenario.seed).spawn(2))
         self.to_slave: DelayLine[Remote] = DelayLine(scenario.channel, rng_ms)
         self.to_master: DelayLine[Remote] = DelayLine(scenario.channel, rng_sm)
@@ -106,8 +91,8 @@ class Simulation:
         """Run to the end; write every message to ``bag`` (a BagWriter) if given."""
         n = self.steps + 1
         period = self.period_ns
-        g = self.gains
         master, slave = self.master, self.slave
+        m_side, s_side = self.master_side, self.slave_side
         rec_m = np.empty((n, 6))  # y, v, f, u, P_p, P_n
         rec_s = np.empty((n, 6))
         contact = np.zeros(n, dtype=bool)
@@ -124,10 +109,6 @@ class Simulation:
             write = bag.write  # type: ignore[attr-defined]
             write(T.SCENARIO, 0, cdr.serialize_string(scenario_yaml(self.scenario, self.model)))
         counts[T.SCENARIO] += 1
-        s0 = master.read(0)
-        remote_for_slave = Remote(0, s0.position_m, 0.0, 0.0)
-        s0 = slave.read(0)
-        remote_for_master = Remote(0, s0.position_m, 0.0, 0.0)
         every = max(1, n // 100)
         status_every = max(1, int(round(STATUS_PERIOD_S * 1e9 / period)))
         for k in range(n):
@@ -143,21 +124,19 @@ class Simulation:
             self.to_slave.push(t, Remote(t, sm.position_m, sm.velocity_m_per_s, sm.force_N))
             self.to_master.push(t, Remote(t, ss.position_m, ss.velocity_m_per_s, ss.force_N))
             for rel, item in self.to_slave.pop_due(t):
-                remote_for_slave = item
+                s_side.receive(item)
                 d_s.append(rel - item.stamp_ns)
                 if write is not None:
                     out.append((rel, T.SLAVE_MASTER_STATE, js_m(item.stamp_ns, item.position_m,
                                                                item.velocity_m_per_s, item.force_N)))
             for rel, item in self.to_master.pop_due(t):
-                remote_for_master = item
+                m_side.receive(item)
                 d_m.append(rel - item.stamp_ns)
                 if write is not None:
                     out.append((rel, T.MASTER_SLAVE_STATE, js_s(item.stamp_ns, item.position_m,
                                                                item.velocity_m_per_s, item.force_N)))
-            u_m = master.write(master_command(g, sm.position_m, sm.force_N,
-                                              remote_for_master.position_m, remote_for_master.force_N))
-            u_s = slave.write(slave_command(g, ss.position_m, ss.force_N,
-                                            remote_for_slave.position_m, remote_for_slave.force_N))
+            u_m = master.write(m_side.command(sm))
+            u_s = slave.write(s_side.command(ss))
             rec_m[k, 3] = u_m
             rec_s[k, 3] = u_s
             if write is not None:
