@@ -15,7 +15,8 @@ from pathlib import Path
 
 KEYS = [("first_contact_s", "first contact (s)", ".3f"), ("free_tracking_rms_mm", "free tracking RMS (mm)", ".4f"),
         ("free_force_peak_N", "free-motion peak f_h (N)", ".3f"), ("contact_force_rms_N", "contact f_h - f_e RMS (N)", ".2f"),
-        ("contact_force_peak_N", "peak f_e (N)", ".1f"), ("contact_tracking_rms_mm", "contact tracking RMS (mm)", ".2f")]
+        ("contact_force_mean_N", "mean f_e in contact (N)", ".2f"), ("contact_force_peak_N", "peak f_e (N)", ".1f"),
+        ("contact_tracking_rms_mm", "contact tracking RMS (mm)", ".2f")]
 
 
 def main() -> int:

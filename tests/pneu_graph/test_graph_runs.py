@@ -7,14 +7,15 @@ import pytest
 from graph_scenarios import SCENARIOS
 
 # The graph is asynchronous: the other side's sample reaches a controller 0-2 ms
-# later than in the in-process simulator, loops wake with jitter, and the
-# contact phase at 500 Hz chatters (README), so contact figures scatter more.
+# later than in the in-process simulator and loops wake with jitter. The contact
+# phase at 500 Hz chatters (README): its peaks scatter from run to run (soft 0:
+# 5.7-10.2 N over five graph runs, 5.7 N in process), so contact is compared by
+# its mean force, and peaks only against a loose bound.
 TOLERANCES = {
     "first_contact_s": (0.03, 0.0),          # absolute s, relative
     "free_tracking_rms_mm": (0.05, 0.25),
     "free_force_peak_N": (0.15, 0.25),
-    "contact_force_peak_N": (3.0, 0.5),
-    "operator_force_peak_N": (3.0, 0.5),
+    "contact_force_mean_N": (1.0, 0.25),
 }
 
 
@@ -26,6 +27,8 @@ def test_graph_agrees_with_in_process(graph_runs, scenario) -> None:
         assert abs(g[key] - s[key]) <= atol + rtol * abs(s[key]), (key, g[key], s[key])
     assert g["stability"]["verdict"] == s["stability"]["verdict"] == "stable"
     assert g["contact_force_rms_N"] < 2.0 * s["contact_force_rms_N"] + 1.0
+    for key in ("contact_force_peak_N", "operator_force_peak_N"):
+        assert g[key] < 2.5 * s[key] + 5.0, (key, g[key], s[key])
 
 
 @pytest.mark.parametrize("scenario", SCENARIOS, ids=["_".join(s) for s in SCENARIOS])

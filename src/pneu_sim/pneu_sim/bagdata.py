@@ -23,6 +23,26 @@ class BagError(PneuError):
     """A bag cannot be read or lacks topics the analysis needs."""
 
 
+def _contact_stamps(state_log_ns: np.ndarray, state_stamp_ns: np.ndarray, contact_log_ns: np.ndarray) -> np.ndarray:
+    """Sample time of each ``/slave/contact`` message: the stamp of the ``/slave/state`` logged nearest to it.
+
+    ``std_msgs/Bool`` has no header.  The slave publishes its state and its
+    contact flag back to back in each period, so the two arrive within
+    microseconds of each other and periods apart from the neighbours'; the
+    flag then describes that state sample (in a graph bag the log times are the
+    recorder's receive times, later than the stamps, so comparing a log time
+    with a stamp would shift the flags by a period).
+    """
+    if state_log_ns.size == 0 or contact_log_ns.size == 0:
+        return contact_log_ns.copy()
+    order = np.argsort(state_log_ns, kind="stable")
+    logs, stamps = state_log_ns[order], state_stamp_ns[order]
+    right = np.clip(np.searchsorted(logs, contact_log_ns), 0, logs.size - 1)
+    left = np.clip(right - 1, 0, logs.size - 1)
+    nearest = np.where(np.abs(logs[left] - contact_log_ns) <= np.abs(logs[right] - contact_log_ns), left, right)
+    return stamps[nearest]
+
+
 def run_data_from_bag(path: str | Path) -> RunData:
     """Read the series the metrics need; raise :class:`BagError` naming what is missing."""
     from pneu_msgs_py.bag import BagReader, read_arrays
@@ -46,6 +66,8 @@ def run_data_from_bag(path: str | Path) -> RunData:
         return SideSeries(a.stamp_ns[order], a.position[order], a.velocity[order], a.effort[order])
 
     contact = arrays[T.SLAVE_CONTACT]
+    contact_ns = _contact_stamps(arrays[T.SLAVE_STATE].log_time_ns, arrays[T.SLAVE_STATE].stamp_ns,
+                                 contact.log_time_ns)
 
     def delays(topic: str) -> np.ndarray:
         if topic not in arrays:
@@ -56,7 +78,7 @@ def run_data_from_bag(path: str | Path) -> RunData:
     counts = {topic: {"published": ti.count, "recorded": ti.count} for topic, ti in info.items()}
     return RunData(
         master=side(T.MASTER_STATE), slave=side(T.SLAVE_STATE),
-        contact_ns=contact.log_time_ns, contact=np.asarray(contact.value, dtype=bool),
+        contact_ns=contact_ns, contact=np.asarray(contact.value, dtype=bool),
         delay_to_slave_ns=delays(T.SLAVE_MASTER_STATE),
         delay_to_master_ns=delays(T.MASTER_SLAVE_STATE),
         counts=counts,

@@ -181,6 +181,7 @@ def compute(run: RunData) -> dict[str, Any]:
         "contact_force_rms_N": _rms(ferr[in_contact]),
         "contact_tracking_rms_mm": (_rms(err[in_contact]) * 1e3) if in_contact.any() else None,
         "contact_force_peak_N": float(s.force_N[in_contact].max()) if in_contact.any() else None,
+        "contact_force_mean_N": float(s.force_N[in_contact].mean()) if in_contact.any() else None,
         "operator_force_peak_N": float(np.max(np.abs(m.force_N))),
         "delay_ms": {"master_to_slave": _stats_ms(run.delay_to_slave_ns),
                      "slave_to_master": _stats_ms(run.delay_to_master_ns)},
@@ -205,7 +206,7 @@ def summary(metrics: dict[str, Any]) -> str:
         f"free-motion tracking     {_f(metrics['free_tracking_rms_mm'], '.4f')} mm RMS (y_m - y_s)",
         f"free-motion force peak   {_f(metrics['free_force_peak_N'])} N |f_h|",
         f"contact force tracking   {_f(metrics['contact_force_rms_N'])} N RMS (f_h - f_e), "
-        f"peak f_e {_f(metrics['contact_force_peak_N'], '.2f')} N",
+        f"peak f_e {_f(metrics['contact_force_peak_N'], '.2f')} N, mean {_f(metrics['contact_force_mean_N'], '.2f')} N",
         f"contact tracking         {_f(metrics['contact_tracking_rms_mm'], '.3f')} mm RMS",
     ]
     for key, label in (("master_to_slave", "master->slave"), ("slave_to_master", "slave->master")):
