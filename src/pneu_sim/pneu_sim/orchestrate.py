@@ -210,15 +210,12 @@ class Orchestrator:
         self.domain = domain
         self.progress = progress
         self.children: list[Child] = []
-        self.interrupted = threading.Event()
 
     def _check(self) -> None:
         for c in self.children:
             code = c.exited()
             if code is not None and not c.done.is_set():
                 raise RunError(f"node {c.name} exited with code {code}: {c.why()}")
-        if self.interrupted.is_set():
-            raise KeyboardInterrupt
 
     def _wait(self, event_of, timeout_s: float, what: str) -> None:
         end = time.monotonic() + timeout_s
@@ -375,14 +372,12 @@ def command(argv: list[str] | None) -> int:
         raise ScenarioError("--out", f"{bag} exists; choose a new directory")
     if args.plot is not None:
         check_writable("--plot", args.plot, ".png")
-    check_writable("--out", bag) if bag.parent.exists() else None
-    orch_interrupt = {"hit": False}
-
-    def on_signal(signum, _frame):  # Ctrl-C / SIGTERM: stop the children, then leave
-        orch_interrupt["hit"] = True
+    if bag.parent.exists():
+        check_writable("--out", bag)
+    def on_sigterm(_signum, _frame):  # like Ctrl-C: the finally blocks stop the children
         raise KeyboardInterrupt
 
-    signal.signal(signal.SIGTERM, on_signal)
+    signal.signal(signal.SIGTERM, on_sigterm)
     try:
         result = orchestrate(scenario, model, bag, domain, progress=not args.json and sys.stderr.isatty(),
                              plot=args.plot, rt_priority=rt_priority)
