@@ -71,3 +71,20 @@ def test_shipped_cyclonedds_config_is_the_default() -> None:
     from pneu_msgs_py.dds_backend import LOCALHOST_CONFIG
 
     assert (ROOT / "params" / "cyclonedds_localhost.xml").read_text().strip() == LOCALHOST_CONFIG.strip()
+
+
+def test_teleop_parameter_file_matches_the_nodes() -> None:
+    """Every key of params/teleop.yaml is a parameter its node declares (a node refuses unknown ones)."""
+    import yaml
+
+    doc = yaml.safe_load((ROOT / "params" / "teleop.yaml").read_text())
+    sources = {"pneu_master": "src/pneu_master/pneu_master/node.py", "pneu_slave": "src/pneu_slave/pneu_slave/node.py",
+               "pneu_channel": "src/pneu_channel/pneu_channel/node.py",
+               "pneu_recorder": "src/pneu_msgs_py/pneu_msgs_py/recorder.py"}
+    assert set(doc) == set(sources)
+    for node, path in sources.items():
+        text = (ROOT / path).read_text()
+        declared = ast.literal_eval(re.search(r"p\.declare\((\{.*?\})\)", text, re.S).group(1))
+        assert set(doc[node]["ros__parameters"]) == set(declared), node
+        for key, value in doc[node]["ros__parameters"].items():
+            assert type(value) is type(declared[key]), (node, key)

@@ -12,9 +12,10 @@ start on their own once their peers are matched (``start:=auto``); with
 from launch import LaunchDescription
 from launch.actions import DeclareLaunchArgument, ExecuteProcess
 from launch.conditions import IfCondition
-from launch.substitutions import LaunchConfiguration, PythonExpression
+from launch.substitutions import LaunchConfiguration, PathJoinSubstitution, PythonExpression
 from launch_ros.actions import Node
 from launch_ros.parameter_descriptions import ParameterValue
+from launch_ros.substitutions import FindPackageShare
 
 from pneu_msgs_py.topics import TOPICS
 
@@ -33,27 +34,29 @@ def generate_launch_description() -> LaunchDescription:
         arg("gains", "sim", "gain set of params/control.yaml"),
         arg("arch", "4ch", "controller architecture", choices=["4ch", "4ch-literal", "peb", "dfr"]),
         arg("duration_s", "10.0", "run length, s (0: until stopped)"),
-        arg("params_dir", "", "model parameter directory (default: the installed share/pneu_sim/params)"),
+        arg("params_dir", PathJoinSubstitution([FindPackageShare("pneu_sim"), "params"]),
+            "parameter directory (model files and teleop.yaml)"),
         arg("record", "true", "record every topic with ros2 bag record -s mcap"),
         arg("bag", PythonExpression(["'bags/launch_' + '", LaunchConfiguration("environment"), "' + '_' + '",
                                      LaunchConfiguration("delay_s"), "'"]), "bag directory"),
     ]
     lc = LaunchConfiguration
+    defaults = PathJoinSubstitution([lc("params_dir"), "teleop.yaml"])
     common = {
         "params_dir": lc("params_dir"), "gains": lc("gains"), "arch": lc("arch"),
         "duration_s": ParameterValue(lc("duration_s"), value_type=float), "start": "auto",
     }
     channel = Node(package="pneu_channel", executable="pneu_channel", name="pneu_channel", output="screen",
-                   parameters=[{
+                   parameters=[defaults, {
                        "delay_s": ParameterValue(lc("delay_s"), value_type=float),
                        "jitter_s": ParameterValue(lc("jitter_s"), value_type=float),
                        "loss": ParameterValue(lc("loss"), value_type=float),
                        "order": lc("order"), "seed": ParameterValue(lc("seed"), value_type=int),
                        "start": "auto"}])
     slave = Node(package="pneu_slave", executable="pneu_slave", name="pneu_slave", output="screen",
-                 parameters=[{**common, "environment": lc("environment")}])
+                 parameters=[defaults, {**common, "environment": lc("environment")}])
     master = Node(package="pneu_master", executable="pneu_master", name="pneu_master", output="screen",
-                  parameters=[common])
+                  parameters=[defaults, common])
     record = ExecuteProcess(cmd=["ros2", "bag", "record", "-s", "mcap", "-o", lc("bag"), *TOPICS],
                             output="screen", condition=IfCondition(lc("record")))
     return LaunchDescription([*args, record, channel, slave, master])

@@ -40,6 +40,7 @@ from pathlib import Path
 from . import metrics as M
 from .cli import check_writable, run_command
 from .errors import PneuError, ScenarioError
+from .params import read_parameter_file
 from .scenario import Scenario, add_arguments, load_model, scenario_from_args, scenario_yaml
 
 READY_TIMEOUT_S = 60.0
@@ -176,14 +177,15 @@ def node_commands(scenario: Scenario, params_dir: str, bag: Path, scenario_file:
                   rt_priority: int = 0) -> list[Child]:
     """The four processes of a run, in start order."""
     py = [sys.executable, "-m"]
+    defaults = ["--params-file", str(Path(params_dir) / "teleop.yaml")]
     rt = ["-p", f"rt_priority:={rt_priority}"]
-    common = ["-p", f"params_dir:={params_dir}", "-p", f"gains:={scenario.gains}",
+    common = [*defaults, "-p", f"params_dir:={params_dir}", "-p", f"gains:={scenario.gains}",
               "-p", f"arch:={scenario.architecture}", "-p", f"duration_s:={scenario.duration_s!r}",
               "-p", "start:=stdin", *rt]
     return [
-        Child("pneu_recorder", py + ["pneu_msgs_py.recorder", "--ros-args", "-p", f"output:={bag}",
+        Child("pneu_recorder", py + ["pneu_msgs_py.recorder", "--ros-args", *defaults, "-p", f"output:={bag}",
                                      "-p", f"scenario_file:={scenario_file}", "-p", "start:=stdin", *rt]),
-        Child("pneu_channel", py + ["pneu_channel.node", "--ros-args",
+        Child("pneu_channel", py + ["pneu_channel.node", "--ros-args", *defaults,
                                     "-p", f"delay_s:={scenario.delay_s!r}", "-p", f"jitter_s:={scenario.jitter_s!r}",
                                     "-p", f"loss:={float(scenario.loss)!r}", "-p", f"order:={scenario.order}",
                                     "-p", f"seed:={scenario.seed}", "-p", "start:=stdin", *rt]),
@@ -273,18 +275,21 @@ class Orchestrator:
         return out
 
     def _follow(self, t0: int) -> None:
+        """Wait for the run's end, showing progress (a live line on a terminal, else a line every 2 s)."""
         end = t0 + int(self.scenario.duration_s * 1e9)
+        tty = sys.stderr.isatty()
         last = 0.0
         while time.time_ns() < end:
             self._check()
             now = time.time_ns()
-            if self.progress and time.monotonic() - last > 0.25:
+            if self.progress and time.monotonic() - last > (0.25 if tty else 2.0):
                 frac = min(1.0, max(0.0, (now - t0) / (end - t0)))
-                print(f"\rrunning {self.scenario.environment} {self.scenario.delay_s:g} s on domain "
-                      f"{self.domain}: {frac * 100:5.1f} %", end="", file=sys.stderr, flush=True)
+                print(f"{chr(13) if tty else ''}running {self.scenario.environment} {self.scenario.delay_s:g} s "
+                      f"on domain {self.domain}: {frac * 100:5.1f} %", end="" if tty else "\n",
+                      file=sys.stderr, flush=True)
                 last = time.monotonic()
             time.sleep(0.05)
-        if self.progress:
+        if self.progress and tty:
             print(file=sys.stderr)
 
     def _say(self, text: str) -> None:
@@ -352,6 +357,9 @@ def command(argv: list[str] | None) -> int:
     scenario = scenario_from_args(args)
     model = load_model(args.params_dir)
     model.controller(scenario)
+    teleop = Path(model.source) / "teleop.yaml"
+    for node in ("pneu_recorder", "pneu_channel", "pneu_slave", "pneu_master"):
+        read_parameter_file(teleop, node)  # the nodes' defaults: refuse a missing or broken file now
     if args.domain_id is not None:
         try:
             domain = int(args.domain_id)
@@ -379,7 +387,7 @@ def command(argv: list[str] | None) -> int:
 
     signal.signal(signal.SIGTERM, on_sigterm)
     try:
-        result = orchestrate(scenario, model, bag, domain, progress=not args.json and sys.stderr.isatty(),
+        result = orchestrate(scenario, model, bag, domain, progress=not args.json,
                              plot=args.plot, rt_priority=rt_priority)
     except RunError as exc:
         print(f"error: {exc}", file=sys.stderr)

@@ -1,0 +1,38 @@
+# Node parameters of the teleoperation graph (ROS 2 parameter-file form).
+# `python -m pneu_sim.orchestrate` passes this file to every node first and the
+# scenario's values after it (-p name:=value); `ros2 launch pneu_sim teleop.launch.py`
+# passes the launch arguments. Model parameters (plant, valve, hand, environments,
+# gains) are in the other files of this directory, read through `params_dir`.
+pneu_master:
+  ros__parameters:
+    params_dir: ""          # model parameter directory ("" = this one)
+    gains: sim              # gain set of control.yaml
+    arch: 4ch               # 4ch, 4ch-literal, peb, dfr
+    duration_s: 0.0         # 0: until stopped
+    start: auto             # auto: when peers are matched; stdin: READY / START <t0_ns>
+    rt_priority: 0          # SCHED_FIFO priority (0: normal scheduler)
+pneu_slave:
+  ros__parameters:
+    environment: stiff      # free, soft, stiff
+    params_dir: ""
+    gains: sim
+    arch: 4ch
+    duration_s: 0.0
+    start: auto
+    rt_priority: 0
+pneu_channel:
+  ros__parameters:
+    delay_s: 0.0            # one-way delay, s
+    jitter_s: 0.0           # Gaussian jitter (standard deviation), s
+    loss: 0.0               # loss probability in [0, 1)
+    order: fifo             # fifo or latest
+    seed: 0
+    duration_s: 0.0
+    start: auto
+    rt_priority: 0
+pneu_recorder:
+  ros__parameters:
+    output: ""              # bag directory (required)
+    scenario_file: ""
+    start: auto
+    rt_priority: 0
