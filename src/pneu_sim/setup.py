@@ -34,6 +34,7 @@ setup(
             'pneu_valve_table = pneu_sim.valve_table:main',
             'pneu_linearize = pneu_sim.linearize:main',
             'pneu_orchestrate = pneu_sim.orchestrate:main',
+            'pneu_analyze = pneu_sim.analyze:main',
         ],
     },
 )

@@ -55,7 +55,7 @@ def test_a_sample_late_on_arrival_goes_out_at_once(channel) -> None:
     now = time.time_ns()
     late = cdr.serialize_joint_state(now - 200_000_000, "slave", 0.05, 0.0, 0.0)  # stamped 200 ms ago
     channel._on_sample(channel.to_master, late, now)
-    assert sent == [late] and channel.to_master.late == 1 and len(channel.to_master.line) == 0
+    assert sent == [late] and channel.to_master.on_arrival == 1 and len(channel.to_master.line) == 0
 
 
 def test_bad_parameters_are_named(monkeypatch: pytest.MonkeyPatch) -> None:

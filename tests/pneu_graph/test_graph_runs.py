@@ -84,3 +84,18 @@ def test_bag_readable_by_rosbags(graph_runs) -> None:
         (_, _, raw), = list(reader.messages(connections=conns))
         text = reader.deserialize(raw, "std_msgs/msg/String").data
         assert "environment: soft" in text
+
+
+def test_analyze_gives_what_orchestrate_printed(graph_runs) -> None:
+    import json
+    import subprocess
+    import sys
+
+    run = graph_runs[("stiff", "0.1")]
+    res = subprocess.run([sys.executable, "-m", "pneu_sim.analyze", str(run["bag"]), "--json"],
+                         capture_output=True, text=True)
+    assert res.returncode == 0, res.stderr
+    analysed, printed = json.loads(res.stdout), run["graph"]
+    assert set(printed) - {"scenario", "domain_id", "nodes"} == set(analysed)
+    for key in analysed:
+        assert analysed[key] == printed[key], key

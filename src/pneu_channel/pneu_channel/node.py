@@ -52,7 +52,7 @@ class _Direction:
         self.label = label
         self.line = line
         self.publish = publish
-        self.late = 0
+        self.on_arrival = 0  # samples already due when they arrived (all of them at zero delay)
         self.release_late = DelayStats()
 
 
@@ -107,7 +107,7 @@ class ChannelNode:
             if release is None:
                 return
             if release <= received_ns:
-                direction.late += release < received_ns
+                direction.on_arrival += 1
                 for _, item in direction.line.pop_due(received_ns):
                     direction.publish(item)
 
@@ -178,7 +178,7 @@ class ChannelNode:
             out.update({f"{d.label}_release_late_" + k: v for k, v in d.release_late.summary_ms().items()})
             out.update({f"{d.label}_received": st.pushed, f"{d.label}_lost": st.lost,
                         f"{d.label}_released": st.released, f"{d.label}_stale": st.stale,
-                        f"{d.label}_late": d.late, f"{d.label}_pending": len(d.line)})
+                        f"{d.label}_released_on_arrival": d.on_arrival, f"{d.label}_pending": len(d.line)})
         return out
 
     def run(self) -> int:

@@ -43,6 +43,41 @@ def _contact_stamps(state_log_ns: np.ndarray, state_stamp_ns: np.ndarray, contac
     return stamps[nearest]
 
 
+STREAMS = {
+    "/master/status": (T.MASTER_STATE, T.MASTER_PRESSURE_P, T.MASTER_PRESSURE_N, T.MASTER_VALVE_CMD),
+    "/slave/status": (T.SLAVE_STATE, T.SLAVE_PRESSURE_P, T.SLAVE_PRESSURE_N, T.SLAVE_VALVE_CMD, T.SLAVE_CONTACT),
+}
+"""Topics each side publishes once per control cycle."""
+
+
+def published_counts(path: str | Path, recorded: dict[str, int]) -> dict[str, int]:
+    """Messages published per topic, from the nodes' last status (mode ``stopped``) in the bag.
+
+    A node's final ``/…/status`` carries its ``cycles`` (one message of each
+    of its streams per cycle) and the channel's its ``*_released`` counts.
+    Topics without such a report count as published what was recorded.
+    """
+    from pneu_msgs_py.bag import BagReader
+
+    last: dict[str, dict[str, str]] = {}
+    wanted = [t for t in (T.MASTER_STATUS, T.SLAVE_STATUS, T.CHANNEL_STATUS) if recorded.get(t)]
+    for topic, _t, msg in BagReader(path).messages(wanted):
+        for st in msg.status:
+            values = {kv.key: kv.value for kv in st.values}
+            if values.get("mode") == "stopped":
+                last[topic] = values
+    out = dict(recorded)
+    for status, streams in STREAMS.items():
+        if status in last and last[status].get("cycles", "").isdigit():
+            for topic in streams:
+                out[topic] = int(last[status]["cycles"])
+    ch = last.get(T.CHANNEL_STATUS, {})
+    for key, topic in (("to_slave_released", T.SLAVE_MASTER_STATE), ("to_master_released", T.MASTER_SLAVE_STATE)):
+        if ch.get(key, "").isdigit():
+            out[topic] = int(ch[key])
+    return out
+
+
 def run_data_from_bag(path: str | Path) -> RunData:
     """Read the series the metrics need; raise :class:`BagError` naming what is missing."""
     from pneu_msgs_py.bag import BagReader, read_arrays
@@ -75,7 +110,9 @@ def run_data_from_bag(path: str | Path) -> RunData:
         a = arrays[topic]
         return a.log_time_ns - a.stamp_ns
 
-    counts = {topic: {"published": ti.count, "recorded": ti.count} for topic, ti in info.items()}
+    recorded = {topic: ti.count for topic, ti in info.items()}
+    published = published_counts(path, recorded)
+    counts = {topic: {"published": published.get(topic, n), "recorded": n} for topic, n in recorded.items()}
     return RunData(
         master=side(T.MASTER_STATE), slave=side(T.SLAVE_STATE),
         contact_ns=contact_ns, contact=np.asarray(contact.value, dtype=bool),

@@ -297,20 +297,6 @@ class Orchestrator:
             print(text, file=sys.stderr)
 
 
-def published_counts(results: dict) -> dict[str, int]:
-    """Messages each node published, from its ``DONE`` report (one of each stream per cycle)."""
-    from pneu_msgs_py import topics as T
-
-    m = results.get("pneu_master", {}).get("cycles", 0)
-    s = results.get("pneu_slave", {}).get("cycles", 0)
-    ch = results.get("pneu_channel", {})
-    out = {T.MASTER_STATE: m, T.MASTER_PRESSURE_P: m, T.MASTER_PRESSURE_N: m, T.MASTER_VALVE_CMD: m,
-           T.SLAVE_STATE: s, T.SLAVE_PRESSURE_P: s, T.SLAVE_PRESSURE_N: s, T.SLAVE_VALVE_CMD: s,
-           T.SLAVE_CONTACT: s, T.SLAVE_MASTER_STATE: ch.get("to_slave_released", 0),
-           T.MASTER_SLAVE_STATE: ch.get("to_master_released", 0), T.SCENARIO: 1}
-    return out
-
-
 def orchestrate(scenario: Scenario, model, bag: Path, domain: int, progress: bool = True,
                 plot: Path | None = None, rt_priority: int = 0) -> dict:
     """Run ``scenario`` on the graph; return the metrics (from the bag) with run details."""
@@ -318,13 +304,7 @@ def orchestrate(scenario: Scenario, model, bag: Path, domain: int, progress: boo
 
     orch = Orchestrator(scenario, model.source, bag, domain, progress, rt_priority)
     results = orch.run(model)
-    data = run_data_from_bag(bag)
-    recorded = results.get("pneu_recorder", {}).get("recorded", {})
-    published = published_counts(results)
-    counts = {t: {"published": published.get(t, 0), "recorded": recorded.get(t, 0)}
-              for t in published}
-    data = M.RunData(data.master, data.slave, data.contact_ns, data.contact, data.delay_to_slave_ns,
-                     data.delay_to_master_ns, counts)
+    data = run_data_from_bag(bag)  # counts: published from the nodes' final status, as analyze reads them
     result = M.compute(data)
     if plot is not None:
         from .plots import plot_run
