@@ -35,6 +35,7 @@ setup(
             'pneu_linearize = pneu_sim.linearize:main',
             'pneu_orchestrate = pneu_sim.orchestrate:main',
             'pneu_analyze = pneu_sim.analyze:main',
+            'pneu_replay = pneu_sim.replay:main',
         ],
     },
 )

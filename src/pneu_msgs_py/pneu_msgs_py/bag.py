@@ -340,6 +340,15 @@ class BagReader:
                     raise ValueError(f'{self.path}: {conn.topic} at log time {log_time} ns: {exc}') from None
                 yield conn.topic, log_time, msg
 
+    def raw_messages(self, topics: Iterable[str] | None = None) -> Iterator[tuple[str, int, bytes]]:
+        """Like :meth:`messages`, yielding the CDR bytes undecoded: ``(topic, log_time_ns, data)``."""
+        with Reader(self.path) as reader:
+            conns = self._select(reader, topics)
+            if not conns:
+                return
+            for conn, log_time, raw in reader.messages(connections=conns):
+                yield conn.topic, log_time, bytes(raw)
+
     def _select(self, reader: Reader, topics: Iterable[str] | None) -> list[Any]:
         if topics is None:
             return [c for c in reader.connections if c.msgtype in MSG_TYPES]
