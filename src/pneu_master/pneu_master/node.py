@@ -23,10 +23,10 @@ from pneu_msgs_py.middleware import create_node
 from pneu_msgs_py.node_runtime import DelayStats, LoopClock, Parameters, StartGate, node_main, parse_ros_args, \
     periodic_run, set_realtime, status_message
 
-from pneu_sim.control import ARCHITECTURES, FourChannelGains
+from pneu_sim.control import ARCHITECTURES
 from pneu_sim.errors import PneuError
 from pneu_sim.scenario import load_model
-from pneu_sim.sides import ControlSide, Remote, master_driver
+from pneu_sim.sides import Remote, build_side
 
 
 class MasterNode:
@@ -44,15 +44,11 @@ class MasterNode:
         set_realtime(rt + 1 if rt else 0, name)
         self.name = name
         model = load_model(p.str("params_dir") or None)
-        gains_name = p.str("gains", sorted(model.gain_sets))
-        arch = p.str("arch", ARCHITECTURES)
         self.duration_s = p.float("duration_s", 0.0, 1e6)
         self.period_ns = model.period_ns
-        gains = FourChannelGains.preset(arch, model.gain_sets[gains_name], model.valve.rated_input_V,
-                                        model.force_gain_N_per_V)
-        self.driver = master_driver(model)
+        self.driver, self.side = build_side(model, "master", p.str("gains", sorted(model.gain_sets)),
+                                            p.str("arch", ARCHITECTURES))
         self.driver.warm_up()
-        self.side = ControlSide("master", gains, model.hand.start_m)
         self.stop = threading.Event()
         self.delays = DelayStats()
         node = create_node(name)

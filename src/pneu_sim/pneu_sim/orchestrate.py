@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import argparse
 import ctypes
+import dataclasses
 import datetime as _dt
 import json
 import os
@@ -311,10 +312,7 @@ def orchestrate(scenario: Scenario, model, bag: Path, domain: int, progress: boo
 
         plot_run(data, plot, f"graph: {scenario.environment}, delay {scenario.delay_s:g} s, "
                  f"{scenario.architecture}, gains {scenario.gains}")
-    result["scenario"] = {"environment": scenario.environment, "delay_s": scenario.delay_s,
-                          "jitter_s": scenario.jitter_s, "loss": scenario.loss, "gains": scenario.gains,
-                          "architecture": scenario.architecture, "duration_s": scenario.duration_s,
-                          "seed": scenario.seed, "order": scenario.order}
+    result["scenario"] = dataclasses.asdict(scenario)
     result["bag"] = str(bag)
     result["domain_id"] = domain
     result["nodes"] = results
@@ -375,10 +373,7 @@ def command(argv: list[str] | None) -> int:
     if args.json:
         print(json.dumps(result, sort_keys=True))
         return 0
-    sc = result["scenario"]
-    print(f"graph run {sc['environment']}, delay {sc['delay_s']:g} s, jitter {sc['jitter_s']:g} s, "
-          f"loss {sc['loss']:g}, gains {sc['gains']}, {sc['architecture']}, {sc['duration_s']:g} s, "
-          f"domain {result['domain_id']}")
+    print(f"graph run {scenario.describe()}, domain {result['domain_id']}")
     print(M.summary(result))
     print(f"bag {result['bag']}")
     if args.plot is not None:

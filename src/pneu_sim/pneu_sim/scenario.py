@@ -84,6 +84,11 @@ class Scenario:
         if self.order not in ORDER_POLICIES:
             raise ScenarioError("--order", f"choose one of {', '.join(ORDER_POLICIES)}")
 
+    def describe(self) -> str:
+        """One line naming every choice, for the command-line summaries."""
+        return (f"{self.environment}, delay {self.delay_s:g} s, jitter {self.jitter_s:g} s, loss {self.loss:g}, "
+                f"order {self.order}, gains {self.gains}, {self.architecture}, {self.duration_s:g} s, seed {self.seed}")
+
     @property
     def delay_ns(self) -> int:
         return int(round(self.delay_s * NS_PER_S))

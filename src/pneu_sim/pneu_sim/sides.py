@@ -71,3 +71,30 @@ def slave_driver(model: Model, environment: str) -> SimulatedCylinder:
     """Simulated slave cylinder in front of the named environment."""
     return SimulatedCylinder(model.cylinder, model.valve, model.hand.start_m,
                              environment=model.environments[environment], substeps=model.substeps)
+
+
+def build_side(model: Model, role: str, gains: str, architecture: str,
+               environment: str | None = None) -> tuple[SimulatedCylinder, ControlSide]:
+    """The simulated driver and the controller side of ``role``, as a node or the simulator runs them.
+
+    Raises
+    ------
+    pneu_sim.errors.ScenarioError
+        Unknown gain set or architecture (naming the argument).
+    """
+    from .control import ARCHITECTURES
+    from .errors import ScenarioError
+
+    if gains not in model.gain_sets:
+        raise ScenarioError("gains", f"unknown gain set {gains!r}; choose one of {', '.join(sorted(model.gain_sets))}")
+    if architecture not in ARCHITECTURES:
+        raise ScenarioError("arch", f"unknown architecture {architecture!r}; choose one of {', '.join(ARCHITECTURES)}")
+    g = FourChannelGains.preset(architecture, model.gain_sets[gains], model.valve.rated_input_V,
+                                model.force_gain_N_per_V)
+    if role == "master":
+        driver = master_driver(model)
+    else:
+        if environment is None:
+            raise ValueError("the slave needs an environment")
+        driver = slave_driver(model, environment)
+    return driver, ControlSide(role, g, model.hand.start_m)

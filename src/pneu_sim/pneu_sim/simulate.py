@@ -28,6 +28,7 @@ simulated time (ns from the start), and prints the metrics of
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import datetime as _dt
 import json
 import sys
@@ -45,7 +46,7 @@ from .cli import check_writable, run_command
 from .delay import DelayLine
 from .errors import ScenarioError
 from .scenario import Model, Scenario, add_arguments, load_model, scenario_from_args, scenario_yaml
-from .sides import ControlSide, Remote, master_driver, slave_driver
+from .sides import Remote, build_side
 
 STATUS_PERIOD_S = 0.1  # 10 Hz diagnostics (every round(0.1 s / period) ticks)
 
@@ -75,11 +76,9 @@ class Simulation:
     def __init__(self, scenario: Scenario, model: Model) -> None:
         self.scenario = scenario
         self.model = model
-        gains = model.controller(scenario)
-        self.master = master_driver(model)
-        self.slave = slave_driver(model, scenario.environment)
-        self.master_side = ControlSide("master", gains, model.hand.start_m)
-        self.slave_side = ControlSide("slave", gains, model.hand.start_m)
+        self.master, self.master_side = build_side(model, "master", scenario.gains, scenario.architecture)
+        self.slave, self.slave_side = build_side(model, "slave", scenario.gains, scenario.architecture,
+                                                 scenario.environment)
         rng_ms, rng_sm = (np.random.default_rng(s) for s in np.random.SeedSequence(scenario.seed).spawn(2))
         self.to_slave: DelayLine[Remote] = DelayLine(scenario.channel, rng_ms)
         self.to_master: DelayLine[Remote] = DelayLine(scenario.channel, rng_sm)
@@ -239,10 +238,7 @@ def simulate(scenario: Scenario, model: Model, out: Path | None,
         finally:
             shutil.rmtree(staging, ignore_errors=True)
     result = M.compute(data)
-    result["scenario"] = {"environment": scenario.environment, "delay_s": scenario.delay_s,
-                          "jitter_s": scenario.jitter_s, "loss": scenario.loss, "gains": scenario.gains,
-                          "architecture": scenario.architecture, "duration_s": scenario.duration_s,
-                          "seed": scenario.seed, "order": scenario.order}
+    result["scenario"] = dataclasses.asdict(scenario)
     result["bag"] = str(out) if out is not None else None
     return result
 
@@ -283,12 +279,9 @@ def command(argv: list[str] | None) -> int:
     if args.json:
         print(json.dumps(result, sort_keys=True))
         return 0
-    sc = result["scenario"]
-    print(f"scenario {sc['environment']}, delay {sc['delay_s']:g} s, jitter {sc['jitter_s']:g} s, "
-          f"loss {sc['loss']:g}, gains {sc['gains']}, {sc['architecture']}, {sc['duration_s']:g} s, "
-          f"seed {sc['seed']}")
+    print(f"scenario {scenario.describe()}")
     print(M.summary(result))
-    print(f"simulated {sc['duration_s']:g} s in {wall:.2f} s wall ({sc['duration_s'] / wall:.1f}x real time)")
+    print(f"simulated {scenario.duration_s:g} s in {wall:.2f} s wall ({scenario.duration_s / wall:.1f}x real time)")
     print(f"bag {result['bag']}" if result["bag"] else "bag not written (--no-bag)")
     if args.plot is not None:
         print(f"plot {args.plot}")
