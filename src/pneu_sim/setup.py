@@ -36,6 +36,7 @@ setup(
             'pneu_orchestrate = pneu_sim.orchestrate:main',
             'pneu_analyze = pneu_sim.analyze:main',
             'pneu_replay = pneu_sim.replay:main',
+            'pneu_stability = pneu_sim.stability:main',
         ],
     },
 )

@@ -10,6 +10,9 @@ import pytest
 
 from graph_scenarios import SCENARIOS
 
+MAX_OVERRUNS = 10
+"""Periods (of 5000) a loop may wake more than a period late before a run counts as disturbed."""
+
 
 def orchestrate(*args: str, timeout: float = 120.0) -> subprocess.CompletedProcess:
     return subprocess.run([sys.executable, "-m", "pneu_sim.orchestrate", *args], capture_output=True,
@@ -22,10 +25,17 @@ def graph_runs(tmp_path_factory: pytest.TempPathFactory) -> dict[tuple[str, str]
     base = tmp_path_factory.mktemp("graph")
     out = {}
     for env, delay in SCENARIOS:
-        bag = base / f"{env}_{delay}"
-        res = orchestrate(env, delay, "--out", str(bag), "--json")
-        assert res.returncode == 0, res.stderr[-2000:]
-        graph = json.loads(res.stdout)
+        # A run during which the machine stalled a control loop (overruns: ticks woken more than a
+        # period late, which shift the stamps the metrics use) is repeated, at most twice: the
+        # comparison is about the graph, not about a busy machine.
+        for attempt in range(3):
+            bag = base / f"{env}_{delay}_{attempt}"
+            res = orchestrate(env, delay, "--out", str(bag), "--json")
+            assert res.returncode == 0, res.stderr[-2000:]
+            graph = json.loads(res.stdout)
+            overruns = max(graph["nodes"][n].get("overruns", 0) for n in ("pneu_master", "pneu_slave"))
+            if overruns <= MAX_OVERRUNS:
+                break
         sim = subprocess.run([sys.executable, "-m", "pneu_sim.simulate", env, delay, "--no-bag", "--json"],
                              capture_output=True, text=True, check=True)
         out[(env, delay)] = {"graph": graph, "sim": json.loads(sim.stdout), "bag": bag}
