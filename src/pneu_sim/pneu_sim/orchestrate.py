@@ -24,7 +24,6 @@ from __future__ import annotations
 import argparse
 import ctypes
 import dataclasses
-import datetime as _dt
 import json
 import os
 import random
@@ -42,7 +41,8 @@ from . import metrics as M
 from .cli import check_writable, run_command
 from .errors import PneuError, ScenarioError
 from .params import read_parameter_file
-from .scenario import Scenario, add_arguments, load_model, scenario_from_args, scenario_yaml
+from .scenario import (Scenario, add_arguments, default_bag_dir, load_model, scenario_from_args,
+                       scenario_yaml)
 
 READY_TIMEOUT_S = 60.0
 DEFAULT_RT_PRIORITY = 20
@@ -194,11 +194,6 @@ def node_commands(scenario: Scenario, params_dir: str, bag: Path, scenario_file:
                                   *common]),
         Child("pneu_master", py + ["pneu_master.node", "--ros-args", *common]),
     ]
-
-
-def _default_bag(scenario: Scenario) -> Path:
-    stamp = _dt.datetime.now(_dt.timezone.utc).strftime("%Y%m%dT%H%M%SZ")
-    return Path("bags") / f"{scenario.environment}_{scenario.delay_s:g}_{stamp}"
 
 
 class Orchestrator:
@@ -353,7 +348,7 @@ def command(argv: list[str] | None) -> int:
         raise ScenarioError("--rt-priority", f"not an integer: {args.rt_priority!r}") from None
     if not 0 <= rt_priority <= 98:
         raise ScenarioError("--rt-priority", f"must be in [0, 98], got {rt_priority}")
-    bag = args.out if args.out is not None else _default_bag(scenario)
+    bag = args.out if args.out is not None else default_bag_dir(scenario)
     if bag.exists():
         raise ScenarioError("--out", f"{bag} exists; choose a new directory")
     if args.plot is not None:

@@ -220,6 +220,14 @@ def valve_problem(valve: ValvePolynomial, cylinder: CylinderParams) -> str | Non
     return None
 
 
+def default_bag_dir(scenario: Scenario, prefix: str = "") -> Path:
+    """``bags/<prefix><env>_<delay>_<UTC time>/`` under the current directory."""
+    import datetime as _dt
+
+    stamp = _dt.datetime.now(_dt.timezone.utc).strftime("%Y%m%dT%H%M%SZ")
+    return Path("bags") / f"{prefix}{scenario.environment}_{scenario.delay_s:g}_{stamp}"
+
+
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """The scenario arguments shared by ``simulate`` and ``orchestrate``."""
     parser.add_argument("env", metavar="ENV", help=f"environment: {', '.join(ENVIRONMENTS)}")

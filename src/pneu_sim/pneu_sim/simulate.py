@@ -29,7 +29,6 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import datetime as _dt
 import json
 import sys
 import time
@@ -45,16 +44,11 @@ from . import metrics as M
 from .cli import check_writable, run_command
 from .delay import DelayLine
 from .errors import ScenarioError
-from .scenario import Model, Scenario, add_arguments, load_model, scenario_from_args, scenario_yaml
+from .scenario import (Model, Scenario, add_arguments, default_bag_dir, load_model, scenario_from_args,
+                       scenario_yaml)
 from .sides import Remote, build_side
 
 STATUS_PERIOD_S = 0.1  # 10 Hz diagnostics (every round(0.1 s / period) ticks)
-
-
-def default_bag_dir(scenario: Scenario, kind: str = "sim") -> Path:
-    """``bags/<kind>_<env>_<delay>_<UTC time>/`` under the current directory."""
-    stamp = _dt.datetime.now(_dt.timezone.utc).strftime("%Y%m%dT%H%M%SZ")
-    return Path("bags") / f"{kind}_{scenario.environment}_{scenario.delay_s:g}_{stamp}"
 
 
 def _status(stamp_ns: int, name: str, values: dict[str, str]) -> bytes:
@@ -258,7 +252,7 @@ def command(argv: list[str] | None) -> int:
     scenario = scenario_from_args(args)
     model = load_model(args.params_dir)
     model.controller(scenario)  # validates --gains before anything is written
-    out = None if args.no_bag else (args.out if args.out is not None else default_bag_dir(scenario))
+    out = None if args.no_bag else (args.out if args.out is not None else default_bag_dir(scenario, "sim_"))
     if out is not None and out.exists():
         raise ScenarioError("--out", f"{out} exists; choose a new directory")
     show = not args.quiet and not args.json and sys.stderr.isatty()
@@ -270,8 +264,8 @@ def command(argv: list[str] | None) -> int:
     t0 = time.perf_counter()
     if args.plot is not None:
         check_writable("--plot", args.plot, ".png")
-    if out is not None:
-        check_writable("--out", out)
+    if args.out is not None and not args.no_bag:
+        check_writable("--out", out)  # the default bags/ directory is created when missing
     result = simulate(scenario, model, out, progress if show else None, args.plot)
     wall = time.perf_counter() - t0
     if show:
