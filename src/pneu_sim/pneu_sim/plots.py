@@ -16,10 +16,7 @@ from .metrics import NS_PER_S, RunData
 def plot_run(run: RunData, path: Path, title: str = "",
              valve_cmd: tuple[np.ndarray, np.ndarray] | None = None) -> Path:
     """Draw ``run`` to ``path`` (PNG) and return the path."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = _pyplot()
 
     m, s = run.master, run.slave
     t0 = int(min(m.stamp_ns[0], s.stamp_ns[0]))
@@ -64,6 +61,20 @@ def plot_run(run: RunData, path: Path, title: str = "",
     hx.set_title("receive time − stamp", fontsize=9)
     if title:
         fig.suptitle(title)
+    return _save(fig, path)
+
+
+def _limits(x: np.ndarray) -> tuple[float, float]:
+    if x.size == 0:
+        return -1.0, 1.0
+    lo, hi = float(np.min(x)), float(np.max(x))
+    pad = max(0.1, 0.1 * (hi - lo))
+    return lo - pad, hi + pad
+
+
+def _save(fig, path: Path) -> Path:
+    import matplotlib.pyplot as plt
+
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name("." + path.name + ".tmp.png")
@@ -73,9 +84,47 @@ def plot_run(run: RunData, path: Path, title: str = "",
     return path
 
 
-def _limits(x: np.ndarray) -> tuple[float, float]:
-    if x.size == 0:
-        return -1.0, 1.0
-    lo, hi = float(np.min(x)), float(np.max(x))
-    pad = max(0.1, 0.1 * (hi - lo))
-    return lo - pad, hi + pad
+def _pyplot():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def plot_hybrid(comparisons: list, path: Path, title: str = "") -> Path:
+    """Bode plots of h11, h12, h21, h22: identified (markers), linearized model (line), paper (dashed).
+
+    ``comparisons`` are :class:`pneu_sim.transparency.Comparison`; one colour each.
+    """
+    from .transparency import BAND_HZ, ELEMENTS
+
+    plt = _pyplot()
+    fig, ax = plt.subplots(2, 4, figsize=(15, 6.5), sharex=True, constrained_layout=True)
+    for c_i, cmp in enumerate(comparisons):
+        color = f"C{c_i}"
+        label = f"{cmp.gains} gains, $T_d$ = {cmp.delay_s:g} s"
+        f, fd = cmp.identified.frequencies_Hz, cmp.linear_dense.frequencies_Hz
+        for j, (name, unit) in enumerate(ELEMENTS):
+            hi, hl, he = (e.element(name) for e in (cmp.identified, cmp.linear_dense, cmp.ideal_dense))
+            ax[0, j].loglog(fd, np.abs(hl), "-", lw=1, color=color, label=f"{label}: linear model, Eq. (12)")
+            ax[0, j].loglog(f, np.abs(hi), "o", ms=3.5, color=color, label=f"{label}: identified")
+            ax[1, j].semilogx(fd, np.degrees(np.angle(hl)), "-", lw=1, color=color)
+            ax[1, j].semilogx(f, np.degrees(np.angle(hi)), "o", ms=3.5, color=color)
+            if name != "h22":
+                ax[0, j].loglog(fd, np.abs(he), ":", color=color, label=f"{label}: paper, Eq. (13)/(15)")
+                ax[1, j].semilogx(fd, np.degrees(np.angle(he)), ":", color=color)
+            ax[0, j].set_title(f"${name[0]}_{{{name[1:]}}}$" + ("" if name != "h22" else " (paper: 0)"))
+            ax[0, j].set_ylabel(f"|{name}| ({unit})" if unit != "-" else f"|{name}|")
+            ax[1, j].set_ylabel(f"phase of {name} (deg)")
+            ax[1, j].set_xlabel("frequency (Hz)")
+            ax[1, j].set_ylim(-190, 190)
+            ax[1, j].set_yticks([-180, -90, 0, 90, 180])
+    for a in ax.ravel():
+        a.grid(True, which="both", alpha=0.3)
+        a.set_xlim(*BAND_HZ)
+    handles, labels = ax[0, 0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="outside lower center", ncol=3, fontsize=8)
+    fig.suptitle(title or "Hybrid matrix H (Eq. 9): [f_h, -y_s] = H [y_m, f_e]")
+    return _save(fig, path)

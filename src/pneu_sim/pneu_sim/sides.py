@@ -74,8 +74,13 @@ def slave_driver(model: Model, environment: str) -> SimulatedCylinder:
 
 
 def build_side(model: Model, role: str, gains: str, architecture: str,
-               environment: str | None = None) -> tuple[SimulatedCylinder, ControlSide]:
+               environment: str | None = None, *, driver: SimulatedCylinder | None = None,
+               rest_position_m: float | None = None) -> tuple[SimulatedCylinder, ControlSide]:
     """The simulated driver and the controller side of ``role``, as a node or the simulator runs them.
+
+    ``driver`` replaces the scenario's simulated cylinder (a test rig's, with
+    its own load); ``rest_position_m`` (default: the hand's start) is where the
+    controller takes the other side before its first sample.
 
     Raises
     ------
@@ -91,10 +96,11 @@ def build_side(model: Model, role: str, gains: str, architecture: str,
         raise ScenarioError("arch", f"unknown architecture {architecture!r}; choose one of {', '.join(ARCHITECTURES)}")
     g = FourChannelGains.preset(architecture, model.gain_sets[gains], model.valve.rated_input_V,
                                 model.force_gain_N_per_V)
-    if role == "master":
+    if driver is None and role == "master":
         driver = master_driver(model)
-    else:
+    elif driver is None:
         if environment is None:
             raise ValueError("the slave needs an environment")
         driver = slave_driver(model, environment)
-    return driver, ControlSide(role, g, model.hand.start_m)
+    rest = model.hand.start_m if rest_position_m is None else rest_position_m
+    return driver, ControlSide(role, g, rest)

@@ -78,11 +78,17 @@ class SimulatedCylinder:
         Environment in front of the rod (slave); None or a free one: nothing.
     substeps : int
         RK4 substeps per :meth:`advance` call.
+    load_reaction : bool
+        With a load on a slave: the force sensor reads the rod's force on the
+        load (the ``f_e`` convention) instead of the load's force on the rod.
+        Used by the transparency rig, where the environment is a shaker
+        coupled to the rod through ``hand``'s spring and damper.
     """
 
     def __init__(self, cylinder: CylinderParams, valve: ValvePolynomial, start_m: float, *,
                  hand: HandParams | None = None, reference: Reference | None = None,
-                 environment: EnvironmentParams | None = None, substeps: int = 4) -> None:
+                 environment: EnvironmentParams | None = None, substeps: int = 4,
+                 load_reaction: bool = False) -> None:
         if hand is not None and reference is None:
             raise ValueError("a hand needs its intended motion (reference)")
         if not 0.0 <= start_m <= cylinder.stroke_m:
@@ -93,6 +99,7 @@ class SimulatedCylinder:
         self._poly = valve.packed()
         self._saturation = valve.rated_input_V
         self._has_hand = hand is not None
+        self._load_sign = -1.0 if load_reaction else 1.0
         self._load = np.array([hand.mass_kg, hand.damping_Ns_per_m, hand.stiffness_N_per_m]
                               if hand is not None else [0.0, 0.0, 0.0], dtype=np.float64)
         env = environment if environment is not None else EnvironmentParams(1.0, 0.0, 0.0, 0.0)
@@ -137,7 +144,7 @@ class SimulatedCylinder:
         f_load, f_env = kernel.sensed_force(self._x, self._u, r, dr, self._cyl, self._poly,
                                             self._load, self._env, self._work[0])
         x = self._x
-        force = f_load if self._has_hand else f_env
+        force = self._load_sign * f_load if self._has_hand else f_env
         return Sensors(t_ns, float(x[3]), float(x[2]), float(force), float(x[0]), float(x[1]),
                        bool(x[6] > 0.5))
 

@@ -47,6 +47,7 @@ from .errors import ScenarioError
 from .scenario import (Model, Scenario, add_arguments, default_bag_dir, load_model, scenario_from_args,
                        scenario_yaml)
 from .sides import Remote, build_side
+from .sim_plant import SimulatedCylinder
 
 STATUS_PERIOD_S = 0.1  # 10 Hz diagnostics (every round(0.1 s / period) ticks)
 
@@ -65,14 +66,24 @@ class Simulation:
     ----------
     scenario : Scenario
     model : Model
+    drivers : (SimulatedCylinder, SimulatedCylinder), optional
+        Master and slave cylinders of a test rig (their own loads and start),
+        instead of the scenario's hand and environment.
+    rest_position_m : float, optional
+        Common start position of the rig's cylinders (default: the hand's start).
     """
 
-    def __init__(self, scenario: Scenario, model: Model) -> None:
+    def __init__(self, scenario: Scenario, model: Model, *,
+                 drivers: tuple[SimulatedCylinder, SimulatedCylinder] | None = None,
+                 rest_position_m: float | None = None) -> None:
         self.scenario = scenario
         self.model = model
-        self.master, self.master_side = build_side(model, "master", scenario.gains, scenario.architecture)
+        dm, ds = drivers if drivers is not None else (None, None)
+        self.master, self.master_side = build_side(model, "master", scenario.gains, scenario.architecture,
+                                                   driver=dm, rest_position_m=rest_position_m)
         self.slave, self.slave_side = build_side(model, "slave", scenario.gains, scenario.architecture,
-                                                 scenario.environment)
+                                                 scenario.environment, driver=ds,
+                                                 rest_position_m=rest_position_m)
         rng_ms, rng_sm = (np.random.default_rng(s) for s in np.random.SeedSequence(scenario.seed).spawn(2))
         self.to_slave: DelayLine[Remote] = DelayLine(scenario.channel, rng_ms)
         self.to_master: DelayLine[Remote] = DelayLine(scenario.channel, rng_sm)
