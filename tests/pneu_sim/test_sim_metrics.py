@@ -64,3 +64,26 @@ def test_savgol_residual_matches_scipy() -> None:
     mine = M._savgol_residual(y, 101)
     ref = (y - savgol_filter(y, 101, 3))[50:-50]
     np.testing.assert_allclose(mine, ref, rtol=0, atol=1e-9)
+
+
+@pytest.mark.parametrize("amp_N, rate, sustained", [
+    (0.3, 0.0, True),     # a small limit cycle: below the verdict's 2 N, above the 0.05 N floor
+    (0.3, -0.1, True),    # growing
+    (3.0, 0.3, False),    # decaying (x0.74 per second, below the 0.9 ratio), still above the floor
+    (0.01, 0.0, False),   # below the numerical floor
+])
+def test_sustained_flag(amp_N, rate, sustained) -> None:
+    t = np.arange(0, 10, 0.002)
+    y = np.full(t.size, 0.08)
+    f_e = 3.0 + amp_N * np.exp(-rate * t) * np.sin(2 * np.pi * 23.0 * t + 0.3)
+    st = M.compute(_run(y, y, f_e, f_e, np.ones(t.size, bool), t))["stability"]
+    assert st["sustained"] is sustained, st
+
+
+def test_sustained_flag_of_a_diverged_run() -> None:
+    t = np.arange(0, 2, 0.002)
+    y = np.full(t.size, 0.05)
+    y[-3] = np.inf
+    with np.errstate(invalid="ignore"):  # inf - inf in the tracking error
+        st = M.compute(_run(y, y, 0 * t, 0 * t, np.zeros(t.size, bool), t))["stability"]
+    assert st["verdict"] == "diverged" and st["sustained"] is True

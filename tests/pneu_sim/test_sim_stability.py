@@ -60,3 +60,96 @@ def test_stability_command() -> None:
     assert [r["delay_samples"] for r in rows] == [0, 50] and all(r["predicted"] == "stable" for r in rows)
     bad = subprocess.run([sys.executable, "-m", "pneu_sim.stability", "--env", "free"], capture_output=True, text=True)
     assert bad.returncode == 2 and "--env" in bad.stderr
+
+
+# --- Eq. (14)/(16): margins, largest stable delay, Padé cross-check ---------------------------
+
+@pytest.mark.parametrize("env, gains", [("stiff", "sim"), ("soft", "exp")])
+def test_largest_stable_delay_of_eq16_and_its_pade_cross_check(model, env, gains) -> None:
+    from pneu_sim.stability import largest_stable_delay_continuous
+
+    exact = largest_stable_delay_continuous(model, env, gains)
+    pade = largest_stable_delay_continuous(model, env, gains, pade_order=6)
+    assert exact is not None and 0.0 < exact < 1e-3  # microseconds: no realistic delay is stable
+    assert pade == pytest.approx(exact, rel=0.02)
+    assert continuous_rhp_roots(model, env, gains, 0.9 * exact) == 0
+    assert continuous_rhp_roots(model, env, gains, 1.5 * exact) > 0
+
+
+def test_loop_gain_is_eq14_without_delay(model) -> None:
+    from pneu_sim.stability import loop_gain
+
+    h, e = model.hand, model.environments["stiff"]
+    w = np.array([0.0, 1.0])
+    low = loop_gain(model, "stiff", "sim", 0.0, w)[0]
+    assert low == pytest.approx(e.stiffness_N_per_m / h.stiffness_N_per_m)  # L(0) = K_e / K_h
+    delayed = loop_gain(model, "stiff", "sim", 0.1, w)
+    assert delayed[0] == pytest.approx(low)  # the delay does not act at DC
+
+
+def test_margins(model) -> None:
+    from pneu_sim.stability import margins
+
+    stiff = margins(model, "stiff", "sim", 0.0)
+    assert stiff["min_abs_L"] > 1 and stiff["phase_margin_deg"] is None  # |L| > 1 everywhere
+    soft = margins(model, "soft", "exp", 0.0)
+    assert soft["phase_margin_deg"] > 30 and soft["gain_margin"] is None
+    delayed = margins(model, "soft", "exp", 0.1)
+    assert delayed["phase_margin_deg"] < soft["phase_margin_deg"]
+
+
+# --- the prediction against the simulator ----------------------------------------------------
+
+def test_delay_sweep_stiff_sim_gains_agrees_with_the_simulator(model) -> None:
+    """The issue's must-show: predicted and observed boundary within one sweep step (stiff, sim gains)."""
+    from pneu_sim.stability import delay_sweep
+
+    sw = delay_sweep(model, "stiff", "sim", [0.0, 0.01, 0.1])
+    assert sw["agree_within_one_step"]
+    assert sw["predicted_boundary_s"] == 0.0 and sw["observed_boundary_s"] == 0.0
+    for r in sw["rows"]:
+        assert r["mode_Hz"] == pytest.approx(250.0)
+        assert r["peak_Hz"] == pytest.approx(250.0, abs=45.0)  # the limit cycle has the mode's frequency
+
+
+def test_exp_gains_observed_stable_in_persistent_contact(model) -> None:
+    from pneu_sim.stability import observe
+
+    o = observe(model, "stiff", "exp", 0.1)
+    assert o["observed"] == "stable" and o["contact_fraction_last_s"] == 1.0
+
+
+def test_force_gain_boundary_predicted_within_one_step(model) -> None:
+    from pneu_sim.stability import force_gain_sweep
+
+    sw = force_gain_sweep(model, "stiff", 0.1, 800.0, [3.0, 3.1, 3.2, 3.3, 3.4])
+    assert 3.1 < sw["predicted_critical_V_per_N"] < 3.2
+    assert sw["agree_within_one_step"], sw
+    assert [r["predicted"] for r in sw["rows"]][:2] == ["stable", "stable"]
+
+
+def test_press_and_hold() -> None:
+    from pneu_sim.hand import PressAndHold
+
+    p = PressAndHold(0.07, 0.08, 1.0)
+    assert p(-1.0) == (0.07, 0.0) and p(2.0) == (0.08, 0.0)
+    assert p(0.5)[0] == pytest.approx(0.075)
+    h = 1e-6
+    assert p(0.3)[1] == pytest.approx((p(0.3 + h)[0] - p(0.3 - h)[0]) / (2 * h), rel=1e-6)
+    with pytest.raises(ValueError):
+        PressAndHold(0.07, 0.08, 0.0)
+
+
+def test_stability_command_plots_and_errors(tmp_path) -> None:
+    ny, st = tmp_path / "ny.png", tmp_path / "st.png"
+    res = subprocess.run([sys.executable, "-m", "pneu_sim.stability", "--gains", "exp", "--delays", "0,0.1",
+                          "--sweep", "--nyquist", str(ny), "--plot", str(st)], capture_output=True, text=True)
+    assert res.returncode == 0, res.stderr
+    assert "boundary: predicted None, observed None -> agree" in res.stdout
+    for png in (ny, st):
+        assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and png.stat().st_size > 20_000
+    for args, word in ((["--plot", str(st)], "--plot"), (["--delays", "0.1,0"], "--delays"),
+                       (["--delays", "a"], "--delays"), (["--env", "free"], "--env"),
+                       (["--nyquist", str(tmp_path / "x.svg")], "--nyquist")):
+        res = subprocess.run([sys.executable, "-m", "pneu_sim.stability", *args], capture_output=True, text=True)
+        assert res.returncode == 2 and word in res.stderr and len(res.stderr.strip().splitlines()) == 1, res.stderr

@@ -90,3 +90,28 @@ class IntendedMotion:
             return None
         return math.acos(c) / self._w
 
+
+
+class PressAndHold:
+    """``y_h(t)``: from ``start_m`` to ``target_m`` by a half cosine over ``rise_s``, then held.
+
+    The operator's motion of the persistent-contact runs of
+    :mod:`pneu_sim.stability`: the slave reaches the obstacle and stays pressed on it.
+    """
+
+    def __init__(self, start_m: float, target_m: float, rise_s: float) -> None:
+        if not (math.isfinite(start_m) and math.isfinite(target_m)):
+            raise ValueError("start_m and target_m must be finite")
+        if not (math.isfinite(rise_s) and rise_s > 0.0):
+            raise ValueError("rise_s must be > 0")
+        self._y0, self._dy, self._rise = start_m, target_m - start_m, rise_s
+
+    def __call__(self, t_s: float) -> tuple[float, float]:
+        """Intended position (m) and velocity (m/s) at time ``t_s`` (s)."""
+        if t_s <= 0.0:
+            return self._y0, 0.0
+        if t_s >= self._rise:
+            return self._y0 + self._dy, 0.0
+        w = math.pi / self._rise
+        return (self._y0 + 0.5 * self._dy * (1.0 - math.cos(w * t_s)),
+                0.5 * self._dy * w * math.sin(w * t_s))

@@ -28,7 +28,11 @@ Definitions
   are below ``OSC_POSITION_LIMIT_MM`` and ``OSC_FORCE_LIMIT_N``; else
   ``settling`` when both oscillations of the last second are less than
   ``DECAY_RATIO_LIMIT`` times those of the second before (a transient dying
-  out), else ``oscillating`` (sustained or growing).
+  out), else ``oscillating`` (sustained or growing).  Besides, ``sustained``
+  (what the stability sweeps use: a growing linear mode saturates into a
+  limit cycle of any size) is true when an oscillation above the numerical
+  floor ``OSC_FLOOR_MM`` / ``OSC_FLOOR_N`` does not decay (ratio at least
+  ``DECAY_RATIO_LIMIT``), whatever its amplitude, or when the run diverged.
 * ``oscillation``: the high-frequency content of ``y_s`` over the whole run
   (residual about a 0.2 s Savitzky-Golay smoothing): RMS in mm and the
   frequency of its spectral peak above 2 Hz.
@@ -46,6 +50,8 @@ STABILITY_WINDOW_S = 1.0
 OSC_POSITION_LIMIT_MM = 0.5
 OSC_FORCE_LIMIT_N = 2.0
 DECAY_RATIO_LIMIT = 0.9
+OSC_FLOOR_MM = 5e-2
+OSC_FLOOR_N = 5e-2
 SMOOTHING_WINDOW_S = 0.2
 OSC_MIN_FREQUENCY_HZ = 2.0
 
@@ -171,6 +177,10 @@ def compute(run: RunData) -> dict[str, Any]:
         verdict = "settling"
     else:
         verdict = "oscillating"
+    kept = [now / then if then > 0 else math.inf
+            for now, then, floor in ((osc_pos, osc_before, OSC_FLOOR_MM), (osc_force, force_before, OSC_FLOOR_N))
+            if now > floor]  # the channels oscillating above the floor
+    sustained = (not finite) or (bool(kept) and max(kept) >= DECAY_RATIO_LIMIT)
     osc_rms, osc_hz = _oscillation(ts, s.position_m) if finite else (math.inf, None)
     return {
         "duration_s": float(max(ts[-1], tm[-1])),
@@ -188,7 +198,7 @@ def compute(run: RunData) -> dict[str, Any]:
         "period_ms": {"master": _stats_ms(np.diff(m.stamp_ns)), "slave": _stats_ms(np.diff(s.stamp_ns))},
         "stability": {"verdict": verdict, "window_s": STABILITY_WINDOW_S,
                       "position_oscillation_mm": osc_pos, "force_oscillation_N": osc_force,
-                      "decay_ratio": decay,
+                      "decay_ratio": decay, "sustained": bool(sustained),
                       "hf_position_rms_mm": osc_rms, "hf_peak_Hz": osc_hz},
         "counts": run.counts,
     }

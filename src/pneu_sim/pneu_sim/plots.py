@@ -128,3 +128,79 @@ def plot_hybrid(comparisons: list, path: Path, title: str = "") -> Path:
     fig.legend(handles, labels, loc="outside lower center", ncol=3, fontsize=8)
     fig.suptitle(title or "Hybrid matrix H (Eq. 9): [f_h, -y_s] = H [y_m, f_e]")
     return _save(fig, path)
+
+
+def plot_nyquist(curves: list[tuple[str, np.ndarray]], path: Path, title: str = "") -> Path:
+    """Nyquist curves of ``L(jw)``, one panel each, on a log-compressed plane.
+
+    Radius ``log10(1 + |L|)``, angle kept; the critical point -1 is at radius
+    log10(2).  ``curves``: (label, L over increasing w).
+    """
+    plt = _pyplot()
+    n = len(curves)
+    fig, axes = plt.subplots(1, n, figsize=(4.6 * n, 4.9), constrained_layout=True, squeeze=False)
+    c = np.log10(2.0)
+    t = np.linspace(0, 2 * np.pi, 200)
+    for i, ((label, loop), ax) in enumerate(zip(curves, axes[0])):
+        r = np.log10(1.0 + np.abs(loop))
+        z = r * np.exp(1j * np.angle(loop))
+        ax.plot(z.real, z.imag, lw=0.9, color=f"C{i}", label="ω > 0")
+        ax.plot(z.real, -z.imag, lw=0.5, ls=":", color=f"C{i}", label="ω < 0")
+        ax.plot([-c], [0.0], "kx", ms=9, mew=2, label="−1")
+        for dec in (1, 10, 100, 1000):
+            rr = np.log10(1.0 + dec)
+            ax.plot(rr * np.cos(t), rr * np.sin(t), color="0.8", lw=0.5)
+            ax.annotate(f"|L|={dec}", (rr * 0.71, rr * 0.71), fontsize=7, color="0.5")
+        ax.set_aspect("equal")
+        ax.set_xlabel("Re L  (radius log10(1 + |L|))")
+        ax.set_ylabel("Im L  (radius log10(1 + |L|))")
+        ax.grid(True, alpha=0.3)
+        ax.legend(fontsize=7, loc="lower left")
+        ax.set_title(label, fontsize=9)
+    fig.suptitle(title or "Nyquist plots of L(jω) (Eq. 14) and L_d(jω) (Eq. 16), exact delay")
+    return _save(fig, path)
+
+
+def plot_stability(delay_sweeps: list[dict], gain_sweeps: list[dict], path: Path, title: str = "") -> Path:
+    """Predicted spectral radius (line) and observed verdict (filled: unstable, open: stable) vs delay and vs C_f."""
+    plt = _pyplot()
+    ncol = 2 if gain_sweeps else 1
+    fig, ax = plt.subplots(1, ncol, figsize=(6.5 * ncol, 5), constrained_layout=True, squeeze=False)
+    ax = ax[0]
+    for i, sw in enumerate(delay_sweeps):
+        d = np.array([r["delay_s"] for r in sw["rows"]])
+        rad = np.array([r["spectral_radius"] for r in sw["rows"]])
+        unst = np.array([r["observed"] == "unstable" for r in sw["rows"]])
+        color = f"C{i}"
+        ax[0].plot(d, rad, "-", color=color, label=f"{sw['environment']}, {sw['gains']} gains")
+        ax[0].plot(d[unst], rad[unst], "o", color=color, ms=7)
+        ax[0].plot(d[~unst], rad[~unst], "o", mfc="none", color=color, ms=7)
+    ax[0].set_xscale("symlog", linthresh=0.01)
+    ax[0].axhline(1.0, color="k", lw=0.8)
+    ax[0].set_xlabel("one-way delay $T_d$ (s)")
+    ax[0].set_ylabel("spectral radius of the 500 Hz loop in contact")
+    ax[0].set_title("vs delay (line: linear prediction; markers: simulator,\nfilled = sustained oscillation)",
+                    fontsize=10)
+    for i, sw in enumerate(gain_sweeps):
+        cf = np.array([r["force_gain_V_per_N"] for r in sw["rows"]])
+        rad = np.array([r["spectral_radius"] for r in sw["rows"]])
+        unst = np.array([r["observed"] == "unstable" for r in sw["rows"]])
+        color = f"C{i + len(delay_sweeps)}"
+        ax[1].plot(cf, rad, "-", color=color,
+                   label=f"{sw['environment']}, $T_d$ = {sw['delay_s']:g} s, $C_y$ = {sw['position_gain_V_per_m']:g} V/m")
+        ax[1].plot(cf[unst], rad[unst], "o", color=color, ms=7)
+        ax[1].plot(cf[~unst], rad[~unst], "o", mfc="none", color=color, ms=7)
+        if sw["predicted_critical_V_per_N"] is not None:
+            ax[1].axvline(sw["predicted_critical_V_per_N"], color=color, ls="--", lw=0.8)
+    if gain_sweeps:
+        ax[1].axhline(1.0, color="k", lw=0.8)
+        ax[1].set_xlabel("force gain $C_f$ (V/N)")
+        ax[1].set_ylabel("spectral radius")
+        ax[1].set_title("vs $C_f$ (dashed: predicted critical $C_f$)", fontsize=10)
+    for a in ax:
+        a.grid(True, which="both", alpha=0.3)
+        if a.get_legend_handles_labels()[0]:
+            a.legend(fontsize=8)
+    if title:
+        fig.suptitle(title)
+    return _save(fig, path)

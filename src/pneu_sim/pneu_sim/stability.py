@@ -20,7 +20,14 @@ delay: the delayed inertia term ``M_e s²`` outweighs the undelayed
 ``s³ / (Λ C_f)`` up to about ``M_e Λ C_f`` rad/s (1e6 rad/s stiff), frequencies
 a 500 Hz loop does not have, so it is no prediction for the sampled system.
 
-``python -m pneu_sim.stability [--env stiff] [--gains sim] [--delays 0,0.01,0.1] [--json]``
+Check against the simulator (:func:`delay_sweep`, :func:`force_gain_sweep`):
+runs with the slave pressed on the obstacle (:func:`contact_run`); a
+``sustained`` oscillation in :mod:`pneu_sim.metrics` is "observed unstable".
+Each run takes about 0.1 s, so the sweeps run one after the other (batching
+runs in one vectorized kernel would not pay).
+
+``python -m pneu_sim.stability [--env stiff] [--gains sim] [--delays 0,0.01,0.1] [--sweep]
+[--nyquist FILE.png] [--plot FILE.png] [--json]``
 """
 from __future__ import annotations
 
@@ -114,9 +121,8 @@ def dominant_mode(model, environment: str, gains: str, architecture: str, delay_
             "predicted": "stable" if abs(lam) < 1.0 else "unstable"}
 
 
-def continuous_rhp_roots(model, environment: str, gains: str, delay_s: float,
-                         w_max: float = 1e7, n: int = 400_000) -> int:
-    """Right-half-plane roots of the paper's χ(s) (Eq. 16 with the exact delay)."""
+def _impedances(model, environment: str, gains: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Polynomials (highest power first) of Z_h, Z_e (N/m) and Z_m / C_f (Eq. 8 inverted, N/m)."""
     from .linearize import linearize
 
     lin = linearize(model.cylinder, model.valve, 0.5 * model.cylinder.stroke_m, 0.0)
@@ -125,6 +131,20 @@ def continuous_rhp_roots(model, environment: str, gains: str, delay_s: float,
     h, e = model.hand, model.environments[environment]
     z_h = np.array([h.mass_kg, h.damping_Ns_per_m, h.stiffness_N_per_m])
     z_e = np.array([e.mass_kg, e.damping_Ns_per_m, e.stiffness_N_per_m])
+    return z_h, z_e, z_m
+
+
+def loop_gain(model, environment: str, gains: str, delay_s: float, w_rad_s: np.ndarray) -> np.ndarray:
+    """``L_d(jw) = (Z_e e^{-2jwT_d} + Z_m/C_f) / Z_h`` (Eq. 16; Eq. 14 at ``delay_s = 0``), exact delay."""
+    z_h, z_e, z_m = _impedances(model, environment, gains)
+    s = 1j * np.asarray(w_rad_s, dtype=float)
+    return (np.polyval(z_e, s) * np.exp(-2.0 * s * delay_s) + np.polyval(z_m, s)) / np.polyval(z_h, s)
+
+
+def continuous_rhp_roots(model, environment: str, gains: str, delay_s: float,
+                         w_max: float = 1e7, n: int = 400_000) -> int:
+    """Right-half-plane roots of the paper's χ(s) (Eq. 16 with the exact delay)."""
+    z_h, z_e, z_m = _impedances(model, environment, gains)
     w = np.concatenate([[0.0], np.logspace(-4, math.log10(w_max), n)])
     s = 1j * w
     chi = np.polyval(np.polyadd(z_h, z_m), s) + np.polyval(z_e, s) * np.exp(-2.0 * s * delay_s)
@@ -133,39 +153,327 @@ def continuous_rhp_roots(model, environment: str, gains: str, delay_s: float,
     return int(round((3 * math.pi - total) / (2 * math.pi)))
 
 
+def _pade(order: int, tau_s: float) -> tuple[np.ndarray, np.ndarray]:
+    """(num, den) of the [order/order] Padé approximant of ``e^{-s tau}``, highest power first."""
+    c = [math.factorial(2 * order - k) * math.factorial(order)
+         / (math.factorial(2 * order) * math.factorial(k) * math.factorial(order - k)) for k in range(order + 1)]
+    num = np.array([c[k] * (-tau_s) ** k for k in range(order + 1)])[::-1]
+    den = np.array([c[k] * tau_s ** k for k in range(order + 1)])[::-1]
+    return num, den
+
+
+def pade_rhp_roots(model, environment: str, gains: str, delay_s: float, order: int = 6) -> int:
+    """Cross-check of :func:`continuous_rhp_roots`: the same χ(s) with a Padé round-trip delay."""
+    z_h, z_e, z_m = _impedances(model, environment, gains)
+    if delay_s == 0.0:
+        chi = np.polyadd(np.polyadd(z_h, z_m), z_e)
+    else:
+        num, den = _pade(order, 2.0 * delay_s)
+        chi = np.polyadd(np.polymul(np.polyadd(z_h, z_m), den), np.polymul(z_e, num))
+    return int(np.sum(np.roots(chi).real > 0.0))
+
+
+def margins(model, environment: str, gains: str, delay_s: float,
+            w_rad_s: np.ndarray | None = None) -> dict:
+    """Gain and phase margins of ``L_d`` (Eq. 16) about the critical point -1.
+
+    ``gain_margin`` is ``1/|L|`` at the crossing of the negative real axis
+    nearest to -1 (below 1: the curve passes outside -1 there); the phase
+    margin is ``180 + arg L`` at the smallest phase distance over the
+    frequencies where ``|L| = 1``.  None when the curve has no such crossing
+    (``|L| > 1`` at every frequency for both of the paper's environments).
+    """
+    w = np.logspace(-2, 5, 200_000) if w_rad_s is None else np.asarray(w_rad_s)
+    loop = loop_gain(model, environment, gains, delay_s, w)
+    mag, ph = np.abs(loop), np.angle(loop)
+    out: dict = {"delay_s": delay_s, "min_abs_L": float(mag.min()),
+                 "gain_margin": None, "gain_margin_at_Hz": None,
+                 "phase_margin_deg": None, "phase_margin_at_Hz": None}
+    neg = np.nonzero((np.sign(loop.imag[1:]) != np.sign(loop.imag[:-1])) & (loop.real[1:] < 0))[0]
+    if neg.size:
+        i = neg[np.argmin(np.abs(np.log(mag[neg])))]
+        out["gain_margin"] = float(1.0 / mag[i])
+        out["gain_margin_at_Hz"] = float(w[i] / (2 * math.pi))
+    cross = np.nonzero(np.sign(mag[1:] - 1.0) != np.sign(mag[:-1] - 1.0))[0]
+    if cross.size:
+        pm = 180.0 - np.degrees(np.abs(ph[cross]))
+        i = int(np.argmin(pm))
+        out["phase_margin_deg"] = float(pm[i])
+        out["phase_margin_at_Hz"] = float(w[cross[i]] / (2 * math.pi))
+    return out
+
+
+def largest_stable_delay_continuous(model, environment: str, gains: str, hi_s: float = 0.01,
+                                    tol_s: float = 1e-8, pade_order: int | None = None) -> float | None:
+    """Largest one-way delay with χ(s) (Eq. 16) stable, by bisection; None if unstable at 0.
+
+    Exact delay (argument principle), or with ``pade_order`` the Padé
+    cross-check.  Returns ``hi_s`` itself if χ is still stable there.
+    """
+    def count(delay: float) -> int:
+        if pade_order is None:
+            return continuous_rhp_roots(model, environment, gains, delay)
+        return pade_rhp_roots(model, environment, gains, delay, pade_order)
+
+    if count(0.0) > 0:
+        return None
+    if count(hi_s) == 0:
+        return hi_s
+    lo, hi = 0.0, hi_s
+    while hi - lo > tol_s:
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if count(mid) == 0 else (lo, mid)
+    return lo
+
+
+# --- the prediction checked on the simulator ----------------------------------------------------
+
+#: Persistent-contact runs: start this far before the obstacle, then press on it with this force.
+APPROACH_M = 0.005
+PRESS_FORCE_N = 3.0
+RISE_S = 1.0
+
+
+def contact_run(model, environment: str, gains: str, delay_s: float, *, architecture: str = "4ch",
+                duration_s: float | None = None):
+    """Simulate the slave pressed on the obstacle: ``(RunData, Simulation)``.
+
+    Master and slave start at rest ``APPROACH_M`` before ``y_c``; the operator's
+    hand (Eq. 17) moves in ``RISE_S`` to where its spring in series with the
+    environment's holds ``PRESS_FORCE_N``, and stays there, so the slave stays
+    in contact while the loop settles or does not.  Default length
+    ``8 s + 12 T_d`` (six round trips after the impact).
+    """
+    from .hand import PressAndHold
+    from .scenario import Scenario
+    from .sim_plant import SimulatedCylinder
+    from .simulate import Simulation
+
+    env = model.environments[environment]
+    if env.is_free:
+        raise ScenarioError("--env", "the contact analysis needs soft or stiff")
+    y0 = env.contact_position_m - APPROACH_M
+    duration = 8.0 + 12.0 * delay_s if duration_s is None else duration_s
+    scenario = Scenario(environment, delay_s, gains=gains, architecture=architecture, duration_s=duration)
+    target = env.contact_position_m + PRESS_FORCE_N * (1.0 / env.stiffness_N_per_m + 1.0 / model.hand.stiffness_N_per_m)
+    hand = PressAndHold(y0, target, RISE_S)
+    drivers = (SimulatedCylinder(model.cylinder, model.valve, y0, hand=model.hand, reference=hand,
+                                 substeps=model.substeps),
+               SimulatedCylinder(model.cylinder, model.valve, y0, environment=env, substeps=model.substeps))
+    sim = Simulation(scenario, model, drivers=drivers, rest_position_m=y0)
+    return sim.run(), sim
+
+
+def observe(model, environment: str, gains: str, delay_s: float, *, architecture: str = "4ch") -> dict:
+    """What the simulator does in persistent contact, by :mod:`pneu_sim.metrics`.
+
+    ``observed`` is ``unstable`` when the metrics find a ``sustained``
+    oscillation (one that does not decay, of any size above the numerical
+    floor: a growing linear mode ends in a limit cycle bounded by the valve's
+    saturation) or a divergence, else ``stable``.  ``peak_Hz`` is the spectral peak of the slave force's
+    residual over the last second, to compare with the predicted mode.
+    """
+    from . import metrics as M
+
+    run, _sim = contact_run(model, environment, gains, delay_s, architecture=architecture)
+    st = M.compute(run)["stability"]
+    t = run.slave.stamp_ns / 1e9
+    last = t >= t[-1] - M.STABILITY_WINDOW_S
+    f = run.slave.force_N[last]
+    peak = None
+    if np.all(np.isfinite(f)) and f.size > 16:
+        r = f - np.polyval(np.polyfit(t[last] - t[last].mean(), f, 3), t[last] - t[last].mean())
+        spec = np.abs(np.fft.rfft(r * np.hanning(r.size)))
+        freq = np.fft.rfftfreq(r.size, float(np.median(np.diff(t))))
+        peak = float(freq[1:][np.argmax(spec[1:])])
+    contact = float(np.mean(run.contact[last])) if run.contact.size else 0.0
+    return {"delay_s": delay_s, "verdict": st["verdict"],
+            "observed": "unstable" if st["sustained"] else "stable", "decay_ratio": st["decay_ratio"],
+            "force_oscillation_N": st["force_oscillation_N"], "position_oscillation_mm": st["position_oscillation_mm"],
+            "peak_Hz": peak, "contact_fraction_last_s": contact}
+
+
+def _first_unstable(verdicts: list[str]) -> int | None:
+    return next((i for i, v in enumerate(verdicts) if v == "unstable"), None)
+
+
+def delay_sweep(model, environment: str, gains: str, delays: list[float], *, architecture: str = "4ch",
+                progress=None) -> dict:
+    """Predicted (sampled-data model) and observed (simulator) verdict at each delay, and the boundaries.
+
+    The boundary is the first delay of the sweep found unstable (None: stable
+    over the whole sweep).  They agree when their indices differ by at most
+    one sweep step (both None, or both at the first step, included).
+    """
+    rows = []
+    for i, d in enumerate(delays):
+        row = dominant_mode(model, environment, gains, architecture, d)
+        row.update({k: v for k, v in observe(model, environment, gains, d, architecture=architecture).items()
+                    if k != "delay_s"})
+        rows.append(row)
+        if progress is not None:
+            progress((i + 1) / len(delays))
+    ip = _first_unstable([r["predicted"] for r in rows])
+    io = _first_unstable([r["observed"] for r in rows])
+    agree = (ip is None and io is None) or (ip is not None and io is not None and abs(ip - io) <= 1)
+    return {"environment": environment, "gains": gains, "architecture": architecture,
+            "delays_s": list(delays), "rows": rows,
+            "predicted_boundary_s": None if ip is None else delays[ip],
+            "observed_boundary_s": None if io is None else delays[io],
+            "agree_within_one_step": bool(agree)}
+
+
+def force_gain_sweep(model, environment: str, delay_s: float, position_gain_V_per_m: float,
+                     force_gains: list[float], *, architecture: str = "4ch") -> dict:
+    """The critical C_f at a fixed delay: predicted by bisection of the spectral radius, observed on a grid.
+
+    Returns the grid's verdicts, the predicted critical C_f (radius = 1,
+    located to 1e-3 V/N between the grid points that bracket it), the first
+    grid values predicted and observed unstable, and whether those two are at
+    most one grid step apart.
+    """
+    import dataclasses
+
+    from .control import GainSet
+
+    def with_cf(cf: float):
+        name = f"C_f={cf:g}"
+        gs = dict(model.gain_sets)
+        gs[name] = GainSet(position_gain_V_per_m, cf)
+        return dataclasses.replace(model, gain_sets=gs), name
+
+    def radius(cf: float) -> float:
+        m, name = with_cf(cf)
+        return dominant_mode(m, environment, name, architecture, delay_s)["spectral_radius"]
+
+    rows = []
+    for cf in force_gains:
+        m, name = with_cf(cf)
+        row = {"force_gain_V_per_N": cf, **dominant_mode(m, environment, name, architecture, delay_s)}
+        row.update({k: v for k, v in observe(m, environment, name, delay_s, architecture=architecture).items()
+                    if k != "delay_s"})
+        rows.append(row)
+    ip = _first_unstable([r["predicted"] for r in rows])
+    io = _first_unstable([r["observed"] for r in rows])
+    critical = None
+    if ip is not None and ip > 0:
+        lo, hi = force_gains[ip - 1], force_gains[ip]
+        while hi - lo > 1e-3:
+            mid = 0.5 * (lo + hi)
+            lo, hi = (mid, hi) if radius(mid) < 1.0 else (lo, mid)
+        critical = 0.5 * (lo + hi)
+    agree = (ip is None and io is None) or (ip is not None and io is not None and abs(ip - io) <= 1)
+    return {"environment": environment, "delay_s": delay_s, "position_gain_V_per_m": position_gain_V_per_m,
+            "rows": rows, "predicted_critical_V_per_N": critical,
+            "predicted_first_unstable_V_per_N": None if ip is None else force_gains[ip],
+            "observed_first_unstable_V_per_N": None if io is None else force_gains[io],
+            "agree_within_one_step": bool(agree)}
+
+
+def nyquist_curves(model, environment: str, gains: str, delays: list[float],
+                   w_rad_s: np.ndarray | None = None) -> list[tuple[str, np.ndarray]]:
+    """(label, L_d(jw)) for each delay over the operator's band 0.1-20 Hz, for :func:`pneu_sim.plots.plot_nyquist`.
+
+    Beyond it, with delay, the curve turns ``2 T_d f`` times per hertz round
+    the origin at ``|L| > 1``; the right-half-plane root count sums that up.
+    """
+    w = 2 * math.pi * np.geomspace(0.1, 20.0, 20_000) if w_rad_s is None else w_rad_s
+    return [(f"{environment}, {gains} gains, $T_d$ = {d:g} s" + (" (Eq. 14)" if d == 0 else " (Eq. 16)")
+             + ", 0.1-20 Hz", loop_gain(model, environment, gains, d, w)) for d in delays]
+
+
+def _parse_delays(text: str) -> list[float]:
+    try:
+        delays = [float(x) for x in text.split(",")]
+    except ValueError:
+        raise ScenarioError("--delays", f"not a list of numbers: {text!r}") from None
+    if not all(math.isfinite(d) and 0.0 <= d <= 2.0 for d in delays):
+        raise ScenarioError("--delays", "each delay must be in [0, 2] s")
+    if delays != sorted(delays) or len(set(delays)) != len(delays):
+        raise ScenarioError("--delays", "give increasing delays")
+    return delays
+
+
 def command(argv: list[str] | None) -> int:
+    from .cli import check_writable
     from .scenario import Scenario, load_model
 
     parser = argparse.ArgumentParser(prog="python -m pneu_sim.stability", description=__doc__.split("\n\n")[0])
     parser.add_argument("--env", default="stiff", help="soft or stiff")
     parser.add_argument("--gains", default="sim")
     parser.add_argument("--arch", default="4ch")
-    parser.add_argument("--delays", default="0,0.01,0.1", help="one-way delays, s, comma separated")
+    parser.add_argument("--delays", default="0,0.01,0.1", help="one-way delays, s, comma separated, increasing")
+    parser.add_argument("--sweep", action="store_true",
+                        help="also run each delay in the simulator (persistent contact) and compare")
+    parser.add_argument("--nyquist", default=None, metavar="FILE.png", help="Nyquist plot of Eq. (14)/(16)")
+    parser.add_argument("--plot", default=None, metavar="FILE.png", help="predicted vs observed (needs --sweep)")
     parser.add_argument("--params-dir", default=None)
     parser.add_argument("--json", action="store_true")
     args = parser.parse_args(argv)
     if args.env not in ("soft", "stiff"):
         raise ScenarioError("--env", "choose soft or stiff (the analysis is of the contact)")
-    try:
-        delays = [float(x) for x in args.delays.split(",")]
-    except ValueError:
-        raise ScenarioError("--delays", f"not a list of numbers: {args.delays!r}") from None
-    if not all(0.0 <= d <= 2.0 for d in delays):
-        raise ScenarioError("--delays", "each delay must be in [0, 2] s")
+    delays = _parse_delays(args.delays)
+    if args.plot is not None and not args.sweep:
+        raise ScenarioError("--plot", "needs --sweep (it draws what the simulator did)")
+    for opt in ("nyquist", "plot"):
+        if getattr(args, opt) is not None:
+            check_writable(f"--{opt}", getattr(args, opt), ".png")
     model = load_model(args.params_dir)
     model.controller(Scenario(args.env, 0.0, gains=args.gains, architecture=args.arch))
-    rows = [dominant_mode(model, args.env, args.gains, args.arch, d) for d in delays]
-    for r in rows:
+    if args.sweep:
+        result = delay_sweep(model, args.env, args.gains, delays, architecture=args.arch)
+    else:
+        result = {"environment": args.env, "gains": args.gains, "architecture": args.arch, "delays_s": delays,
+                  "rows": [dominant_mode(model, args.env, args.gains, args.arch, d) for d in delays]}
+    for r in result["rows"]:
         r["continuous_rhp_roots"] = continuous_rhp_roots(model, args.env, args.gains, r["delay_s"])
+        r["margins"] = margins(model, args.env, args.gains, r["delay_s"])
+    result["largest_stable_delay_continuous_s"] = largest_stable_delay_continuous(model, args.env, args.gains)
+    result["largest_stable_delay_continuous_pade6_s"] = largest_stable_delay_continuous(
+        model, args.env, args.gains, pade_order=6)
+    rows = result["rows"]
+    first = _first_unstable([r["predicted"] for r in rows])
+    unstable = first is not None
+    first = len(rows) if first is None else first
+    result["largest_stable_delay_sampled_s"] = rows[first - 1]["delay_s"] if first > 0 else None
+    if args.nyquist is not None:
+        from .plots import plot_nyquist
+
+        plot_nyquist(nyquist_curves(model, args.env, args.gains, delays), args.nyquist)
+    if args.plot is not None:
+        from .plots import plot_stability
+
+        plot_stability([result], [], args.plot)
     if args.json:
-        print(json.dumps({"environment": args.env, "gains": args.gains, "architecture": args.arch, "rows": rows}))
+        print(json.dumps(result))
         return 0
-    print(f"contact with the {args.env} environment, gains {args.gains}, {args.arch}, "
-          f"{1e9 / model.period_ns:g} Hz sampled-data model:")
-    for r in rows:
-        print(f"  delay {r['delay_s']:g} s ({r['delay_samples']} periods): spectral radius "
-              f"{r['spectral_radius']:.4f}, dominant mode {r['mode_Hz']:.1f} Hz -> {r['predicted']}; "
-              f"continuous Eq. (16): {r['continuous_rhp_roots']} right-half-plane roots")
+    print(f"contact with the {args.env} environment, gains {args.gains}, {args.arch}")
+    print(f"  sampled-data model ({1e9 / model.period_ns:g} Hz, linearized at contact):")
+    for r in result["rows"]:
+        line = (f"    delay {r['delay_s']:g} s ({r['delay_samples']} periods): spectral radius "
+                f"{r['spectral_radius']:.4f}, dominant mode {r['mode_Hz']:.1f} Hz -> {r['predicted']}")
+        if args.sweep:
+            peak = "n/a" if r["peak_Hz"] is None else f"{r['peak_Hz']:.0f} Hz"
+            how = "sustained" if r["observed"] == "unstable" else "decaying"
+            line += (f"; simulator: {r['observed']} ({how} oscillation, {r['force_oscillation_N']:.3f} N, "
+                     f"peak {peak}, in contact {100 * r['contact_fraction_last_s']:.0f} % of the last second)")
+        print(line)
+    stable = result["largest_stable_delay_sampled_s"]
+    print(f"    largest stable delay of the sweep: {'none (unstable at the first)' if stable is None else f'{stable:g} s'}"
+          + ("" if unstable else " (stable at every delay given)"))
+    if args.sweep:
+        print(f"    boundary: predicted {result['predicted_boundary_s']}, observed {result['observed_boundary_s']}"
+              f" -> {'agree' if result['agree_within_one_step'] else 'DISAGREE'} within one sweep step")
+    print("  continuous Eq. (14)/(16), Eq. (8) master, exact delay:")
+    for r in result["rows"]:
+        mg = r["margins"]
+        gm = "none" if mg["gain_margin"] is None else f"{mg['gain_margin']:.3g} at {mg['gain_margin_at_Hz']:.3g} Hz"
+        pm = "none" if mg["phase_margin_deg"] is None else f"{mg['phase_margin_deg']:.1f} deg at {mg['phase_margin_at_Hz']:.3g} Hz"
+        print(f"    delay {r['delay_s']:g} s: {r['continuous_rhp_roots']} right-half-plane roots; gain margin {gm}; "
+              f"phase margin {pm}; min |L| {mg['min_abs_L']:.3g}")
+    lc, lp = result["largest_stable_delay_continuous_s"], result["largest_stable_delay_continuous_pade6_s"]
+    fmt = lambda x: "none" if x is None else f"{x * 1e6:.3g} us"  # noqa: E731
+    print(f"    largest stable delay: {fmt(lc)} (Padé order 6 cross-check: {fmt(lp)})")
     return 0
 
 
