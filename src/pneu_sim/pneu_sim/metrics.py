@@ -11,6 +11,8 @@ Definitions
 * ``free_tracking_rms_mm``: RMS of ``y_m - y_s`` over free motion, the master
   position interpolated at the slave's stamps.
 * ``free_force_peak_N``: peak ``|f_h|`` over free motion.
+* ``start_tracking_rms_mm``: RMS of ``y_m - y_s`` over the first
+  ``START_WINDOW_S`` of free motion (the paper's start transient).
 * ``contact_force_rms_N``: RMS of ``f_h - f_e`` over the samples in contact
   (``f_h`` interpolated at the slave's stamps); ``contact_tracking_rms_mm``
   the same for ``y_m - y_s``; ``contact_force_peak_N`` peak ``f_e``.
@@ -47,6 +49,7 @@ import numpy as np
 
 NS_PER_S = 1_000_000_000
 STABILITY_WINDOW_S = 1.0
+START_WINDOW_S = 1.0
 OSC_POSITION_LIMIT_MM = 0.5
 OSC_FORCE_LIMIT_N = 2.0
 DECAY_RATIO_LIMIT = 0.9
@@ -188,6 +191,7 @@ def compute(run: RunData) -> dict[str, Any]:
         "contact_fraction": float(np.mean(in_contact)),
         "free_tracking_rms_mm": (_rms(err[free]) or 0.0) * 1e3 if first > 0 else None,
         "free_force_peak_N": float(fh_free.max()) if fh_free.size else None,
+        "start_tracking_rms_mm": (_rms(err[free][ts[free] < START_WINDOW_S]) or 0.0) * 1e3 if first > 0 else None,
         "contact_force_rms_N": _rms(ferr[in_contact]),
         "contact_tracking_rms_mm": (_rms(err[in_contact]) * 1e3) if in_contact.any() else None,
         "contact_force_peak_N": float(s.force_N[in_contact].max()) if in_contact.any() else None,

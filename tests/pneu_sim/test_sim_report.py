@@ -1,0 +1,66 @@
+"""The paper reproduction report (pneu_sim.report): one whole run, its files, its claims, its errors."""
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import pytest
+
+PNG = b"\x89PNG\r\n\x1a\n"
+
+
+@pytest.fixture(scope="module")
+def report(tmp_path_factory):
+    out = tmp_path_factory.mktemp("rep") / "report"
+    r = subprocess.run([sys.executable, "-m", "pneu_sim.report", "--out", str(out)], capture_output=True,
+                       text=True, timeout=600)
+    assert r.returncode == 0, r.stderr
+    return out, r
+
+
+def test_report_files_and_figures(report):
+    out, r = report
+    assert "report written to" in r.stdout and "[report]" in r.stderr  # progress on stderr
+    md = (out / "report.md").read_text()
+    summary = json.loads((out / "report.json").read_text())
+    figures = sorted(p.name for p in out.glob("*.png"))
+    assert {"nyquist.png", "stability.png", "hybrid_no_delay.png", "hybrid_delay_0.1.png"} <= set(figures)
+    assert len([f for f in figures if f.startswith("run_")]) == 8  # the scenario table
+    for name in figures:
+        data = (out / name).read_bytes()
+        assert data[:8] == PNG and len(data) > 20_000, name
+        assert f"({name})" in md  # every figure is linked from the report
+    assert len(summary["scenarios"]) == 8 and summary["elapsed_s"] < 300
+
+
+def test_report_claims(report):
+    out, _ = report
+    summary = json.loads((out / "report.json").read_text())
+    claims = summary["claims"]
+    assert len(claims) >= 12 and all(c["holds"] in ("yes", "partly", "no") for c in claims)
+    assert all(c["why"] for c in claims if c["holds"] != "yes")  # every mismatch is explained
+    md = (out / "report.md").read_text()
+    for c in claims:  # the Markdown table has five columns on every row
+        row = next(line for line in md.splitlines() if line.startswith(f"| {c['source'].replace('|', '')}")
+                   and c["statement"].replace("|", "\\|") in line)
+        assert row.replace("\\|", "").count("|") == 6, row
+    stiff_sim = next(s for s in summary["stability"]["delay_sweeps"]
+                     if s["environment"] == "stiff" and s["gains"] == "sim")
+    assert stiff_sim["agree_within_one_step"]  # the issue's must-show
+    stiff_cf = next(s for s in summary["stability"]["cf_sweeps"] if s["environment"] == "stiff")
+    assert stiff_cf["agree_within_one_step"]
+
+
+def test_report_refuses_a_directory_that_is_not_a_report(tmp_path):
+    d = tmp_path / "mine"
+    d.mkdir()
+    (d / "thesis.tex").write_text("do not delete")
+    r = subprocess.run([sys.executable, "-m", "pneu_sim.report", "--out", str(d)], capture_output=True, text=True,
+                       timeout=60)
+    assert r.returncode == 2 and "--out" in r.stderr and len(r.stderr.strip().splitlines()) == 1
+    assert (d / "thesis.tex").read_text() == "do not delete"
+    r = subprocess.run([sys.executable, "-m", "pneu_sim.report", "--out", str(tmp_path / "no" / "such")],
+                       capture_output=True, text=True, timeout=60)
+    assert r.returncode == 2 and "does not exist" in r.stderr
+    assert not list(tmp_path.glob(".*"))  # no temporary directory left
