@@ -25,7 +25,10 @@ def test_graph_agrees_with_in_process(graph_runs, scenario) -> None:
     g, s = run["graph"], run["sim"]
     for key, (atol, rtol) in TOLERANCES.items():
         assert abs(g[key] - s[key]) <= atol + rtol * abs(s[key]), (key, g[key], s[key])
-    assert g["stability"]["verdict"] == s["stability"]["verdict"] == "stable"
+    # both bounded and not oscillating at the end; stiff 0.1 s ends at 0.4 mm of the 0.5 mm "stable"
+    # limit in process, so timing noise in the graph may leave it "settling" (still decaying)
+    assert s["stability"]["verdict"] == "stable"
+    assert g["stability"]["verdict"] in ("stable", "settling") and not g["stability"]["sustained"], g["stability"]
     assert g["contact_force_rms_N"] < 2.0 * s["contact_force_rms_N"] + 1.0
     for key in ("contact_force_peak_N", "operator_force_peak_N"):
         assert g[key] < 2.5 * s[key] + 5.0, (key, g[key], s[key])
