@@ -11,6 +11,8 @@ pneu_master:
     duration_s: 0.0         # 0: until stopped
     start: auto             # auto: when peers are matched; stdin: READY / START <t0_ns>
     rt_priority: 0          # SCHED_FIFO priority (0: normal scheduler)
+    expected_delay_s: 0.0   # one-way delay of the channel: samples older than this + safety.stale_margin_s are stale
+    session: ""             # the run's id (header.frame_id); samples of another session are rejected
 pneu_slave:
   ros__parameters:
     environment: stiff      # free, soft, stiff
@@ -20,6 +22,8 @@ pneu_slave:
     duration_s: 0.0
     start: auto
     rt_priority: 0
+    expected_delay_s: 0.0
+    session: ""
 pneu_channel:
   ros__parameters:
     delay_s: 0.0            # one-way delay, s
@@ -30,6 +34,8 @@ pneu_channel:
     duration_s: 0.0
     start: auto
     rt_priority: 0
+    outage_start_s: 0.0     # cut link: drop everything stamped in [start, start + length) after the run's start
+    outage_length_s: 0.0    # 0: no outage
 pneu_recorder:
   ros__parameters:
     output: ""              # bag directory (required)

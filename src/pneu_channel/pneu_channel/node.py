@@ -10,7 +10,9 @@ republished byte for byte, ``header.stamp`` unchanged.  A sample already late
 on arrival goes out at once.  Statistics on ``/channel/status`` (10 Hz).
 
 Parameters: ``delay_s``, ``jitter_s``, ``loss``, ``order`` (``fifo``/``latest``),
-``seed``, ``duration_s`` (0: until stopped), ``start`` (``auto``/``stdin``).
+``seed``, ``duration_s`` (0: until stopped), ``start`` (``auto``/``stdin``),
+``outage_start_s`` and ``outage_length_s`` (a cut link: every sample stamped in
+that window after the run's start is dropped, both directions).
 While running, ``delay_s``, ``jitter_s`` and ``loss`` can be changed: on
 ROS 2 with ``ros2 param set /pneu_channel delay_s 0.05``; on plain DDS, with
 ``start:=stdin``, by the line ``SET <name> <value>`` on stdin (the
@@ -18,6 +20,7 @@ orchestrator's protocol).  New values apply to samples received afterwards.
 """
 from __future__ import annotations
 
+import dataclasses
 import json
 import struct
 import sys
@@ -63,12 +66,14 @@ class ChannelNode:
         name, given, _rest = parse_ros_args(argv, "pneu_channel")
         p = Parameters(name, given)
         p.declare({"delay_s": 0.0, "jitter_s": 0.0, "loss": 0.0, "order": "fifo", "seed": 0,
-                   "duration_s": 0.0, "start": "auto", "rt_priority": 0})
+                   "duration_s": 0.0, "start": "auto", "rt_priority": 0, "outage_start_s": 0.0,
+                   "outage_length_s": 0.0})
         p.check_unknown()
         self.rt_priority = p.int("rt_priority", 0, 99)
         set_realtime(self.rt_priority, name)
         self.name = name
         self.params = self._channel_params(p)
+        self.outage_s = (p.float("outage_start_s", 0.0, 1e6), p.float("outage_length_s", 0.0, 1e6))
         seed = p.int("seed", 0)
         self.duration_s = p.float("duration_s", 0.0, 1e6)
         self.stop = threading.Event()
@@ -144,11 +149,11 @@ class ChannelNode:
         try:
             v = float(value)
             if name == "delay_s":
-                new = ChannelParams(int(round(v * 1e9)), cur.jitter_ns, cur.loss, cur.order)
+                new = dataclasses.replace(cur, delay_ns=int(round(v * 1e9)))
             elif name == "jitter_s":
-                new = ChannelParams(cur.delay_ns, int(round(v * 1e9)), cur.loss, cur.order)
+                new = dataclasses.replace(cur, jitter_ns=int(round(v * 1e9)))
             elif name == "loss":
-                new = ChannelParams(cur.delay_ns, cur.jitter_ns, v, cur.order)
+                new = dataclasses.replace(cur, loss=v)
             else:
                 raise NodeArgumentError(f"cannot change {name!r} while running")
         except (ValueError, InvalidField, NodeArgumentError) as exc:
@@ -176,7 +181,7 @@ class ChannelNode:
         for d in (self.to_slave, self.to_master):
             st = d.line.stats
             out.update({f"{d.label}_release_late_" + k: v for k, v in d.release_late.summary_ms().items()})
-            out.update({f"{d.label}_received": st.pushed, f"{d.label}_lost": st.lost,
+            out.update({f"{d.label}_received": st.pushed, f"{d.label}_lost": st.lost, f"{d.label}_cut": st.cut,
                         f"{d.label}_released": st.released, f"{d.label}_stale": st.stale,
                         f"{d.label}_released_on_arrival": d.on_arrival, f"{d.label}_pending": len(d.line)})
         return out
@@ -185,6 +190,13 @@ class ChannelNode:
         t0 = self.gate.wait(self.stop)
         if t0 is None:
             return 0
+        start, length = self.outage_s
+        if length > 0.0:  # the outage window is relative to the run's start
+            with self.lock:
+                self.params = dataclasses.replace(self.params, outage_start_ns=t0 + int(round(start * 1e9)),
+                                                  outage_length_ns=int(round(length * 1e9)))
+                self.to_slave.line.set_params(self.params)
+                self.to_master.line.set_params(self.params)
         releaser = threading.Thread(target=self._release_loop, name="release", daemon=True)
         releaser.start()
         if self.start_mode == "stdin":

@@ -12,7 +12,10 @@ control live in :mod:`pneu_sim`; this file only wires them to topics.
 Parameters: ``params_dir`` (model parameter files, default the project's
 ``params/``), ``gains`` (``sim``/``exp``), ``arch`` (``4ch``, ...),
 ``duration_s`` (0: until stopped), ``start`` (``auto``/``stdin``, see
-:class:`pneu_msgs_py.node_runtime.StartGate`).
+:class:`pneu_msgs_py.node_runtime.StartGate`), ``expected_delay_s`` and
+``session`` (as the slave's).  Without fresh slave samples the force feedback
+fades out (mode ``remote_lost`` on ``/master/status``) and back in when they
+return (:mod:`pneu_sim.safety`).
 """
 from __future__ import annotations
 
@@ -20,13 +23,13 @@ import threading
 
 from pneu_msgs_py import cdr, topics as T
 from pneu_msgs_py.middleware import create_node
-from pneu_msgs_py.node_runtime import DelayStats, LoopClock, Parameters, StartGate, node_main, parse_ros_args, \
-    periodic_run, set_realtime, status_message
+from pneu_msgs_py.node_runtime import DelayStats, LoopClock, Parameters, StartGate, log, node_main, \
+    parse_ros_args, periodic_run, set_realtime, status_message
 
 from pneu_sim.control import ARCHITECTURES
 from pneu_sim.errors import PneuError
 from pneu_sim.scenario import load_model
-from pneu_sim.sides import Remote, build_side
+from pneu_sim.sides import build_side
 
 
 class MasterNode:
@@ -36,7 +39,7 @@ class MasterNode:
         name, given, _rest = parse_ros_args(argv, "pneu_master")
         p = Parameters(name, given)
         p.declare({"params_dir": "", "gains": "sim", "arch": "4ch", "duration_s": 0.0, "start": "auto",
-                   "rt_priority": 0})
+                   "rt_priority": 0, "expected_delay_s": 0.0, "session": ""})
         p.check_unknown()
         rt = p.int("rt_priority", 0, 98)
         # the middleware's threads (created with the node below) run one level above the
@@ -46,11 +49,14 @@ class MasterNode:
         model = load_model(p.str("params_dir") or None)
         self.duration_s = p.float("duration_s", 0.0, 1e6)
         self.period_ns = model.period_ns
+        self.session = p.str("session")
         self.driver, self.side = build_side(model, "master", p.str("gains", sorted(model.gain_sets)),
-                                            p.str("arch", ARCHITECTURES))
+                                            p.str("arch", ARCHITECTURES),
+                                            expected_delay_ns=int(round(p.float("expected_delay_s", 0.0, 60.0) * 1e9)))
         self.driver.warm_up()
         self.stop = threading.Event()
         self.delays = DelayStats()
+        self._clock_ref: LoopClock | None = None
         node = create_node(name)
         self.node = node
         self.pub_state = node.publisher(T.TOPICS[T.MASTER_STATE])
@@ -61,17 +67,21 @@ class MasterNode:
         set_realtime(rt, name)
         self.sub = node.subscribe(T.TOPICS[T.MASTER_SLAVE_STATE], self._on_slave_state)
         self.gate = StartGate(p.str("start", ("auto", "stdin")), self._peers_ready)
-        self._js = cdr.joint_state_serializer("master")
+        self._js = cdr.joint_state_serializer("master", self.session)
+        self._last_mode = self.side.mode
         self._fp = cdr.fluid_pressure_serializer()
 
     def _peers_ready(self) -> bool:
         return self.sub.matched() > 0 and self.pub_state.matched() > 0
 
     def _on_slave_state(self, data: bytes, received_ns: int) -> None:
-        msg = cdr.deserialize(data, T.TOPICS[T.MASTER_SLAVE_STATE].ros_type)
-        stamp = msg.header.stamp.to_ns()
-        self.side.receive(Remote(stamp, msg.position[0], msg.velocity[0], msg.effort[0]))
-        self.delays.add(received_ns - stamp)
+        try:
+            msg = cdr.deserialize(data, T.TOPICS[T.MASTER_SLAVE_STATE].ros_type)
+        except cdr.CdrError:
+            self.side.supervisor.reject("malformed")
+            return
+        if self.side.receive_joint_state(msg, received_ns, self.session):
+            self.delays.add(received_ns - self.side.remote.stamp_ns)
 
     def run(self) -> int:
         """Wait for the start, run the loop, publish a last status; return the exit code."""
@@ -85,12 +95,24 @@ class MasterNode:
         self.pub_state.publish(self._js(now, s.position_m, s.velocity_m_per_s, s.force_N))
         self.pub_pp.publish(self._fp(now, s.pressure_p_Pa))
         self.pub_pn.publish(self._fp(now, s.pressure_n_Pa))
-        applied = self.driver.write(self.side.command(s))
+        applied = self.driver.write(self.side.command(s, now))
         self.pub_u.publish(cdr.serialize_float64(applied))
         self.driver.advance(sim_t, sim_t + self.period_ns)
+        if self.side.mode != self._last_mode:  # mode changes go out at once, not at the next 10 Hz status
+            self._last_mode = self.side.mode
+            log(self.name, f"mode {self.side.mode} ({self.side.supervisor.state.reason})")
+            self._status(now, self._clock_ref, "running")
 
-    def _status(self, now: int, clock: LoopClock, mode: str) -> None:
-        self.pub_status.publish(status_message(now, self.name, mode, {
+    def _status(self, now: int, clock: LoopClock | None, mode: str) -> None:
+        """``mode``: ``stopped`` at the end, else the supervisor's mode is published."""
+        if clock is not None:
+            self._clock_ref = clock
+        if self._clock_ref is None:
+            return
+        clock = self._clock_ref
+        sup = self.side.supervisor.status_values()
+        self.pub_status.publish(status_message(now, self.name, mode if mode == "stopped" else sup.pop("mode"), {
+            **{k: v for k, v in sup.items() if k != "mode"},
             "cycles": str(clock.k), "received": str(self.side.received), "overruns": str(clock.overruns),
             **{k: f"{v:.3f}" for k, v in clock.stats_ms().items()}}))
 

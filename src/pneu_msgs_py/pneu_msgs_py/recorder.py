@@ -65,7 +65,8 @@ class RecorderNode:
         for topic, spec in T.TOPICS.items():
             self.subs[topic] = self.node.subscribe(spec, lambda d, rx, t=topic: self.queue.append((t, rx, d)))
         self.pub_scenario = self.node.publisher(T.TOPICS[T.SCENARIO]) if self.scenario is not None else None
-        self.expect = [t for t in T.TOPICS if t != T.SCENARIO]
+        # every stream has a publisher before the run; /scenario is ours, /slave/enable an operator's event
+        self.expect = [t for t in T.TOPICS if t not in (T.SCENARIO, T.SLAVE_ENABLE)]
 
     def _ready(self) -> bool:
         return all(self.subs[t].matched() > 0 for t in self.expect)

@@ -27,6 +27,7 @@ __all__ = [
     'QosSpec',
     'SCENARIO',
     'SLAVE_CONTACT',
+    'SLAVE_ENABLE',
     'SLAVE_MASTER_STATE',
     'SLAVE_PRESSURE_N',
     'SLAVE_PRESSURE_P',
@@ -139,6 +140,7 @@ SLAVE_PRESSURE_N = '/slave/pressure_n'
 MASTER_VALVE_CMD = '/master/valve_cmd'
 SLAVE_VALVE_CMD = '/slave/valve_cmd'
 SLAVE_CONTACT = '/slave/contact'
+SLAVE_ENABLE = '/slave/enable'
 MASTER_STATUS = '/master/status'
 SLAVE_STATUS = '/slave/status'
 CHANNEL_STATUS = '/channel/status'
@@ -171,6 +173,7 @@ def _specs() -> dict[str, TopicSpec]:
         (MASTER_VALVE_CMD, Float64, s, 'master servovalve input voltage u applied (after saturation), V'),
         (SLAVE_VALVE_CMD, Float64, s, 'slave servovalve input voltage u applied (after saturation), V'),
         (SLAVE_CONTACT, Bool, s, 'slave in contact with the environment'),
+        (SLAVE_ENABLE, Bool, s, 'true: request to leave safe hold (re-enable teleoperation)'),
         (MASTER_STATUS, DiagnosticArray, s, 'master mode, loop timing, counts, rejected samples'),
         (SLAVE_STATUS, DiagnosticArray, s, 'slave mode, loop timing, counts, rejected samples'),
         (CHANNEL_STATUS, DiagnosticArray, s, 'channel delay, counts, drops'),

@@ -34,6 +34,9 @@ def generate_launch_description() -> LaunchDescription:
         arg("gains", "sim", "gain set of params/control.yaml"),
         arg("arch", "4ch", "controller architecture", choices=["4ch", "4ch-literal", "peb", "dfr"]),
         arg("duration_s", "10.0", "run length, s (0: until stopped)"),
+        arg("session", "", "the run's id in header.frame_id: master and slave accept only each other's"),
+        arg("outage_start_s", "0.0", "cut link: start, s after the channel's start"),
+        arg("outage_length_s", "0.0", "cut link: length, s (0: none)"),
         arg("params_dir", PathJoinSubstitution([FindPackageShare("pneu_sim"), "params"]),
             "parameter directory (model files and teleop.yaml)"),
         arg("record", "true", "record every topic with ros2 bag record -s mcap"),
@@ -45,6 +48,7 @@ def generate_launch_description() -> LaunchDescription:
     common = {
         "params_dir": lc("params_dir"), "gains": lc("gains"), "arch": lc("arch"),
         "duration_s": ParameterValue(lc("duration_s"), value_type=float), "start": "auto",
+        "expected_delay_s": ParameterValue(lc("delay_s"), value_type=float), "session": lc("session"),
     }
     channel = Node(package="pneu_channel", executable="pneu_channel", name="pneu_channel", output="screen",
                    parameters=[defaults, {
@@ -52,6 +56,8 @@ def generate_launch_description() -> LaunchDescription:
                        "jitter_s": ParameterValue(lc("jitter_s"), value_type=float),
                        "loss": ParameterValue(lc("loss"), value_type=float),
                        "order": lc("order"), "seed": ParameterValue(lc("seed"), value_type=int),
+                       "outage_start_s": ParameterValue(lc("outage_start_s"), value_type=float),
+                       "outage_length_s": ParameterValue(lc("outage_length_s"), value_type=float),
                        "start": "auto"}])
     slave = Node(package="pneu_slave", executable="pneu_slave", name="pneu_slave", output="screen",
                  parameters=[defaults, {**common, "environment": lc("environment")}])

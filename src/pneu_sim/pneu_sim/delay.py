@@ -8,6 +8,9 @@ is, independently,
   jitter around the nominal one-way delay, truncated at zero (so ``delay``
   stays the typical delay and ``jitter`` its standard deviation).
 
+An *outage* window ``[outage_start_ns, outage_start_ns + outage_length_ns)``
+(send times) drops every sample sent inside it: the link is cut.
+
 Order policy (``order``):
 
 * ``"fifo"`` (default): the channel never reorders, as an in-order transport
@@ -48,12 +51,17 @@ class ChannelParams:
         Probability that a sample is lost, in [0, 1).
     order : str
         ``"fifo"`` or ``"latest"`` (module docstring).
+    outage_start_ns, outage_length_ns : int
+        Link cut: samples sent in ``[start, start + length)`` are dropped
+        (length 0: no outage).
     """
 
     delay_ns: int
     jitter_ns: int = 0
     loss: float = 0.0
     order: str = "fifo"
+    outage_start_ns: int = 0
+    outage_length_ns: int = 0
 
     def __post_init__(self) -> None:
         if not isinstance(self.delay_ns, int) or self.delay_ns < 0:
@@ -64,6 +72,14 @@ class ChannelParams:
             raise InvalidField("loss", f"must be in [0, 1), got {self.loss!r}")
         if self.order not in ORDER_POLICIES:
             raise InvalidField("order", f"must be one of {ORDER_POLICIES}, got {self.order!r}")
+        for name in ("outage_start_ns", "outage_length_ns"):
+            v = getattr(self, name)
+            if not isinstance(v, int) or v < 0:
+                raise InvalidField(name, f"must be an integer >= 0, got {v!r}")
+
+    def in_outage(self, send_ns: int) -> bool:
+        """True if a sample sent at ``send_ns`` falls in the outage window."""
+        return 0 <= send_ns - self.outage_start_ns < self.outage_length_ns
 
 
 @dataclass
@@ -74,6 +90,7 @@ class ChannelStats:
     lost: int = 0
     released: int = 0
     stale: int = 0
+    cut: int = 0
 
 
 @dataclass(order=True)
@@ -135,6 +152,9 @@ class DelayLine(Generic[T]):
         p = self._params
         self.stats.pushed += 1
         uniform, normal = self._draw()
+        if p.in_outage(send_ns):
+            self.stats.cut += 1
+            return None
         if uniform < p.loss:
             self.stats.lost += 1
             return None

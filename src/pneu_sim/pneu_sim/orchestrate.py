@@ -1,7 +1,8 @@
 """Orchestrator: runs a scenario on the node graph, in real time, and records it.
 
 ``python -m pneu_sim.orchestrate ENV DELAY [--jitter S] [--loss P] [--gains G] [--arch A]
-[--duration S] [--seed N] [--order O] [--domain-id N] [--out DIR] [--json] [--plot FILE.png]``
+[--duration S] [--seed N] [--order O] [--outage START:LENGTH] [--enable-at S] [--allow-exit NODE]
+[--domain-id N] [--out DIR] [--json] [--plot FILE.png]``
 
 Starts the recorder, the channel, the slave and the master as separate OS
 processes on one DDS domain (default: a free one, found by probing the
@@ -175,21 +176,24 @@ class Child:
 
 
 def node_commands(scenario: Scenario, params_dir: str, bag: Path, scenario_file: Path,
-                  rt_priority: int = 0) -> list[Child]:
+                  rt_priority: int = 0, session: str = "") -> list[Child]:
     """The four processes of a run, in start order."""
     py = [sys.executable, "-m"]
     defaults = ["--params-file", str(Path(params_dir) / "teleop.yaml")]
     rt = ["-p", f"rt_priority:={rt_priority}"]
     common = [*defaults, "-p", f"params_dir:={params_dir}", "-p", f"gains:={scenario.gains}",
               "-p", f"arch:={scenario.architecture}", "-p", f"duration_s:={scenario.duration_s!r}",
+              "-p", f"expected_delay_s:={scenario.expected_delay_ns / 1e9!r}", "-p", f"session:={session}",
               "-p", "start:=stdin", *rt]
+    outage = [] if scenario.outage is None else ["-p", f"outage_start_s:={float(scenario.outage[0])!r}",
+                                                 "-p", f"outage_length_s:={float(scenario.outage[1])!r}"]
     return [
         Child("pneu_recorder", py + ["pneu_msgs_py.recorder", "--ros-args", *defaults, "-p", f"output:={bag}",
                                      "-p", f"scenario_file:={scenario_file}", "-p", "start:=stdin", *rt]),
         Child("pneu_channel", py + ["pneu_channel.node", "--ros-args", *defaults,
                                     "-p", f"delay_s:={scenario.delay_s!r}", "-p", f"jitter_s:={scenario.jitter_s!r}",
                                     "-p", f"loss:={float(scenario.loss)!r}", "-p", f"order:={scenario.order}",
-                                    "-p", f"seed:={scenario.seed}", "-p", "start:=stdin", *rt]),
+                                    "-p", f"seed:={scenario.seed}", "-p", "start:=stdin", *outage, *rt]),
         Child("pneu_slave", py + ["pneu_slave.node", "--ros-args", "-p", f"environment:={scenario.environment}",
                                   *common]),
         Child("pneu_master", py + ["pneu_master.node", "--ros-args", *common]),
@@ -200,8 +204,13 @@ class Orchestrator:
     """One orchestrated run."""
 
     def __init__(self, scenario: Scenario, params_dir: str, bag: Path, domain: int,
-                 progress: bool = True, rt_priority: int = 0) -> None:
+                 progress: bool = True, rt_priority: int = 0, allow_exit: tuple[str, ...] = ()) -> None:
+        import secrets
+
         self.rt_priority = rt_priority
+        self.allow_exit = allow_exit
+        self.session = secrets.token_hex(8)  # the run's id in header.frame_id (pneu_sim.safety)
+        self.died: dict[str, int] = {}
         self.scenario = scenario
         self.params_dir = params_dir
         self.bag = bag
@@ -213,6 +222,11 @@ class Orchestrator:
         for c in self.children:
             code = c.exited()
             if code is not None and not c.done.is_set():
+                if c.name in self.allow_exit:  # a fault the run is meant to survive
+                    if c.name not in self.died:
+                        self.died[c.name] = code
+                        self._say(f"node {c.name} exited with code {code}; the run goes on (--allow-exit)")
+                    continue
                 raise RunError(f"node {c.name} exited with code {code}: {c.why()}")
 
     def _wait(self, event_of, timeout_s: float, what: str) -> None:
@@ -230,7 +244,8 @@ class Orchestrator:
         with tempfile.TemporaryDirectory(prefix="pneu_orch_") as tmp:
             scen_file = Path(tmp) / "scenario.yaml"
             scen_file.write_text(scenario_yaml(self.scenario, model))
-            self.children = node_commands(self.scenario, self.params_dir, self.bag, scen_file, self.rt_priority)
+            self.children = node_commands(self.scenario, self.params_dir, self.bag, scen_file, self.rt_priority,
+                                          self.session)
             try:
                 for c in self.children:
                     try:
@@ -250,16 +265,17 @@ class Orchestrator:
                 cpu1 = {c.name: c.cpu_s() for c in self.children}
                 wall = (time.time_ns() - t0) / 1e9
                 channel, recorder = self.children[1], self.children[0]
-                channel.send("STOP")
-                self._waiting = [channel]
-                self._wait(lambda c: c.done, 10.0, "channel stop")
+                if channel.name not in self.died:
+                    channel.send("STOP")
+                    self._waiting = [channel]
+                    self._wait(lambda c: c.done, 10.0, "channel stop")
                 time.sleep(0.3)  # last messages in flight reach the recorder
                 recorder.send("STOP")
                 self._waiting = [recorder]
                 self._wait(lambda c: c.done, 60.0, "bag finalization")
                 for c in self.children:
                     c.proc.wait(10.0)
-                    if c.proc.returncode != 0:
+                    if c.proc.returncode != 0 and c.name not in self.died:
                         raise RunError(f"node {c.name} exited with code {c.proc.returncode}: {c.why()}")
             finally:
                 for c in reversed(self.children):
@@ -271,13 +287,21 @@ class Orchestrator:
         return out
 
     def _follow(self, t0: int) -> None:
-        """Wait for the run's end, showing progress (a live line on a terminal, else a line every 2 s)."""
+        """Wait for the run's end, showing progress (a live line on a terminal, else a line every 2 s).
+
+        Sends ``ENABLE`` to the slave at the scenario's ``enable_at`` times.
+        """
         end = t0 + int(self.scenario.duration_s * 1e9)
         tty = sys.stderr.isatty()
         last = 0.0
+        enables = sorted(t0 + int(round(x * 1e9)) for x in self.scenario.enable_at)
+        slave = next(c for c in self.children if c.name == "pneu_slave")
         while time.time_ns() < end:
             self._check()
             now = time.time_ns()
+            while enables and enables[0] <= now:
+                enables.pop(0)
+                slave.send("ENABLE")
             if self.progress and time.monotonic() - last > (0.25 if tty else 2.0):
                 frac = min(1.0, max(0.0, (now - t0) / (end - t0)))
                 print(f"{chr(13) if tty else ''}running {self.scenario.environment} {self.scenario.delay_s:g} s "
@@ -294,11 +318,11 @@ class Orchestrator:
 
 
 def orchestrate(scenario: Scenario, model, bag: Path, domain: int, progress: bool = True,
-                plot: Path | None = None, rt_priority: int = 0) -> dict:
+                plot: Path | None = None, rt_priority: int = 0, allow_exit: tuple[str, ...] = ()) -> dict:
     """Run ``scenario`` on the graph; return the metrics (from the bag) with run details."""
     from .bagdata import run_data_from_bag
 
-    orch = Orchestrator(scenario, model.source, bag, domain, progress, rt_priority)
+    orch = Orchestrator(scenario, model.source, bag, domain, progress, rt_priority, allow_exit)
     results = orch.run(model)
     data = run_data_from_bag(bag)  # counts: published from the nodes' final status, as analyze reads them
     result = M.compute(data)
@@ -310,7 +334,9 @@ def orchestrate(scenario: Scenario, model, bag: Path, domain: int, progress: boo
     result["scenario"] = dataclasses.asdict(scenario)
     result["bag"] = str(bag)
     result["domain_id"] = domain
+    result["session"] = orch.session
     result["nodes"] = results
+    result["died"] = orch.died
     return result
 
 
@@ -326,7 +352,14 @@ def command(argv: list[str] | None) -> int:
                         help="SCHED_FIFO priority 1-98 of master, slave and channel (default "
                              f"{DEFAULT_RT_PRIORITY}; 0: the normal scheduler; without the privilege "
                              "the nodes warn and use the normal scheduler)")
+    parser.add_argument("--allow-exit", default="", metavar="NODE[,NODE]",
+                        help="fault injection: these nodes may die (be killed) without stopping the run "
+                             "(pneu_channel, pneu_recorder)")
     args = parser.parse_args(argv)
+    allow = tuple(x for x in args.allow_exit.split(",") if x)
+    for name in allow:
+        if name not in ("pneu_channel", "pneu_recorder"):
+            raise ScenarioError("--allow-exit", f"{name!r}: only pneu_channel and pneu_recorder may be allowed to exit")
     scenario = scenario_from_args(args)
     model = load_model(args.params_dir)
     model.controller(scenario)
@@ -361,7 +394,7 @@ def command(argv: list[str] | None) -> int:
     signal.signal(signal.SIGTERM, on_sigterm)
     try:
         result = orchestrate(scenario, model, bag, domain, progress=not args.json,
-                             plot=args.plot, rt_priority=rt_priority)
+                             plot=args.plot, rt_priority=rt_priority, allow_exit=allow)
     except RunError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 1

@@ -23,6 +23,7 @@ from .errors import ParameterError, ScenarioError
 from .hand import HandParams
 from .params import build, load, params_dir, read_parameter_file, section
 from .plant import CylinderParams
+from .safety import SafetyParams
 from .valve import ValvePolynomial
 
 NS_PER_S = 1_000_000_000
@@ -52,6 +53,12 @@ class Scenario:
         Seed of the channel's random draws.
     order : str
         Channel order policy (``fifo`` or ``latest``).
+    outage : (float, float), optional
+        ``(start_s, length_s)``: the channel drops every sample sent in that
+        window, both directions (a cut link).
+    enable_at : tuple of float
+        Times (s from the start) at which the operator asks the slave to leave
+        safe hold (``/slave/enable``).
     """
 
     environment: str
@@ -63,6 +70,8 @@ class Scenario:
     duration_s: float = 10.0
     seed: int = 0
     order: str = "fifo"
+    outage: tuple[float, float] | None = None
+    enable_at: tuple[float, ...] = ()
 
     def __post_init__(self) -> None:
         if self.environment not in ENVIRONMENTS:
@@ -83,21 +92,35 @@ class Scenario:
             raise ScenarioError("--seed", f"must be an integer >= 0, got {self.seed!r}")
         if self.order not in ORDER_POLICIES:
             raise ScenarioError("--order", f"choose one of {', '.join(ORDER_POLICIES)}")
+        if self.outage is not None:
+            start, length = self.outage
+            if not (math.isfinite(start) and math.isfinite(length) and start >= 0.0 and length > 0.0):
+                raise ScenarioError("--outage", f"START must be >= 0 and LENGTH > 0 s, got {start!r}:{length!r}")
+        if not all(math.isfinite(t) and 0.0 <= t <= self.duration_s for t in self.enable_at):
+            raise ScenarioError("--enable-at", f"each time must be in [0, duration], got {self.enable_at!r}")
 
     def describe(self) -> str:
         """One line naming every choice, for the command-line summaries."""
         return (f"{self.environment}, delay {self.delay_s:g} s, jitter {self.jitter_s:g} s, loss {self.loss:g}, "
-                f"order {self.order}, gains {self.gains}, {self.architecture}, {self.duration_s:g} s, seed {self.seed}")
+                f"order {self.order}, gains {self.gains}, {self.architecture}, {self.duration_s:g} s, seed {self.seed}"
+                + ("" if self.outage is None else f", outage {self.outage[0]:g}+{self.outage[1]:g} s")
+                + ("" if not self.enable_at else f", enable at {','.join(f'{t:g}' for t in self.enable_at)} s"))
 
     @property
     def delay_ns(self) -> int:
         return int(round(self.delay_s * NS_PER_S))
 
     @property
+    def expected_delay_ns(self) -> int:
+        """One-way delay the sides expect (the nominal delay plus four jitter deviations), ns."""
+        return self.delay_ns + 4 * int(round(self.jitter_s * NS_PER_S))
+
+    @property
     def channel(self) -> ChannelParams:
         """Channel parameters of each direction."""
+        start, length = self.outage if self.outage is not None else (0.0, 0.0)
         return ChannelParams(self.delay_ns, int(round(self.jitter_s * NS_PER_S)), float(self.loss),
-                             self.order)
+                             self.order, int(round(start * NS_PER_S)), int(round(length * NS_PER_S)))
 
 
 def _nonneg(name: str, value: float) -> None:
@@ -124,6 +147,8 @@ class Model:
         RK4 substeps per control period of the simulated plants.
     source : str
         The parameter directory.
+    safety : SafetyParams
+        Sample checks, watchdog and safe hold (``safety.yaml``).
     """
 
     cylinder: CylinderParams
@@ -134,6 +159,7 @@ class Model:
     rate_Hz: float
     substeps: int
     source: str
+    safety: SafetyParams
 
     @property
     def period_ns(self) -> int:
@@ -192,7 +218,8 @@ def load_model(directory: str | Path | None = None) -> Model:
                              f"gains.{name}") for name in gains_section}
     if not gain_sets:
         raise ParameterError(str(ctl_file), "gains", "no gain set")
-    return Model(cylinder, valve, hand, envs, gain_sets, float(rate), int(substeps), str(base))
+    safety = load(SafetyParams, base / "safety.yaml", "safety")
+    return Model(cylinder, valve, hand, envs, gain_sets, float(rate), int(substeps), str(base), safety)
 
 
 def valve_problem(valve: ValvePolynomial, cylinder: CylinderParams) -> str | None:
@@ -239,6 +266,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--duration", default="10", metavar="S", help="run length, s")
     parser.add_argument("--seed", default="0", metavar="N", help="seed of the channel's draws")
     parser.add_argument("--order", default="fifo", help=f"channel order policy: {', '.join(ORDER_POLICIES)}")
+    parser.add_argument("--outage", default=None, metavar="START:LENGTH",
+                        help="cut the link: the channel drops everything sent in [START, START+LENGTH) s")
+    parser.add_argument("--enable-at", default=None, metavar="S[,S...]",
+                        help="times (s) at which the operator re-enables the slave after a safe hold")
     parser.add_argument("--params-dir", default=None, metavar="DIR",
                         help="parameter directory (default: the project's params/)")
 
@@ -260,7 +291,19 @@ def scenario_from_args(ns: argparse.Namespace) -> Scenario:
     return Scenario(environment=ns.env, delay_s=_number("DELAY", ns.delay),
                     jitter_s=_number("--jitter", ns.jitter), loss=_number("--loss", ns.loss),
                     gains=ns.gains, architecture=ns.arch, duration_s=_number("--duration", ns.duration),
-                    seed=seed, order=ns.order)
+                    seed=seed, order=ns.order, outage=parse_outage(ns.outage),
+                    enable_at=tuple(_number("--enable-at", x) for x in ns.enable_at.split(","))
+                    if ns.enable_at else ())
+
+
+def parse_outage(text: str | None) -> tuple[float, float] | None:
+    """``"START:LENGTH"`` (s) as a tuple, None for None; a ScenarioError naming ``--outage`` otherwise."""
+    if text is None:
+        return None
+    parts = text.split(":")
+    if len(parts) != 2:
+        raise ScenarioError("--outage", f"expected START:LENGTH in seconds, got {text!r}")
+    return _number("--outage", parts[0]), _number("--outage", parts[1])
 
 
 def scenario_yaml(scenario: Scenario, model: Model) -> str:
@@ -275,6 +318,7 @@ def scenario_yaml(scenario: Scenario, model: Model) -> str:
             "controller": asdict(model.controller(scenario)),
             "rate_Hz": model.rate_Hz,
             "substeps": model.substeps,
+            "safety": asdict(model.safety),
         },
     }
     return yaml.safe_dump(doc, sort_keys=True)

@@ -9,8 +9,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from .control import FourChannelGains, master_command, slave_command
 from .hand import IntendedMotion
+from .safety import Supervisor, remote_from_joint_state
 from .scenario import Model
 from .sim_plant import Sensors, SimulatedCylinder
 
@@ -28,37 +28,54 @@ class Remote:
 
 
 class ControlSide:
-    """Latest sample from the other side, and the local valve command.
+    """Latest accepted sample from the other side, the supervisor, and the local valve command.
 
     Parameters
     ----------
     role : str
         ``master`` or ``slave``.
-    gains : FourChannelGains
+    supervisor : pneu_sim.safety.Supervisor
+        Sample checks, watchdog, modes and the law of each mode.
     rest_position_m : float
         Until the first sample arrives the other side is taken at rest there
         (both devices start at rest at the same position).
     """
 
-    def __init__(self, role: str, gains: FourChannelGains, rest_position_m: float) -> None:
+    def __init__(self, role: str, supervisor: Supervisor, rest_position_m: float) -> None:
         if role not in ROLES:
             raise ValueError(f"role must be one of {ROLES}")
         self.role = role
-        self.gains = gains
+        self.supervisor = supervisor
+        self.gains = supervisor.gains
         self.remote = Remote(0, rest_position_m, 0.0, 0.0)
         self.received = 0
 
-    def receive(self, remote: Remote) -> None:
-        """Take a sample from the other side (the newest wins)."""
+    @property
+    def mode(self) -> str:
+        return self.supervisor.mode
+
+    def receive(self, remote: Remote, now_ns: int) -> bool:
+        """Offer a sample from the other side at local time ``now_ns``; True if accepted (the newest wins)."""
+        if not self.supervisor.accept(remote.position_m, remote.velocity_m_per_s, remote.force_N,
+                                      remote.stamp_ns, now_ns):
+            return False
         self.remote = remote
         self.received += 1
+        return True
 
-    def command(self, local: Sensors) -> float:
-        """Valve input (V, saturated) from the local sensors and the latest remote sample."""
+    def receive_joint_state(self, msg, now_ns: int, session: str) -> bool:
+        """Offer a decoded JointState from the other side (checked for its length and peer first)."""
+        peer = "slave" if self.role == "master" else "master"
+        got = remote_from_joint_state(msg, peer, session)
+        if isinstance(got, str):
+            self.supervisor.reject(got)
+            return False
+        return self.receive(Remote(*got), now_ns)
+
+    def command(self, local: Sensors, now_ns: int) -> float:
+        """Valve input (V, saturated) from the local sensors and the latest accepted remote sample."""
         r = self.remote
-        if self.role == "master":
-            return master_command(self.gains, local.position_m, local.force_N, r.position_m, r.force_N)
-        return slave_command(self.gains, local.position_m, local.force_N, r.position_m, r.force_N)
+        return self.supervisor.command(now_ns, local.position_m, local.force_N, r.position_m, r.force_N)
 
 
 def master_driver(model: Model) -> SimulatedCylinder:
@@ -75,19 +92,21 @@ def slave_driver(model: Model, environment: str) -> SimulatedCylinder:
 
 def build_side(model: Model, role: str, gains: str, architecture: str,
                environment: str | None = None, *, driver: SimulatedCylinder | None = None,
-               rest_position_m: float | None = None) -> tuple[SimulatedCylinder, ControlSide]:
+               rest_position_m: float | None = None,
+               expected_delay_ns: int = 0) -> tuple[SimulatedCylinder, ControlSide]:
     """The simulated driver and the controller side of ``role``, as a node or the simulator runs them.
 
     ``driver`` replaces the scenario's simulated cylinder (a test rig's, with
     its own load); ``rest_position_m`` (default: the hand's start) is where the
-    controller takes the other side before its first sample.
+    controller takes the other side before its first sample; ``expected_delay_ns`` the one-way delay
+    the channel is set to (the supervisor's stale limit and start-up grace).
 
     Raises
     ------
     pneu_sim.errors.ScenarioError
         Unknown gain set or architecture (naming the argument).
     """
-    from .control import ARCHITECTURES
+    from .control import ARCHITECTURES, FourChannelGains
     from .errors import ScenarioError
 
     if gains not in model.gain_sets:
@@ -103,4 +122,5 @@ def build_side(model: Model, role: str, gains: str, architecture: str,
             raise ValueError("the slave needs an environment")
         driver = slave_driver(model, environment)
     rest = model.hand.start_m if rest_position_m is None else rest_position_m
-    return driver, ControlSide(role, g, rest)
+    sup = Supervisor(role, g, model.safety, model.cylinder.stroke_m, model.force_gain_N_per_V, expected_delay_ns)
+    return driver, ControlSide(role, sup, rest)

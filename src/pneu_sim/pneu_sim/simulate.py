@@ -79,11 +79,14 @@ class Simulation:
         self.scenario = scenario
         self.model = model
         dm, ds = drivers if drivers is not None else (None, None)
+        expected = scenario.expected_delay_ns
         self.master, self.master_side = build_side(model, "master", scenario.gains, scenario.architecture,
-                                                   driver=dm, rest_position_m=rest_position_m)
+                                                   driver=dm, rest_position_m=rest_position_m,
+                                                   expected_delay_ns=expected)
         self.slave, self.slave_side = build_side(model, "slave", scenario.gains, scenario.architecture,
                                                  scenario.environment, driver=ds,
-                                                 rest_position_m=rest_position_m)
+                                                 rest_position_m=rest_position_m, expected_delay_ns=expected)
+        self.mode_log: list[tuple[int, str, str]] = []  # (t_ns, role, mode) at each change
         rng_ms, rng_sm = (np.random.default_rng(s) for s in np.random.SeedSequence(scenario.seed).spawn(2))
         self.to_slave: DelayLine[Remote] = DelayLine(scenario.channel, rng_ms)
         self.to_master: DelayLine[Remote] = DelayLine(scenario.channel, rng_sm)
@@ -115,6 +118,7 @@ class Simulation:
         counts[T.SCENARIO] += 1
         every = max(1, n // 100)
         status_every = max(1, int(round(STATUS_PERIOD_S * 1e9 / period)))
+        enables = sorted(int(round(x * 1e9)) for x in self.scenario.enable_at)
         for k in range(n):
             t = k * period
             sm = master.read(t)
@@ -128,19 +132,31 @@ class Simulation:
             self.to_slave.push(t, Remote(t, sm.position_m, sm.velocity_m_per_s, sm.force_N))
             self.to_master.push(t, Remote(t, ss.position_m, ss.velocity_m_per_s, ss.force_N))
             for rel, item in self.to_slave.pop_due(t):
-                s_side.receive(item)
+                s_side.receive(item, t)
                 d_s.append(rel - item.stamp_ns)
                 if write is not None:
                     out.append((rel, T.SLAVE_MASTER_STATE, js_m(item.stamp_ns, item.position_m,
                                                                item.velocity_m_per_s, item.force_N)))
             for rel, item in self.to_master.pop_due(t):
-                m_side.receive(item)
+                m_side.receive(item, t)
                 d_m.append(rel - item.stamp_ns)
                 if write is not None:
                     out.append((rel, T.MASTER_SLAVE_STATE, js_s(item.stamp_ns, item.position_m,
                                                                item.velocity_m_per_s, item.force_N)))
-            u_m = master.write(m_side.command(sm))
-            u_s = slave.write(s_side.command(ss))
+            while enables and enables[0] <= t:  # the operator's re-enable request
+                enables.pop(0)
+                s_side.supervisor.request_enable(t)
+                counts[T.SLAVE_ENABLE] += 1
+                if write is not None:
+                    write(T.SLAVE_ENABLE, t, cdr.serialize_bool(True))
+            modes = (m_side.mode, s_side.mode)
+            u_m = master.write(m_side.command(sm, t))
+            u_s = slave.write(s_side.command(ss, t))
+            changed = modes != (m_side.mode, s_side.mode)
+            if changed:
+                for role, side, before in (("master", m_side, modes[0]), ("slave", s_side, modes[1])):
+                    if side.mode != before:
+                        self.mode_log.append((t, role, side.mode))
             rec_m[k, 3] = u_m
             rec_s[k, 3] = u_s
             if write is not None:
@@ -156,9 +172,9 @@ class Simulation:
                 write(T.SLAVE_PRESSURE_N, t, fp(t, ss.pressure_n_Pa))
                 write(T.SLAVE_VALVE_CMD, t, f64(u_s))
                 write(T.SLAVE_CONTACT, t, b8(ss.contact))
-                if k % status_every == 0:
+                if k % status_every == 0 or changed:
                     self._write_status(write, t, k)
-            if k % status_every == 0:
+            if k % status_every == 0 or changed:
                 for topic in (T.MASTER_STATUS, T.SLAVE_STATUS, T.CHANNEL_STATUS):
                     counts[topic] += 1
             if k + 1 < n:
@@ -188,9 +204,9 @@ class Simulation:
     def _write_status(self, write: Callable[[str, int, bytes], None], t: int, k: int) -> None:
         period_ms = f"{self.period_ns / 1e6:.3f}"
         write(T.MASTER_STATUS, t, _status(t, "pneu_master", {
-            "mode": "running", "loop_period_ms": period_ms, "cycles": str(k)}))
+            **self.master_side.supervisor.status_values(), "loop_period_ms": period_ms, "cycles": str(k)}))
         write(T.SLAVE_STATUS, t, _status(t, "pneu_slave", {
-            "mode": "running", "loop_period_ms": period_ms, "cycles": str(k),
+            **self.slave_side.supervisor.status_values(), "loop_period_ms": period_ms, "cycles": str(k),
             "impacts": str(self.slave.impacts)}))
         st_s, st_m = self.to_slave.stats, self.to_master.stats
         write(T.CHANNEL_STATUS, t, _status(t, "pneu_channel", {
@@ -198,8 +214,10 @@ class Simulation:
             "jitter_s": f"{self.scenario.jitter_s:g}", "loss": f"{self.scenario.loss:g}",
             "to_slave_pushed": str(st_s.pushed), "to_slave_lost": str(st_s.lost),
             "to_slave_released": str(st_s.released), "to_slave_stale": str(st_s.stale),
+            "to_slave_cut": str(st_s.cut),
             "to_master_pushed": str(st_m.pushed), "to_master_lost": str(st_m.lost),
-            "to_master_released": str(st_m.released), "to_master_stale": str(st_m.stale)}))
+            "to_master_released": str(st_m.released), "to_master_stale": str(st_m.stale),
+            "to_master_cut": str(st_m.cut)}))
 
 
 def simulate(scenario: Scenario, model: Model, out: Path | None,

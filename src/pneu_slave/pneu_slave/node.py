@@ -11,22 +11,30 @@ received.  Physics and control live in :mod:`pneu_sim`.
 
 Parameters: ``environment`` (``free``/``soft``/``stiff``), ``params_dir``,
 ``gains``, ``arch``, ``duration_s`` (0: until stopped), ``start``
-(``auto``/``stdin``).
+(``auto``/``stdin``), ``expected_delay_s`` (the channel's one-way delay: the
+stale limit), ``session`` (the run's id: samples whose ``header.frame_id``
+differs are rejected, see :mod:`pneu_sim.safety`).
+
+Faults (:mod:`pneu_sim.safety`): every received sample is checked; without
+fresh master samples the slave enters safe hold; it leaves it on a ``true``
+on ``/slave/enable`` (or the line ``ENABLE`` on stdin with ``start:=stdin``).
+The mode is on ``/slave/status`` (key ``mode``), published at once on a change.
 """
 from __future__ import annotations
 
+import sys
 import threading
 
 from pneu_msgs_py import cdr, topics as T
 from pneu_msgs_py.middleware import create_node
-from pneu_msgs_py.node_runtime import DelayStats, LoopClock, Parameters, StartGate, node_main, parse_ros_args, \
-    periodic_run, set_realtime, status_message
+from pneu_msgs_py.node_runtime import DelayStats, LoopClock, Parameters, StartGate, log, node_main, \
+    parse_ros_args, periodic_run, set_realtime, status_message
 
 from pneu_sim.control import ARCHITECTURES
 from pneu_sim.environment import ENVIRONMENTS
 from pneu_sim.errors import PneuError
 from pneu_sim.scenario import load_model
-from pneu_sim.sides import Remote, build_side
+from pneu_sim.sides import build_side
 
 
 class SlaveNode:
@@ -36,7 +44,8 @@ class SlaveNode:
         name, given, _rest = parse_ros_args(argv, "pneu_slave")
         p = Parameters(name, given)
         p.declare({"environment": "stiff", "params_dir": "", "gains": "sim", "arch": "4ch",
-                   "duration_s": 0.0, "start": "auto", "rt_priority": 0})
+                   "duration_s": 0.0, "start": "auto", "rt_priority": 0, "expected_delay_s": 0.0,
+                   "session": ""})
         p.check_unknown()
         rt = p.int("rt_priority", 0, 98)
         # the middleware's threads (created with the node below) run one level above the
@@ -46,11 +55,14 @@ class SlaveNode:
         model = load_model(p.str("params_dir") or None)
         self.duration_s = p.float("duration_s", 0.0, 1e6)
         self.period_ns = model.period_ns
+        self.session = p.str("session")
         self.driver, self.side = build_side(model, "slave", p.str("gains", sorted(model.gain_sets)),
-                                            p.str("arch", ARCHITECTURES), p.str("environment", ENVIRONMENTS))
+                                            p.str("arch", ARCHITECTURES), p.str("environment", ENVIRONMENTS),
+                                            expected_delay_ns=int(round(p.float("expected_delay_s", 0.0, 60.0) * 1e9)))
         self.driver.warm_up()
         self.stop = threading.Event()
         self.delays = DelayStats()
+        self._clock_ref: LoopClock | None = None
         node = create_node(name)
         self.node = node
         self.pub_state = node.publisher(T.TOPICS[T.SLAVE_STATE])
@@ -61,18 +73,37 @@ class SlaveNode:
         self.pub_status = node.publisher(T.TOPICS[T.SLAVE_STATUS])
         set_realtime(rt, name)
         self.sub = node.subscribe(T.TOPICS[T.SLAVE_MASTER_STATE], self._on_master_state)
-        self.gate = StartGate(p.str("start", ("auto", "stdin")), self._peers_ready)
-        self._js = cdr.joint_state_serializer("slave")
+        self.sub_enable = node.subscribe(T.TOPICS[T.SLAVE_ENABLE], self._on_enable)
+        self.start_mode = p.str("start", ("auto", "stdin"))
+        self.gate = StartGate(self.start_mode, self._peers_ready)
+        self._js = cdr.joint_state_serializer("slave", self.session)
+        self._enable_requested = threading.Event()
+        self._last_mode = self.side.mode
         self._fp = cdr.fluid_pressure_serializer()
 
     def _peers_ready(self) -> bool:
         return self.sub.matched() > 0 and self.pub_state.matched() > 0
 
     def _on_master_state(self, data: bytes, received_ns: int) -> None:
-        msg = cdr.deserialize(data, T.TOPICS[T.SLAVE_MASTER_STATE].ros_type)
-        stamp = msg.header.stamp.to_ns()
-        self.side.receive(Remote(stamp, msg.position[0], msg.velocity[0], msg.effort[0]))
-        self.delays.add(received_ns - stamp)
+        try:
+            msg = cdr.deserialize(data, T.TOPICS[T.SLAVE_MASTER_STATE].ros_type)
+        except cdr.CdrError:
+            self.side.supervisor.reject("malformed")
+            return
+        if self.side.receive_joint_state(msg, received_ns, self.session):
+            self.delays.add(received_ns - self.side.remote.stamp_ns)
+
+    def _on_enable(self, data: bytes, received_ns: int) -> None:
+        try:
+            if cdr.deserialize(data, T.TOPICS[T.SLAVE_ENABLE].ros_type).data:
+                self._enable_requested.set()
+        except cdr.CdrError:
+            log(self.name, "malformed /slave/enable ignored")
+
+    def _stdin_commands(self) -> None:
+        for line in sys.stdin:
+            if line.split()[:1] == ["ENABLE"]:
+                self._enable_requested.set()
 
     def run(self) -> int:
         """Wait for the start, run the loop, publish a last status; return the exit code."""
@@ -82,17 +113,35 @@ class SlaveNode:
     def _tick(self, k: int, now: int) -> None:
         """One control period: sample, publish, command the valve, advance the simulated plant."""
         sim_t = k * self.period_ns
+        if k == 0 and self.start_mode == "stdin":  # after START the orchestrator may send ENABLE lines
+            threading.Thread(target=self._stdin_commands, name="stdin", daemon=True).start()
         s = self.driver.read(sim_t)
         self.pub_state.publish(self._js(now, s.position_m, s.velocity_m_per_s, s.force_N))
         self.pub_pp.publish(self._fp(now, s.pressure_p_Pa))
         self.pub_pn.publish(self._fp(now, s.pressure_n_Pa))
         self.pub_contact.publish(cdr.serialize_bool(s.contact))
-        applied = self.driver.write(self.side.command(s))
+        if self._enable_requested.is_set():
+            self._enable_requested.clear()
+            ok = self.side.supervisor.request_enable(now)
+            log(self.name, f"re-enable {'accepted' if ok else 'refused'} in mode {self.side.mode}")
+        applied = self.driver.write(self.side.command(s, now))
         self.pub_u.publish(cdr.serialize_float64(applied))
         self.driver.advance(sim_t, sim_t + self.period_ns)
+        if self.side.mode != self._last_mode:  # mode changes go out at once, not at the next 10 Hz status
+            self._last_mode = self.side.mode
+            log(self.name, f"mode {self.side.mode} ({self.side.supervisor.state.reason})")
+            self._status(now, self._clock_ref, "running")
 
-    def _status(self, now: int, clock: LoopClock, mode: str) -> None:
-        self.pub_status.publish(status_message(now, self.name, mode, {
+    def _status(self, now: int, clock: LoopClock | None, mode: str) -> None:
+        """``mode``: ``stopped`` at the end, else the supervisor's mode is published."""
+        if clock is not None:
+            self._clock_ref = clock
+        if self._clock_ref is None:
+            return
+        clock = self._clock_ref
+        sup = self.side.supervisor.status_values()
+        self.pub_status.publish(status_message(now, self.name, mode if mode == "stopped" else sup.pop("mode"), {
+            **{k: v for k, v in sup.items() if k != "mode"},
             "cycles": str(clock.k), "received": str(self.side.received), "overruns": str(clock.overruns),
             "impacts": str(self.driver.impacts),
             **{k: f"{v:.3f}" for k, v in clock.stats_ms().items()}}))

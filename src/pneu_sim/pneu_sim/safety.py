@@ -1,0 +1,278 @@
+"""Fault behaviour: checks on every received sample, the watchdog, safe hold and its re-enable.
+
+Every sample from the other side passes :func:`check_sample` (and, in the
+nodes, :func:`remote_from_joint_state` first) before the controller may use
+it.  Rejected samples are counted by reason (:data:`REJECT_REASONS`) and never
+reach a valve:
+
+* ``malformed`` - bytes that do not decode as the topic's type;
+* ``wrong_length`` - a JointState whose name, position, velocity or effort
+  does not have exactly one element;
+* ``wrong_peer`` - a sample from another device or another session: the
+  joint name must be the peer's role (``master`` or ``slave``) and
+  ``header.frame_id`` the session id the orchestrator gave both nodes (a
+  second master on the same domain, or a run of another scenario, has
+  another one);
+* ``not_finite`` - NaN or infinity in position, velocity or force;
+* ``out_of_range`` - position outside the stroke by more than
+  ``position_margin_m``, speed above ``max_speed_m_per_s``, |force| above
+  ``max_force_N``;
+* ``future`` - stamped later than the local clock plus ``future_tolerance_s``;
+* ``stale`` - older than the expected one-way delay plus ``stale_margin_s``.
+
+Watchdog and modes (:class:`Supervisor`, one per side):
+
+* slave: ``running`` -> ``safe_hold`` when no accepted sample has arrived for
+  ``timeout_s`` (a stale sample does not count as one), or the driver reports a
+  fault.  In safe hold the slave holds the position where it entered, with the
+  valve input limited to ``hold_force_limit_N / K_F``: the actuator cannot push
+  harder than that limit on whatever it touches.  Chosen for a patient inside
+  an MRI bore: the tool neither drifts (as it would with the valves vented
+  and the chambers at ambient pressure, free to be pushed by tissue or
+  gravity) nor presses beyond a set force (it yields above it).  It leaves
+  safe hold only on an explicit re-enable (``/slave/enable``), accepted
+  while fresh samples arrive, then ``resuming``: over ``resume_s`` the
+  reference moves from the hold position to the master's and the force
+  terms fade in, so the command does not jump; then ``running``.
+* master: ``running`` -> ``remote_lost`` after ``timeout_s`` without a slave
+  sample: the force feedback and the position coupling fade to zero over
+  ``fade_s``, leaving the operator a free master; when samples return they fade
+  back in over ``fade_s`` (``resuming``) with no action needed.
+
+All times are integer nanoseconds on the node's clock (the in-process
+simulator's: simulated time).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+from .control import FourChannelGains, master_command, slave_command
+from .params import finite, positive
+
+REJECT_REASONS = ("malformed", "wrong_length", "wrong_peer", "not_finite", "out_of_range", "future", "stale")
+SLAVE_MODES = ("running", "safe_hold", "resuming")
+MASTER_MODES = ("running", "remote_lost", "resuming")
+NS_PER_S = 1_000_000_000
+
+
+@dataclass(frozen=True)
+class SafetyParams:
+    """Limits and times of the fault behaviour (``params/safety.yaml``).
+
+    Attributes
+    ----------
+    timeout_s : float
+        Watchdog: longest time without an accepted sample, s.
+    stale_margin_s : float
+        A sample older than the expected delay plus this is stale, s.
+    future_tolerance_s : float
+        A sample stamped more than this ahead of the local clock is rejected, s.
+    hold_force_limit_N : float
+        Static force the slave's actuator may exert in safe hold, N.
+    resume_s : float
+        Ramp from safe hold back to teleoperation, s.
+    fade_s : float
+        Master's fade of the force feedback, out and back in, s.
+    position_margin_m : float
+        Accepted positions are [-margin, stroke + margin], m.
+    max_speed_m_per_s : float
+        Largest accepted |velocity|, m/s.
+    max_force_N : float
+        Largest accepted |force|, N.
+    """
+
+    timeout_s: float
+    stale_margin_s: float
+    future_tolerance_s: float
+    hold_force_limit_N: float
+    resume_s: float
+    fade_s: float
+    position_margin_m: float
+    max_speed_m_per_s: float
+    max_force_N: float
+
+    def __post_init__(self) -> None:
+        positive(self, "timeout_s", "stale_margin_s", "future_tolerance_s", "hold_force_limit_N", "resume_s",
+                 "fade_s", "max_speed_m_per_s", "max_force_N")
+        finite(self, "position_margin_m")
+
+
+def check_sample(position_m: float, velocity_m_per_s: float, force_N: float, stamp_ns: int, now_ns: int,
+                 limits: SafetyParams, stroke_m: float, expected_delay_ns: int) -> str | None:
+    """Reason to reject one sample of the other side, or None to accept it."""
+    if not (math.isfinite(position_m) and math.isfinite(velocity_m_per_s) and math.isfinite(force_N)):
+        return "not_finite"
+    margin = limits.position_margin_m
+    if not (-margin <= position_m <= stroke_m + margin) or abs(velocity_m_per_s) > limits.max_speed_m_per_s \
+            or abs(force_N) > limits.max_force_N:
+        return "out_of_range"
+    if stamp_ns - now_ns > limits.future_tolerance_s * NS_PER_S:
+        return "future"
+    if now_ns - stamp_ns > expected_delay_ns + limits.stale_margin_s * NS_PER_S:
+        return "stale"
+    return None
+
+
+def remote_from_joint_state(msg, peer: str, session: str):
+    """``(stamp_ns, position, velocity, effort)`` of a one-joint JointState from ``peer``, or a reason.
+
+    Returns a tuple, or one of ``"wrong_length"`` / ``"wrong_peer"``.
+    """
+    if not (len(msg.name) == len(msg.position) == len(msg.velocity) == len(msg.effort) == 1):
+        return "wrong_length"
+    if msg.name[0] != peer or msg.header.frame_id != session:
+        return "wrong_peer"
+    return msg.header.stamp.to_ns(), float(msg.position[0]), float(msg.velocity[0]), float(msg.effort[0])
+
+
+@dataclass
+class SupervisorState:
+    """What a side's supervisor reports on status."""
+
+    mode: str = "running"
+    reason: str = ""
+    entered_ns: int = 0
+    transitions: int = 0
+    rejected: dict = field(default_factory=lambda: {r: 0 for r in REJECT_REASONS})
+    enable_requests: int = 0
+    enable_refused: int = 0
+
+
+class Supervisor:
+    """Watchdog, mode and the command law of one side in every mode.
+
+    Parameters
+    ----------
+    role : str
+        ``master`` or ``slave``.
+    gains : FourChannelGains
+    limits : SafetyParams
+    stroke_m : float
+        Cylinder stroke (for the position check), m.
+    force_gain_N_per_V : float
+        K_F: static actuator force per volt, N/V (for the hold's force limit).
+    expected_delay_ns : int
+        One-way delay the channel is configured for, ns: the stale limit, and
+        the grace after the start before the first sample must have arrived.
+    """
+
+    def __init__(self, role: str, gains: FourChannelGains, limits: SafetyParams, stroke_m: float,
+                 force_gain_N_per_V: float, expected_delay_ns: int = 0) -> None:
+        if role not in ("master", "slave"):
+            raise ValueError("role must be master or slave")
+        if expected_delay_ns < 0:
+            raise ValueError("expected_delay_ns must be >= 0")
+        self.role = role
+        self.gains = gains
+        self.limits = limits
+        self.stroke_m = stroke_m
+        self.expected_delay_ns = int(expected_delay_ns)
+        self.hold_limit_V = min(gains.saturation_V, limits.hold_force_limit_N / force_gain_N_per_V)
+        self.state = SupervisorState()
+        self._timeout_ns = int(round(limits.timeout_s * NS_PER_S))
+        self._last_fresh_ns: int | None = None
+        self._hold_m = 0.0
+        self._alpha = 1.0          # master: coupling weight, 0..1
+        self._alpha_t_ns: int | None = None  # when alpha was last updated
+        self._enable_pending = False
+
+    @property
+    def mode(self) -> str:
+        return self.state.mode
+
+    def status_values(self) -> dict[str, str]:
+        """Key/values for ``/{master,slave}/status``: ``mode`` first, then the reason and the counters."""
+        s = self.state
+        return {"mode": s.mode, "mode_reason": s.reason, "mode_since_ns": str(s.entered_ns),
+                "mode_changes": str(s.transitions),
+                **{f"rejected_{k}": str(v) for k, v in s.rejected.items()},
+                "enable_requests": str(s.enable_requests), "enable_refused": str(s.enable_refused)}
+
+    def _enter(self, mode: str, now_ns: int, reason: str = "") -> None:
+        s = self.state
+        if s.mode != mode:
+            s.mode, s.reason, s.entered_ns = mode, reason, now_ns
+            s.transitions += 1
+
+    def accept(self, position_m: float, velocity_m_per_s: float, force_N: float, stamp_ns: int,
+               now_ns: int) -> bool:
+        """Check a received sample; count it if rejected.  True: the controller may use it."""
+        why = check_sample(position_m, velocity_m_per_s, force_N, stamp_ns, now_ns, self.limits, self.stroke_m,
+                           self.expected_delay_ns)
+        if why is not None:
+            self.reject(why)
+            return False
+        self._last_fresh_ns = now_ns
+        return True
+
+    def reject(self, reason: str) -> None:
+        """Count a sample rejected before :meth:`accept` (decoding, peer, length)."""
+        self.state.rejected[reason] += 1
+
+    def request_enable(self, now_ns: int) -> bool:
+        """Slave: ask to leave safe hold.  Accepted only in safe hold with fresh samples arriving."""
+        self.state.enable_requests += 1
+        if self.role == "slave" and self.mode == "safe_hold" and self._fresh(now_ns):
+            self._enable_pending = True
+            return True
+        self.state.enable_refused += 1
+        return False
+
+    def fault(self, now_ns: int, position_m: float, reason: str) -> None:
+        """The driver failed: the slave holds (the master's valve is left to the caller)."""
+        if self.role == "slave" and self.mode != "safe_hold":
+            self._hold_m = position_m
+            self._enable_pending = False
+            self._enter("safe_hold", now_ns, reason)
+
+    def _fresh(self, now_ns: int) -> bool:
+        if self._last_fresh_ns is None:  # grace after the start: the first sample is one delay away
+            self._last_fresh_ns = now_ns + self.expected_delay_ns
+        return now_ns - self._last_fresh_ns <= self._timeout_ns
+
+    def command(self, now_ns: int, position_m: float, force_N: float, remote_position_m: float,
+                remote_force_N: float) -> float:
+        """Valve input (V, saturated) in the current mode, after the watchdog's check at ``now_ns``."""
+        fresh = self._fresh(now_ns)
+        g = self.gains
+        if self.role == "slave":
+            if not fresh and self.mode != "safe_hold":
+                self._hold_m = position_m
+                self._enable_pending = False
+                self._enter("safe_hold", now_ns, "timeout")
+            if self.mode == "safe_hold" and self._enable_pending and fresh:
+                self._enable_pending = False
+                self._enter("resuming", now_ns, "enabled")
+            if self.mode == "safe_hold":
+                u = -g.cs * (position_m - self._hold_m)
+                lim = self.hold_limit_V
+                return lim if u > lim else (-lim if u < -lim else u)
+            if self.mode == "resuming":
+                beta = min(1.0, (now_ns - self.state.entered_ns) / (self.limits.resume_s * NS_PER_S))
+                if beta >= 1.0:
+                    self._enter("running", now_ns, "resumed")
+                else:
+                    ref = self._hold_m + beta * (remote_position_m - self._hold_m)
+                    u = -g.cs * position_m + g.c1 * ref + beta * (g.c3 * remote_force_N - g.c5 * force_N)
+                    lim = self.hold_limit_V + beta * (g.saturation_V - self.hold_limit_V)
+                    return lim if u > lim else (-lim if u < -lim else u)
+            return slave_command(g, position_m, force_N, remote_position_m, remote_force_N)
+        # master: fade the coupling out while the slave is silent, back in when it returns
+        rate = 1.0 / (self.limits.fade_s * NS_PER_S)
+        dt = 0 if self._alpha_t_ns is None else max(0, now_ns - self._alpha_t_ns)
+        self._alpha_t_ns = now_ns
+        if fresh:
+            self._alpha = min(1.0, self._alpha + rate * dt)
+            if self.mode == "remote_lost":
+                self._enter("resuming", now_ns, "samples back")
+            if self.mode == "resuming" and self._alpha >= 1.0:
+                self._enter("running", now_ns, "resumed")
+        else:
+            self._alpha = max(0.0, self._alpha - rate * dt)
+            self._enter("remote_lost", now_ns, "timeout")
+        a = self._alpha
+        if a >= 1.0:
+            return master_command(g, position_m, force_N, remote_position_m, remote_force_N)
+        return master_command(g, position_m, force_N, position_m + a * (remote_position_m - position_m),
+                              a * remote_force_N)
