@@ -32,6 +32,8 @@ def test_report_files_and_figures(report):
         assert data[:8] == PNG and len(data) > 20_000, name
         assert f"({name})" in md  # every figure is linked from the report
     assert len(summary["scenarios"]) == 8 and summary["elapsed_s"] < 300
+    assert (out / ".pneu_report").is_file()
+    assert "Infinity" not in (out / "report.json").read_text() and "NaN" not in (out / "report.json").read_text()
 
 
 def test_report_claims(report):
@@ -52,6 +54,20 @@ def test_report_claims(report):
     assert stiff_cf["agree_within_one_step"]
 
 
+@pytest.mark.parametrize("where", ["unrelated_report_md", "cwd", "parent_of_cwd"])
+def test_report_never_replaces_a_users_directory(tmp_path, where):
+    d = tmp_path / "work"
+    d.mkdir()
+    (d / "report.md").write_text("my own notes")
+    cwd = d if where != "parent_of_cwd" else (d / "sub")
+    cwd.mkdir(exist_ok=True)
+    out = {"unrelated_report_md": str(d), "cwd": ".", "parent_of_cwd": ".."}[where]
+    r = subprocess.run([sys.executable, "-m", "pneu_sim.report", "--out", out], capture_output=True, text=True,
+                       timeout=60, cwd=cwd)
+    assert r.returncode == 2 and "--out" in r.stderr and len(r.stderr.strip().splitlines()) == 1, r.stderr
+    assert (d / "report.md").read_text() == "my own notes"
+
+
 def test_report_refuses_a_directory_that_is_not_a_report(tmp_path):
     d = tmp_path / "mine"
     d.mkdir()
@@ -63,4 +79,15 @@ def test_report_refuses_a_directory_that_is_not_a_report(tmp_path):
     r = subprocess.run([sys.executable, "-m", "pneu_sim.report", "--out", str(tmp_path / "no" / "such")],
                        capture_output=True, text=True, timeout=60)
     assert r.returncode == 2 and "does not exist" in r.stderr
-    assert not list(tmp_path.glob(".*"))  # no temporary directory left
+
+
+def test_report_replaces_its_own_previous_report(report):
+    out, _ = report
+    before = (out / "report.json").read_text()
+    (out / "stale.png").write_bytes(b"old")
+    r = subprocess.run([sys.executable, "-m", "pneu_sim.report", "--out", str(out)], capture_output=True,
+                       text=True, timeout=600)
+    assert r.returncode == 0, r.stderr
+    assert not (out / "stale.png").exists() and json.loads((out / "report.json").read_text())["claims"]
+    assert not [p for p in out.parent.iterdir() if p.name.startswith(".")]  # no temporary or old copy left
+    assert before

@@ -79,12 +79,34 @@ def test_largest_stable_delay_of_eq16_and_its_pade_cross_check(model, env, gains
 def test_loop_gain_is_eq14_without_delay(model) -> None:
     from pneu_sim.stability import loop_gain
 
+    from pneu_sim.linearize import linearize
+
     h, e = model.hand, model.environments["stiff"]
-    w = np.array([0.0, 1.0])
-    low = loop_gain(model, "stiff", "sim", 0.0, w)[0]
+    low = loop_gain(model, "stiff", "sim", 0.0, np.array([0.0]))[0]
     assert low == pytest.approx(e.stiffness_N_per_m / h.stiffness_N_per_m)  # L(0) = K_e / K_h
-    delayed = loop_gain(model, "stiff", "sim", 0.1, w)
-    assert delayed[0] == pytest.approx(low)  # the delay does not act at DC
+    # at 3 Hz, against Eq. (16) written out from the parameters (Z_m from Eq. 8)
+    lin = linearize(model.cylinder, model.valve, 0.5 * model.cylinder.stroke_m, 0.0)
+    s = 2j * np.pi * 3.0
+    z_m = s * (s * s + 2 * lin.xi * lin.omega0_rad_s * s + lin.omega0_rad_s ** 2) / lin.lam
+    z_h = h.mass_kg * s * s + h.damping_Ns_per_m * s + h.stiffness_N_per_m
+    z_e = e.mass_kg * s * s + e.damping_Ns_per_m * s + e.stiffness_N_per_m
+    expected = (z_e * np.exp(-2 * s * 0.1) + z_m / model.gain_sets["sim"].force_gain_V_per_N) / z_h
+    assert loop_gain(model, "stiff", "sim", 0.1, np.array([2 * np.pi * 3.0]))[0] == pytest.approx(expected, rel=1e-12)
+
+
+@pytest.mark.parametrize("env, gains, delay", [("stiff", "sim", 0.01), ("soft", "exp", 0.1)])
+def test_rhp_root_count_follows_the_crossover_estimate(model, env, gains, delay) -> None:
+    """Independent check of the counting: about 2 T_d w_c / pi roots (one per turn of the delay factor
+    below the crossover w_c), and the in-band roots found by Newton are true roots."""
+    import math
+
+    from pneu_sim.stability import _crossover_rad_s, _impedances, rhp_roots_in_band
+
+    wc = _crossover_rad_s(*_impedances(model, env, gains))
+    n = continuous_rhp_roots(model, env, gains, delay)
+    assert n == pytest.approx(2 * delay * wc / math.pi, rel=0.03)
+    roots = rhp_roots_in_band(model, env, gains, 0.1)
+    assert roots and all(r.real > 0 for r in roots)
 
 
 def test_margins(model) -> None:

@@ -17,13 +17,15 @@ Runs, in process:
 and writes ``DIR/report.md`` with the figures (PNG) beside it and
 ``DIR/report.json`` with every number.  The directory is built under a
 temporary name and renamed at the end: no partial report.  An existing
-``DIR`` is replaced only if it holds a previous report.
+``DIR`` is replaced only if it is empty or a previous report (it carries the
+marker file ``.pneu_report``); never the working directory or one holding it.
 """
 from __future__ import annotations
 
 import argparse
 import json
 import math
+import os
 import shutil
 import sys
 import tempfile
@@ -34,7 +36,7 @@ from pathlib import Path
 import numpy as np
 
 from . import metrics as M
-from .cli import run_command
+from .cli import json_safe, run_command
 from .errors import ScenarioError
 
 TABLE = [(env, delay, "sim") for env in ("stiff", "soft") for delay in (0.0, 0.01, 0.1)] + [
@@ -102,20 +104,26 @@ def _stability(model, out: Path) -> dict:
     from . import stability as S
     from .plots import plot_nyquist, plot_stability
 
-    res: dict = {"delay_sweeps": [], "cf_sweeps": [], "continuous": []}
+    res: dict = {"delay_sweeps": [], "cf_sweeps": [], "continuous": [], "sweep_wall_s": 0.0}
     for env in ("stiff", "soft"):
         for gains in ("sim", "exp"):
+            t = time.perf_counter()
             res["delay_sweeps"].append(S.delay_sweep(model, env, gains, SWEEP_DELAYS))
+            res["sweep_wall_s"] += time.perf_counter() - t
             _progress(f"delay sweep {env}, {gains} gains")
             res["continuous"].append({
                 "environment": env, "gains": gains,
                 "largest_stable_delay_s": S.largest_stable_delay_continuous(model, env, gains),
                 "largest_stable_delay_pade6_s": S.largest_stable_delay_continuous(model, env, gains, pade_order=6),
                 "rhp_roots": {f"{d:g}": S.continuous_rhp_roots(model, env, gains, d) for d in (0.0, 0.01, 0.1)},
+                "in_band_roots_0.1": [{"Hz": r.imag / (2 * math.pi), "growth_per_s": r.real}
+                                      for r in S.rhp_roots_in_band(model, env, gains, 0.1)],
                 "margins": [S.margins(model, env, gains, d) for d in (0.0, 0.01, 0.1)]})
     cy = model.gain_sets["sim"].position_gain_V_per_m
     for env in ("stiff", "soft"):
+        t = time.perf_counter()
         res["cf_sweeps"].append(S.force_gain_sweep(model, env, CF_SWEEP_DELAY_S, cy, CF_GRID))
+        res["sweep_wall_s"] += time.perf_counter() - t
         _progress(f"C_f sweep {env}")
     curves = []
     for env in ("stiff", "soft"):
@@ -131,11 +139,13 @@ def _fmt(x, f=".3g") -> str:
 
 
 def _claims(rows: list[dict], cmps: list, stab: dict, model) -> list[Claim]:
+    """Each statement of the paper with our figure; every verdict is computed from this run's numbers."""
     c = []
+    ok = ("stable", "settling")
     v0 = {env: _find(rows, env, 0.0)["stability"]["verdict"] for env in ("stiff", "soft")}
     c.append(Claim("§II-D, Fig. 8-9", "Without delay the system is stable with both environments",
                    f"verdict stiff: {v0['stiff']}, soft: {v0['soft']}",
-                   "yes" if all(v in ("stable", "settling") for v in v0.values()) else "no"))
+                   "yes" if all(v in ok for v in v0.values()) else "no"))
     fp = max(_find(rows, env, 0.0)["free_force_peak_N"] for env in ("stiff", "soft"))
     c.append(Claim("§II-D", "In free motion the operator furnishes a very small effort (±1 N)",
                    f"peak |f_h| in free motion {fp:.2f} N", "yes" if fp <= 1.5 else "no",
@@ -146,14 +156,17 @@ def _claims(rows: list[dict], cmps: list, stab: dict, model) -> list[Claim]:
     ct = max(_find(rows, env, 0.0)["contact_tracking_rms_mm"] for env in ("stiff", "soft"))
     c.append(Claim("§II-D", "A small position error may be visible in contact",
                    f"contact y_m - y_s RMS {ct:.2f} mm", "yes" if ct < 5.0 else "no"))
-    cf_rms = {env: _find(rows, env, 0.0)["contact_force_rms_N"] for env in ("stiff", "soft")}
-    cf_mean = {env: _find(rows, env, 0.0)["contact_force_mean_N"] for env in ("stiff", "soft")}
-    stiff_cf = next(s for s in stab["cf_sweeps"] if s["environment"] == "stiff")
+    stiff_cf = next(sw for sw in stab["cf_sweeps"] if sw["environment"] == "stiff")
+    crit = stiff_cf["predicted_critical_V_per_N"]
+    cf_sim = model.gain_sets["sim"].force_gain_V_per_N
+    ratio = max(_find(rows, env, 0.0)["contact_force_rms_N"] / _find(rows, env, 0.0)["contact_force_mean_N"]
+                for env in ("stiff", "soft"))
+    bounded = all(v in ok for v in v0.values())
     c.append(Claim("§II-D", "The force faithfully tracks that of the master while touching the obstacle",
-                   f"f_h - f_e RMS in contact {cf_rms['stiff']:.2f} N (stiff, mean f_e {cf_mean['stiff']:.1f} N), "
-                   f"{cf_rms['soft']:.2f} N (soft)", "partly",
-                   f"bounded, but a 250 Hz chatter: C_f = 4 V/N is above the critical "
-                   f"{_fmt(stiff_cf['predicted_critical_V_per_N'], '.2f')} V/N of the 500 Hz loop in contact"))
+                   f"f_h - f_e RMS in contact / mean f_e: up to {100 * ratio:.0f} % (0 delay)",
+                   "yes" if ratio < 0.1 else ("partly" if bounded else "no"),
+                   "" if ratio < 0.1 else (f"bounded, but a 250 Hz chatter: C_f = {cf_sim:g} V/N is above the critical "
+                                           f"{_fmt(crit, '.2f')} V/N of the 500 Hz loop in contact")))
     m10 = _find(rows, "stiff", 0.01)["stability"]
     ok10 = m10["hf_peak_Hz"] is not None and 5.0 <= m10["hf_peak_Hz"] <= 15.0 and m10["hf_position_rms_mm"] < 1.0
     c.append(Claim("§II-D, Fig. 10", "At 10 ms, signals are disturbed by small oscillations of 10 Hz",
@@ -166,56 +179,68 @@ def _claims(rows: list[dict], cmps: list, stab: dict, model) -> list[Claim]:
                    f"free tracking RMS {t100:.3f} mm (vs {t0:.3f} mm at 0 s); contact f_h - f_e RMS {f100:.2f} N",
                    "yes" if t100 > 3 * t0 else "no"))
     s100 = _find(rows, "stiff", 0.1)
+    start_bad = s100["start_tracking_rms_mm"] > 2.0 * s100["free_tracking_rms_mm"]
     c.append(Claim("§II-D, Fig. 11", "At 100 ms, a transient of about one second at start with bad tracking",
                    f"y_m - y_s RMS over the first second {s100['start_tracking_rms_mm']:.3f} mm, over free motion "
-                   f"{s100['free_tracking_rms_mm']:.3f} mm", "no",
-                   "both sides start at rest with the delay lines holding the rest state: nothing to recover from"))
+                   f"{s100['free_tracking_rms_mm']:.3f} mm", "yes" if start_bad else "no",
+                   "" if start_bad else "both sides start at rest with the delay lines holding the rest state: "
+                   "nothing to recover from"))
     v100 = [_find(rows, env, 0.1)["stability"]["verdict"] for env in ("stiff", "soft")]
     c.append(Claim("§II-D", "No instability in simulation in this range of delays (paper's scenario)",
                    f"verdicts at 0.1 s: stiff {v100[0]}, soft {v100[1]}",
-                   "yes" if all(v in ("stable", "settling") for v in v100) else "no",
+                   "yes" if all(v in ok for v in v100) else "no",
                    "in the paper's push-and-release scenario; held in contact the sim gains chatter (below)"))
     vexp = [_find(rows, env, 0.1, "exp")["stability"]["verdict"] for env in ("stiff", "soft")]
-    exp_sweeps = [s for s in stab["delay_sweeps"] if s["gains"] == "exp"]
+    exp_sweeps = [sw for sw in stab["delay_sweeps"] if sw["gains"] == "exp"]
+    exp_unstable = any(v not in ok for v in vexp)
+    pred = [sw["predicted_boundary_s"] for sw in exp_sweeps]
+    lin = ("linear model stable over the whole sweep (to " + f"{max(sw['delays_s'][-1] for sw in exp_sweeps):g} s)"
+           if all(p is None for p in pred) else "linear model unstable from " + ", ".join(_fmt(p, "g") for p in pred) + " s")
     c.append(Claim("§II-E, Fig. 14", "With the experimental gains and 100 ms, contact (even soft) is unstable on the rig",
-                   f"simulator at 0.1 s: stiff {vexp[0]}, soft {vexp[1]}; linear model stable up to "
-                   f"{max(s['delays_s'][-1] for s in exp_sweeps):g} s", "no",
-                   "not reproduced: the paper blames friction and leakage that neither its model nor ours has; "
-                   "with C_f = 0.5 V/N our loop is stable for every delay (radius < 1 up to 1 s)"))
+                   f"simulator at 0.1 s: stiff {vexp[0]}, soft {vexp[1]}; {lin}", "yes" if exp_unstable else "no",
+                   "" if exp_unstable else "not reproduced: the paper blames friction and leakage that neither its "
+                   "model nor ours has"))
     free0 = next(x for x in cmps if x.gains == "sim" and x.delay_s == 0.0)
     f = free0.identified.frequencies_Hz
     low = f <= 2.0
     h12, h21, h22 = (free0.identified.element(n) for n in ("h12", "h21", "h22"))
     h11_err = np.abs(free0.identified.element("h11") / free0.ideal.element("h11") - 1)
+    e13 = np.max(np.abs(h12[low] - 1)) < 0.05 and np.max(np.abs(h21[low] + 1)) < 0.05 and np.max(h11_err[low]) < 0.1
     c.append(Claim("Eq. (13)", "h11 = Z_s/C_f, h12 = 1, h21 = -1, h22 = 0 (sim gains, no delay)",
                    f"identified up to 2 Hz: max |h12 - 1| {np.max(np.abs(h12[low] - 1)):.3f}, "
                    f"max |h21 + 1| {np.max(np.abs(h21[low] + 1)):.3f}, max |h22| {np.max(np.abs(h22[low])):.2g} m/N, "
                    f"h11 within {100 * np.max(h11_err[low]):.1f} % of Z_s/C_f; at 20 Hz |h12| {abs(h12[-1]):.2f}",
-                   "yes" if np.max(np.abs(h12[low] - 1)) < 0.05 and np.max(h11_err[low]) < 0.1 else "no",
-                   "over the operator's band; above a few Hz the valve dynamics and the 500 Hz hold show"))
+                   "yes" if e13 else "no", "up to 2 Hz; above a few Hz the valve dynamics and the 500 Hz hold show"))
     d01 = next(x for x in cmps if x.gains == "exp" and x.delay_s == 0.1)
     a12 = np.abs(d01.identified.element("h12"))
-    i = int(np.argmax(a12))
+    dense = np.abs(d01.linear_dense.element("h12"))
+    i, j = int(np.argmax(a12)), int(np.argmax(dense))
+    e15 = np.max(np.abs(a12 - 1)) < 0.1
     c.append(Claim("Eq. (15)", "With delay, ideally h12 = e^{-sT_d}, h21 = -e^{-sT_d} (|h| = 1)",
-                   f"exp gains, 0.1 s: |h12| peaks at {a12[i]:.1f} at {d01.identified.frequencies_Hz[i]:.1f} Hz; "
-                   f"at low frequency h12 = 1/cos(ωT_d) (Eq. 12 with the delays)", "no",
-                   "Eq. (15) is the ideal, not what this 4-channel law gives: its delayed position loops "
-                   "resonate near 1/(4 T_d)"))
+                   f"exp gains, 0.1 s: identified |h12| up to {a12[i]:.1f} (line at {d01.identified.frequencies_Hz[i]:.1f} Hz); "
+                   f"Eq. (12) peaks at {dense[j]:.0f} at {d01.linear_dense.frequencies_Hz[j]:.2f} Hz; at low frequency "
+                   "h12 = 1/cos(ωT_d)", "yes" if e15 else "no",
+                   "" if e15 else "Eq. (15) is the ideal, not what this 4-channel law gives: its delayed position "
+                   "loops resonate near 1/(4 T_d)"))
     cont = next(x for x in stab["continuous"] if x["environment"] == "stiff" and x["gains"] == "sim")
+    sw0 = next(sw for sw in stab["delay_sweeps"] if sw["gains"] == "sim" and sw["environment"] == "stiff")
+    rad0 = sw0["rows"][0]["spectral_radius"]
+    cont_ok = cont["rhp_roots"]["0"] == 0
     c.append(Claim("Eq. (14)", "Without delay L(s) has no right-half-plane zeros: the closed loop is stable",
-                   f"right-half-plane roots of 1 + L: {cont['rhp_roots']['0']}; 500 Hz sampled-data model "
-                   f"(sim gains): spectral radius "
-                   f"{next(s for s in stab['delay_sweeps'] if s['gains'] == 'sim' and s['environment'] == 'stiff')['rows'][0]['spectral_radius']:.3f}",
-                   "partly", "true of the continuous model; sampled at 500 Hz the sim gains' force loop is unstable "
-                   "(250 Hz), bounded by the valve's saturation"))
-    lsd = {(x["environment"], x["gains"]): x["largest_stable_delay_s"] for x in stab["continuous"]}
+                   f"right-half-plane roots of 1 + L: {cont['rhp_roots']['0']}; 500 Hz sampled-data model of the "
+                   f"law (sim gains, stiff): spectral radius {rad0:.3f}",
+                   "yes" if cont_ok and rad0 < 1 else ("partly" if cont_ok else "no"),
+                   "" if rad0 < 1 else "true of the continuous model; sampled at 500 Hz the sim gains' force loop is "
+                   "unstable (250 Hz), bounded by the valve's saturation"))
+    band = cont["in_band_roots_0.1"]
     c.append(Claim("Eq. (16)", "With delay the closed loop could be unstable depending on Z_h, Z_m, Z_e and T_d",
-                   "largest stable delay of Eq. (16): " + ", ".join(f"{e}/{g} {1e6 * v:.3g} µs"
-                                                                   for (e, g), v in lsd.items() if v is not None)
-                   + f"; sampled-data: delay-independent, critical C_f {_fmt(stiff_cf['predicted_critical_V_per_N'], '.2f')} V/N "
-                   "(stiff, 0.1 s)", "partly",
-                   "the continuous model's instability lives above 1e4 rad/s, beyond a 500 Hz loop; "
-                   "the sampled loop's boundary is in C_f, not in T_d"))
+                   f"Eq. (16) at 0.1 s (stiff, sim gains): {cont['rhp_roots']['0.1']} right-half-plane roots, "
+                   f"{len(band)} below 250 Hz (lowest {band[0]['Hz']:.1f} Hz, growing {band[0]['growth_per_s']:.0f}/s)"
+                   if band else f"Eq. (16) at 0.1 s: {cont['rhp_roots']['0.1']} right-half-plane roots",
+                   "yes" if cont["rhp_roots"]["0.1"] > 0 else "no",
+                   "of Eq. (16), yes, beyond microseconds; but Eq. (16) is the loop of the ideal H. The sampled-data "
+                   "model of the implemented law (with its C_y channels) is stable at every delay with the exp gains, "
+                   "and so is the simulator: its boundary is in C_f, not in T_d"))
     return c
 
 
@@ -229,8 +254,8 @@ def _markdown(rows, cmps, stab, claims, model, elapsed_s: float) -> str:
     L.append("| source | the paper says | our figure | holds | why |")
     L.append("| --- | --- | --- | --- | --- |")
     for cl in claims:
-        cells = [x.replace("|", "\\|") for x in (cl.source, cl.statement, cl.ours)]
-        L.append(f"| {cells[0]} | {cells[1]} | {cells[2]} | **{cl.holds}** | {cl.why} |")
+        cells = [x.replace("|", "\\|") for x in (cl.source, cl.statement, cl.ours, cl.why)]
+        L.append(f"| {cells[0]} | {cells[1]} | {cells[2]} | **{cl.holds}** | {cells[3]} |")
     L.append("\n## Scenario table (10 s, seed 0, 4-channel)\n")
     L.append("| env | delay (s) | gains | verdict | free tracking RMS (mm) | free peak f_h (N) | contact f_h-f_e RMS (N) "
              "| mean f_e (N) | contact tracking RMS (mm) | HF y_s RMS (mm) | HF peak (Hz) | figure |")
@@ -247,9 +272,11 @@ def _markdown(rows, cmps, stab, claims, model, elapsed_s: float) -> str:
         if r["gains"] == "sim" and r["delay_s"] in (0.0, 0.1) or r["gains"] == "exp" and r["environment"] == "soft":
             L.append(f"![{r['figure']}]({r['figure']})\n")
     L.append("## Transparency: the hybrid matrix\n")
+    f_id = cmps[0].identified.frequencies_Hz
     L.append("Two experiments per configuration on the nonlinear simulator (slave free with the hand on a "
-             "multisine; master held by a stiff grip with a shaker on the slave), 27 lines from 0.1 to 20 Hz, "
-             "H = F U⁻¹ per line. Agreement with the linearized model, Eq. (12) (median over the lines):\n")
+             f"multisine; master held by a stiff grip with a shaker on the slave), {f_id.size} lines from "
+             f"{f_id[0]:g} to {f_id[-1]:g} Hz, H = F U⁻¹ per line. Agreement with the linearized model, Eq. (12) "
+             "(median over the lines):\n")
     L.append("| gains | delay (s) | h11 | h12 | h21 | h22 |")
     L.append("| --- | --- | --- | --- | --- | --- |")
     for cmp in cmps:
@@ -257,10 +284,12 @@ def _markdown(rows, cmps, stab, claims, model, elapsed_s: float) -> str:
         L.append(f"| {cmp.gains} | {cmp.delay_s:g} | " + " | ".join(
             f"{100 * e[n]['median_rel_error']:.2f} %, {e[n]['median_phase_error_deg']:.2f}°" for n in ("h11", "h12", "h21", "h22"))
             + " |")
-    L.append("\nWith the sim gains and a delay the master-locked experiment is not linear: the slave, loaded by "
-             "the shaker's spring, falls into the 250 Hz limit cycle of the stability section, and h12, h22 "
-             "carry its distortion (the standard errors in `report.json` show it). With the exp gains the "
-             "identification agrees with Eq. (12) to a fraction of a per cent.\n")
+    bad = [c for c in cmps if max(e["median_rel_error"] for e in c.errors().values()) > 0.05]
+    if bad:
+        L.append("\nWhere the identification departs from Eq. (12): " + ", ".join(
+            f"{c.gains} gains at {c.delay_s:g} s" for c in bad) + ". There the master-locked experiment is not "
+            "linear: the slave, loaded by the shaker's spring, falls into the 250 Hz limit cycle of the stability "
+            "section (the standard errors in `report.json` show the spread between periods).\n")
     L.append("![hybrid_no_delay.png](hybrid_no_delay.png)\n")
     L.append("![hybrid_delay_0.1.png](hybrid_delay_0.1.png)\n")
     L.append("## Stability\n")
@@ -275,61 +304,95 @@ def _markdown(rows, cmps, stab, claims, model, elapsed_s: float) -> str:
                  f"{_fmt(None if x['largest_stable_delay_s'] is None else 1e6 * x['largest_stable_delay_s'])} µs | "
                  f"{_fmt(None if x['largest_stable_delay_pade6_s'] is None else 1e6 * x['largest_stable_delay_pade6_s'])} µs | "
                  f"{_fmt(gm['gain_margin'])} at {_fmt(gm['gain_margin_at_Hz'])} Hz |")
-    L.append("\nThe continuous loop is stable without delay and loses stability for delays of microseconds: the "
-             "delayed inertia M_e s² of the environment outweighs the master's s³/(Λ C_f) up to about "
-             "M_e Λ C_f rad/s. A 500 Hz loop has no such frequencies, so this is no prediction for the sampled "
-             "system; the next table is.\n")
+    L.append("\n| env | gains | right-half-plane roots of Eq. (16) below 250 Hz at 0.1 s (Hz: growth 1/s) |")
+    L.append("| --- | --- | --- |")
+    for x in stab["continuous"]:
+        roots = x["in_band_roots_0.1"]
+        L.append(f"| {x['environment']} | {x['gains']} | {len(roots)}: " + ", ".join(
+            f"{r['Hz']:.1f}: {r['growth_per_s']:.0f}" for r in roots[:5]) + (" ..." if len(roots) > 5 else "") + " |")
+    L.append("\nEq. (16) is stable without delay and unstable beyond microseconds of delay: the delayed inertia "
+             "M_e s² of the environment outweighs the master's s³/(Λ C_f) up to about M_e Λ C_f rad/s, which gives "
+             "thousands of roots up there (the count follows 2 T_d ω_c / π), and at 0.1 s it also has growing roots "
+             "of a few hertz, inside the loop's band. But Eq. (16) is the loop of the ideal hybrid matrix (Eq. 13 "
+             "with the delays of Eq. 15); the implemented law has position channels (C_y) and K_F-corrected force "
+             "channels that it leaves out. The next table linearizes that law, sampled at 500 Hz, and the simulator "
+             "sides with it.\n")
     L.append("![nyquist.png](nyquist.png)\n")
     L.append("### The 500 Hz sampled-data prediction against the simulator (slave held pressed on the obstacle)\n")
     L.append("| env | gains | predicted unstable from | observed unstable from | agree (one step) | "
-             "radius at 0 / 0.1 s | observed peak (Hz) at 0.1 s |")
-    L.append("| --- | --- | --- | --- | --- | --- | --- |")
+             "delays where the verdicts differ | radius at 0 / 0.1 s | observed peak (Hz) at 0.1 s |")
+    L.append("| --- | --- | --- | --- | --- | --- | --- | --- |")
     for sw in stab["delay_sweeps"]:
         r0, r1 = sw["rows"][0], next(r for r in sw["rows"] if r["delay_s"] == 0.1)
         pb, ob = (("none (stable)" if b is None else f"{b:g} s") for b in (sw["predicted_boundary_s"],
                                                                             sw["observed_boundary_s"]))
+        mism = ", ".join(f"{d:g} s" for d in sw["mismatches"]) or "none"
         L.append(f"| {sw['environment']} | {sw['gains']} | {pb} | {ob} | {'yes' if sw['agree_within_one_step'] else 'no'} | "
-                 f"{r0['spectral_radius']:.3f} / {r1['spectral_radius']:.4f} | {_fmt(r1['peak_Hz'], '.0f')} |")
-    L.append(f"\nDelays swept: {', '.join(f'{d:g}' for d in SWEEP_DELAYS)} s. With the sim gains the 500 Hz loop "
-             "is unstable at every delay (a 250 Hz mode) and the simulator keeps oscillating (at 250 Hz on the "
-             "stiff body; on the soft one the slave also bounces, see below); with the exp gains both are stable "
-             "at every delay. The boundary of this loop is in C_f, nearly independent of the delay:\n")
+                 f"{mism} | {r0['spectral_radius']:.3f} / {r1['spectral_radius']:.4f} | {_fmt(r1['peak_Hz'], '.0f')} |")
+    from . import stability as S
+
+    L.append(f"\nDelays swept: {', '.join(f'{d:g}' for d in SWEEP_DELAYS)} s; the slave is pressed on the obstacle "
+             f"with {S.PRESS_FORCE_N:g} N; a run is unstable when the oscillation at its end is sustained (metrics: "
+             "above 0.05 mm or 0.05 N and not decaying). The boundary of the 500 Hz loop is in C_f and nearly "
+             "independent of the delay:\n")
     L.append("| env | delay (s) | predicted critical C_f (V/N) | predicted unstable from | observed unstable from | agree (one step of 0.1) |")
     L.append("| --- | --- | --- | --- | --- | --- |")
     for sw in stab["cf_sweeps"]:
         L.append(f"| {sw['environment']} | {sw['delay_s']:g} | {_fmt(sw['predicted_critical_V_per_N'], '.3f')} | "
                  f"{_fmt(sw['predicted_first_unstable_V_per_N'], 'g')} | {_fmt(sw['observed_first_unstable_V_per_N'], 'g')} | "
                  f"{'yes' if sw['agree_within_one_step'] else 'no'} |")
-    soft = next(s for s in stab["cf_sweeps"] if s["environment"] == "soft")
+    soft = next(sw for sw in stab["cf_sweeps"] if sw["environment"] == "soft")
     bounce = [r["contact_fraction_last_s"] for r in soft["rows"] if r["observed"] == "unstable"]
-    L.append("\nWhere it does not agree: the soft environment. The linear model holds the slave in permanent "
-             "contact; in the simulator the slave, pressed with 3 N on a 10 kg body, bounces: the local force "
-             "loop (C_5 f_e) pulls it off the surface, the force reading drops to zero, the loop pushes it back. "
-             f"In the last second of the runs found unstable the slave touched only "
-             f"{100 * min(bounce) if bounce else 100:.0f}-{100 * max(bounce) if bounce else 100:.0f} % of the time. "
-             "That limit cycle of the unilateral contact starts from the impact, below the linear boundary, and "
-             "no linearization about permanent contact can predict it. With the 1000 kg stiff body the slave "
-             "cannot pull it along, and the prediction holds to one step.\n")
+    envs = model.environments
+    if not soft["agree_within_one_step"] and bounce:
+        L.append("\nWhere it does not agree: the soft environment. The linear model holds the slave in permanent "
+                 f"contact; in the simulator the slave, pressed with {S.PRESS_FORCE_N:g} N on a "
+                 f"{envs['soft'].mass_kg:g} kg body, bounces: the local force loop (C_5 f_e) pulls it off the surface, "
+                 "the force reading drops to zero, the loop pushes it back. In the last second of the runs found "
+                 f"unstable the slave touched {100 * min(bounce):.0f}-{100 * max(bounce):.0f} % of the time. That "
+                 "limit cycle of the unilateral contact starts from the impact, below the linear boundary, and no "
+                 "linearization about permanent contact can predict it. The stiff body "
+                 f"({envs['stiff'].mass_kg:g} kg) is not pulled along, and there the prediction holds.\n")
     L.append("![stability.png](stability.png)\n")
-    L.append("Each simulated run takes about 0.1 s; the sweeps run one after the other, since batching runs "
-             "in one vectorized kernel would not pay at this size.\n")
+    n_runs = sum(len(sw["rows"]) for sw in stab["delay_sweeps"] + stab["cf_sweeps"])
+    L.append(f"The {n_runs} persistent-contact runs took {stab['sweep_wall_s']:.0f} s in all; they run one after the "
+             "other, since batching runs in one vectorized kernel would not pay at this size.\n")
     return "\n".join(L)
 
 
-def make_report(out: Path, params_dir: str | None = None) -> dict:
-    """Build the report into ``out``; returns the JSON summary."""
-    from .scenario import load_model
+MARKER = ".pneu_report"
+"""File that marks a directory as written by this tool (only such a directory is ever replaced)."""
 
-    out = Path(out)
-    if out.exists() and not (out.is_dir() and ((out / "report.md").exists() or not any(out.iterdir()))):
-        raise ScenarioError("--out", f"{out} exists and holds no previous report; choose another directory")
+
+def _check_out(out: Path) -> None:
+    here = Path.cwd().resolve()
+    target = out.resolve()
+    if target == here or target in here.parents:
+        raise ScenarioError("--out", f"{out} is the working directory or holds it; choose a new directory")
+    if out.exists() and not (out.is_dir() and ((out / MARKER).is_file() or not any(out.iterdir()))):
+        raise ScenarioError("--out", f"{out} exists and is not a report of this tool; choose another directory")
     parent = out.parent if str(out.parent) else Path(".")
     if not parent.is_dir():
         raise ScenarioError("--out", f"directory {parent} does not exist")
+
+
+def make_report(out: Path, params_dir: str | None = None) -> dict:
+    """Build the report into ``out``; returns the JSON summary.
+
+    Written into a temporary sibling directory and swapped in at the end; an
+    existing ``out`` is replaced only if it is empty or carries :data:`MARKER`.
+    """
+    from .scenario import load_model
+
+    out = Path(out)
+    _check_out(out)
     model = load_model(params_dir)
     t0 = time.perf_counter()
+    parent = out.parent if str(out.parent) else Path(".")
     tmp = Path(tempfile.mkdtemp(prefix="." + out.name + ".", dir=parent))
+    old = None
     try:
+        tmp.chmod(0o755)
         rows = _scenarios(model, tmp)
         cmps = _transparency(model, tmp)
         stab = _stability(model, tmp)
@@ -338,24 +401,22 @@ def make_report(out: Path, params_dir: str | None = None) -> dict:
         (tmp / "report.md").write_text(_markdown(rows, cmps, stab, claims, model, elapsed))
         summary = {"elapsed_s": elapsed, "scenarios": rows, "hybrid": [c.to_json() for c in cmps],
                    "stability": stab, "claims": [c.__dict__ for c in claims]}
-        (tmp / "report.json").write_text(json.dumps(summary, indent=1, default=_json_default))
+        (tmp / "report.json").write_text(json.dumps(json_safe(summary), indent=1, allow_nan=False))
+        (tmp / MARKER).write_text("written by python -m pneu_sim.report; the directory is replaced on the next run\n")
+        _check_out(out)  # again: nothing may have appeared meanwhile
         if out.exists():
-            shutil.rmtree(out)
+            old = parent / f".{out.name}.old.{os.getpid()}"
+            out.rename(old)
         tmp.rename(out)
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
+        if old is not None and not out.exists():
+            old.rename(out)  # put the previous report back
+            old = None
         raise
+    if old is not None:
+        shutil.rmtree(old, ignore_errors=True)
     return summary
-
-
-def _json_default(x):
-    if isinstance(x, (np.floating, np.integer)):
-        return x.item()
-    if isinstance(x, np.bool_):
-        return bool(x)
-    if isinstance(x, float) and math.isinf(x):
-        return None
-    raise TypeError(type(x))
 
 
 def command(argv: list[str] | None) -> int:

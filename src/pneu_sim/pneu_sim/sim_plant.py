@@ -91,6 +91,8 @@ class SimulatedCylinder:
                  load_reaction: bool = False) -> None:
         if hand is not None and reference is None:
             raise ValueError("a hand needs its intended motion (reference)")
+        if load_reaction and hand is None:
+            raise ValueError("load_reaction needs a load (hand)")
         if not 0.0 <= start_m <= cylinder.stroke_m:
             raise ValueError(f"start position {start_m} m outside the stroke [0, {cylinder.stroke_m}]")
         if substeps < 1:

@@ -12,13 +12,19 @@ closed-loop matrix is below 1; the dominant eigenvalue's angle gives the
 frequency of the mode that grows.  Valve saturation is not in the linear model:
 a growing mode in it shows in the simulator as a bounded limit cycle.
 
-Continuous model (the paper's Eq. 14 and 16, for reference): the quasi-polynomial
+Continuous model (the paper's Eq. 14 and 16): the quasi-polynomial
 ``χ(s) = Z_h + Z_e e^{-2 s T_d} + Z_m / C_f`` with ``Z_m = s (s² + 2ξω₀ s + ω₀²)/Λ``
 (Eq. 8) and the exact delay, right-half-plane roots counted by the argument
-principle.  It is stable without delay, and has right-half-plane roots for any
-delay: the delayed inertia term ``M_e s²`` outweighs the undelayed
-``s³ / (Λ C_f)`` up to about ``M_e Λ C_f`` rad/s (1e6 rad/s stiff), frequencies
-a 500 Hz loop does not have, so it is no prediction for the sampled system.
+principle (and found by Newton in the loop's band, :func:`rhp_roots_in_band`).
+It is stable without delay and unstable beyond microseconds of delay: the
+delayed inertia ``M_e s²`` outweighs the undelayed ``s³ / (Λ C_f)`` up to about
+``M_e Λ C_f`` rad/s (1e6 rad/s stiff), which gives thousands of roots up there,
+and at 0.1 s it also has growing roots of a few hertz.  Eq. (16) is the loop of
+the *ideal* hybrid matrix (Eq. 13 with the delays of Eq. 15); the implemented
+law has position channels (C_y) and the K_F-corrected force channels that it
+leaves out, and the sampled-data model of that law is stable at every delay
+with the exp gains.  So the two models disagree, and the simulator sides with
+the sampled-data one.
 
 Check against the simulator (:func:`delay_sweep`, :func:`force_gain_sweep`):
 runs with the slave pressed on the obstacle (:func:`contact_run`); a
@@ -141,16 +147,84 @@ def loop_gain(model, environment: str, gains: str, delay_s: float, w_rad_s: np.n
     return (np.polyval(z_e, s) * np.exp(-2.0 * s * delay_s) + np.polyval(z_m, s)) / np.polyval(z_h, s)
 
 
-def continuous_rhp_roots(model, environment: str, gains: str, delay_s: float,
-                         w_max: float = 1e7, n: int = 400_000) -> int:
-    """Right-half-plane roots of the paper's χ(s) (Eq. 16 with the exact delay)."""
-    z_h, z_e, z_m = _impedances(model, environment, gains)
-    w = np.concatenate([[0.0], np.logspace(-4, math.log10(w_max), n)])
+def _crossover_rad_s(z_h: np.ndarray, z_e: np.ndarray, z_m: np.ndarray) -> float:
+    """Highest frequency at which the delayed |Z_e| reaches the undelayed |Z_h + Z_m/C_f|, rad/s (0: never)."""
+    w = np.logspace(-3, 9, 24_001)
     s = 1j * w
-    chi = np.polyval(np.polyadd(z_h, z_m), s) + np.polyval(z_e, s) * np.exp(-2.0 * s * delay_s)
-    phase = np.unwrap(np.angle(chi))
-    total = 2.0 * (phase[-1] - phase[0])
+    above = np.abs(np.polyval(z_e, s)) >= np.abs(np.polyval(np.polyadd(z_h, z_m), s))
+    return float(w[np.nonzero(above)[0][-1]]) if above.any() else 0.0
+
+
+def continuous_rhp_roots(model, environment: str, gains: str, delay_s: float, w_max: float = 1e9) -> int:
+    """Right-half-plane roots of the paper's χ(s) = Z_h + Z_m/C_f + Z_e e^{-2sT_d} (Eq. 16), exact delay.
+
+    Argument principle along the imaginary axis.  Below 4x the crossover
+    frequency (where the delayed term can still turn χ round the origin) the
+    grid is linear with a step of π/(16 T_d): the delay factor turns by at
+    most 1/8 of a half turn per step; above it, logarithmic (the delayed term
+    is below a quarter of the rest, so χ's phase stays within ±15° of the
+    undelayed one's).  The phase is summed increment by increment, in chunks.
+    """
+    z_h, z_e, z_m = _impedances(model, environment, gains)
+    undelayed = np.polyadd(z_h, z_m)
+    w_lin = min(w_max, 4.0 * _crossover_rad_s(z_h, z_e, z_m)) if delay_s > 0 else 0.0
+    step = math.pi / (16.0 * delay_s) if delay_s > 0 else math.inf
+
+    def chi(w: np.ndarray) -> np.ndarray:
+        s = 1j * w
+        return np.polyval(undelayed, s) + np.polyval(z_e, s) * np.exp(-2.0 * s * delay_s)
+
+    total = 0.0
+    prev = chi(np.array([0.0]))
+    log_grid = np.logspace(-4, math.log10(w_max), 400_000)  # resolves the polynomials' own phase
+    edges = []
+    if w_lin > 0:
+        n = int(math.ceil(w_lin / step))
+        for i0 in range(0, n, 1_000_000):
+            lin = np.arange(max(1, i0), min(n, i0 + 1_000_000) + 1) * (w_lin / n)
+            edges.append(np.union1d(lin, log_grid[(log_grid > (edges[-1][-1] if edges else 0.0))
+                                                  & (log_grid < lin[-1])]))
+    edges.append(log_grid[log_grid > (edges[-1][-1] if edges else 0.0)])
+    for w in edges:
+        c = chi(w)
+        seq = np.concatenate([prev, c])
+        total += float(np.sum(np.angle(seq[1:] / seq[:-1])))
+        prev = c[-1:]
+    total *= 2.0  # the negative half of the axis, by symmetry
     return int(round((3 * math.pi - total) / (2 * math.pi)))
+
+
+def rhp_roots_in_band(model, environment: str, gains: str, delay_s: float, f_max_Hz: float = 250.0,
+                      sigma_max: float = 200.0) -> list[complex]:
+    """Right-half-plane roots of χ(s) (Eq. 16) with ``0 <= Im s <= 2π f_max``, by Newton from a grid.
+
+    An independent check of the counting: each returned ``s`` has
+    ``|χ(s)| < 1e-9 |χ|`` scale.  Roots with Re s in (0, sigma_max] 1/s.
+    """
+    z_h, z_e, z_m = _impedances(model, environment, gains)
+    a = np.polyadd(z_h, z_m)
+    da, dz = np.polyder(a), np.polyder(z_e)
+    w_top = 2 * math.pi * f_max_Hz
+    spacing = math.pi / (2.0 * delay_s) / 4.0 if delay_s > 0 else w_top / 50
+    im = np.arange(0.0, w_top + spacing, spacing)
+    re = np.array([0.5, 5.0, 30.0, 100.0])
+    s = (re[:, None] + 1j * im[None, :]).ravel()
+    with np.errstate(all="ignore"):  # starts that run away overflow; they are dropped below
+        for _ in range(60):
+            e = np.exp(-2.0 * s * delay_s)
+            f = np.polyval(a, s) + np.polyval(z_e, s) * e
+            df = np.polyval(da, s) + (np.polyval(dz, s) - 2.0 * delay_s * np.polyval(z_e, s)) * e
+            s = s - f / df
+        e = np.exp(-2.0 * s * delay_s)
+        res = np.abs(np.polyval(a, s) + np.polyval(z_e, s) * e)
+        scale = np.abs(np.polyval(a, s)) + np.abs(np.polyval(z_e, s) * e)
+    ok = np.isfinite(s) & (res < 1e-9 * scale) & (s.real > 1e-9) & (s.real <= sigma_max) \
+        & (s.imag >= -1e-9) & (s.imag <= w_top)
+    roots: list[complex] = []
+    for r in sorted(s[ok], key=lambda z: z.imag):
+        if all(abs(r - q) > 1e-6 * max(1.0, abs(r)) for q in roots):
+            roots.append(complex(r))
+    return roots
 
 
 def _pade(order: int, tau_s: float) -> tuple[np.ndarray, np.ndarray]:
@@ -208,7 +282,8 @@ def largest_stable_delay_continuous(model, environment: str, gains: str, hi_s: f
     """Largest one-way delay with χ(s) (Eq. 16) stable, by bisection; None if unstable at 0.
 
     Exact delay (argument principle), or with ``pade_order`` the Padé
-    cross-check.  Returns ``hi_s`` itself if χ is still stable there.
+    cross-check.  Returns ``math.inf`` if χ is still stable at ``hi_s``.  The
+    bisection finds the first boundary (it assumes no stability switch below it).
     """
     def count(delay: float) -> int:
         if pade_order is None:
@@ -218,7 +293,7 @@ def largest_stable_delay_continuous(model, environment: str, gains: str, hi_s: f
     if count(0.0) > 0:
         return None
     if count(hi_s) == 0:
-        return hi_s
+        return math.inf
     lo, hi = 0.0, hi_s
     while hi - lo > tol_s:
         mid = 0.5 * (lo + hi)
@@ -303,7 +378,8 @@ def delay_sweep(model, environment: str, gains: str, delays: list[float], *, arc
 
     The boundary is the first delay of the sweep found unstable (None: stable
     over the whole sweep).  They agree when their indices differ by at most
-    one sweep step (both None, or both at the first step, included).
+    one sweep step (both None, or both at the first step, included);
+    ``mismatches`` lists, besides, every delay whose two verdicts differ.
     """
     rows = []
     for i, d in enumerate(delays):
@@ -320,7 +396,8 @@ def delay_sweep(model, environment: str, gains: str, delays: list[float], *, arc
             "delays_s": list(delays), "rows": rows,
             "predicted_boundary_s": None if ip is None else delays[ip],
             "observed_boundary_s": None if io is None else delays[io],
-            "agree_within_one_step": bool(agree)}
+            "agree_within_one_step": bool(agree),
+            "mismatches": [r["delay_s"] for r in rows if r["predicted"] != r["observed"]]}
 
 
 def force_gain_sweep(model, environment: str, delay_s: float, position_gain_V_per_m: float,
@@ -367,7 +444,8 @@ def force_gain_sweep(model, environment: str, delay_s: float, position_gain_V_pe
             "rows": rows, "predicted_critical_V_per_N": critical,
             "predicted_first_unstable_V_per_N": None if ip is None else force_gains[ip],
             "observed_first_unstable_V_per_N": None if io is None else force_gains[io],
-            "agree_within_one_step": bool(agree)}
+            "agree_within_one_step": bool(agree),
+            "mismatches": [r["force_gain_V_per_N"] for r in rows if r["predicted"] != r["observed"]]}
 
 
 def nyquist_curves(model, environment: str, gains: str, delays: list[float],
@@ -395,7 +473,7 @@ def _parse_delays(text: str) -> list[float]:
 
 
 def command(argv: list[str] | None) -> int:
-    from .cli import check_writable
+    from .cli import check_writable, json_safe
     from .scenario import Scenario, load_model
 
     parser = argparse.ArgumentParser(prog="python -m pneu_sim.stability", description=__doc__.split("\n\n")[0])
@@ -445,7 +523,7 @@ def command(argv: list[str] | None) -> int:
 
         plot_stability([result], [], args.plot)
     if args.json:
-        print(json.dumps(result))
+        print(json.dumps(json_safe(result), allow_nan=False))
         return 0
     print(f"contact with the {args.env} environment, gains {args.gains}, {args.arch}")
     print(f"  sampled-data model ({1e9 / model.period_ns:g} Hz, linearized at contact):")
@@ -462,8 +540,10 @@ def command(argv: list[str] | None) -> int:
     print(f"    largest stable delay of the sweep: {'none (unstable at the first)' if stable is None else f'{stable:g} s'}"
           + ("" if unstable else " (stable at every delay given)"))
     if args.sweep:
+        mism = ", ".join(f"{d:g} s" for d in result["mismatches"]) or "none"
         print(f"    boundary: predicted {result['predicted_boundary_s']}, observed {result['observed_boundary_s']}"
-              f" -> {'agree' if result['agree_within_one_step'] else 'DISAGREE'} within one sweep step")
+              f" -> {'agree' if result['agree_within_one_step'] else 'DISAGREE'} within one sweep step; "
+              f"delays where the verdicts differ: {mism}")
     print("  continuous Eq. (14)/(16), Eq. (8) master, exact delay:")
     for r in result["rows"]:
         mg = r["margins"]
@@ -472,7 +552,7 @@ def command(argv: list[str] | None) -> int:
         print(f"    delay {r['delay_s']:g} s: {r['continuous_rhp_roots']} right-half-plane roots; gain margin {gm}; "
               f"phase margin {pm}; min |L| {mg['min_abs_L']:.3g}")
     lc, lp = result["largest_stable_delay_continuous_s"], result["largest_stable_delay_continuous_pade6_s"]
-    fmt = lambda x: "none" if x is None else f"{x * 1e6:.3g} us"  # noqa: E731
+    fmt = lambda x: "none" if x is None else (">= 10 ms" if math.isinf(x) else f"{x * 1e6:.3g} us")  # noqa: E731
     print(f"    largest stable delay: {fmt(lc)} (Padé order 6 cross-check: {fmt(lp)})")
     return 0
 

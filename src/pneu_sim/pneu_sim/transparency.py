@@ -192,7 +192,8 @@ def identify_hybrid(slave_free: Experiment, master_locked: Experiment, excitatio
     u_mat = np.stack([u1, u2], -1)
     f_mat = np.stack([y1, y2], -1)
     u_mean, f_mean = u_mat.mean(0), f_mat.mean(0)
-    cond = np.linalg.cond(u_mean)
+    rows = np.max(np.abs(u_mean), axis=2, keepdims=True)  # each input row to its own scale (m, N)
+    cond = np.linalg.cond(u_mean / np.where(rows > 0, rows, 1.0))
     if not np.all(np.isfinite(cond)) or np.max(cond) > 1e8:
         raise ValueError("the two experiments' inputs do not determine H (singular at some line)")
     h = f_mean @ np.linalg.inv(u_mean)
