@@ -75,12 +75,7 @@ class MasterNode:
         return self.sub.matched() > 0 and self.pub_state.matched() > 0
 
     def _on_slave_state(self, data: bytes, received_ns: int) -> None:
-        try:
-            msg = cdr.deserialize(data, T.TOPICS[T.MASTER_SLAVE_STATE].ros_type)
-        except cdr.CdrError:
-            self.side.supervisor.reject("malformed")
-            return
-        if self.side.receive_joint_state(msg, received_ns, self.session):
+        if self.side.receive_bytes(data, received_ns, self.session):
             self.delays.add(received_ns - self.side.remote.stamp_ns)
 
     def run(self) -> int:

@@ -63,6 +63,18 @@ class ControlSide:
         self.received += 1
         return True
 
+    def receive_bytes(self, data: bytes, now_ns: int, session: str) -> bool:
+        """Offer the CDR bytes of a JointState as the middleware delivered them (the nodes' input path)."""
+        from pneu_msgs_py import cdr
+        from pneu_msgs_py.msg import JointState
+
+        try:
+            msg = cdr.deserialize(data, JointState.ROS_TYPE)
+        except (cdr.CdrError, ValueError, OverflowError):
+            self.supervisor.reject("malformed")
+            return False
+        return self.receive_joint_state(msg, now_ns, session)
+
     def receive_joint_state(self, msg, now_ns: int, session: str) -> bool:
         """Offer a decoded JointState from the other side (checked for its length and peer first)."""
         peer = "slave" if self.role == "master" else "master"

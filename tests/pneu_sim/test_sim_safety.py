@@ -1,0 +1,216 @@
+"""Fault behaviour (pneu_sim.safety): sample checks, watchdog, safe hold, re-enable, the master's fade."""
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+
+from pneu_msgs_py.msg import Header, JointState, Time
+from pneu_sim.safety import REJECT_REASONS, Supervisor, check_sample, remote_from_joint_state
+from pneu_sim.scenario import Scenario
+from pneu_sim.simulate import Simulation
+
+MS = 1_000_000
+PERIOD = 2 * MS
+
+
+@pytest.fixture(scope="module")
+def gains(model):
+    return model.controller(Scenario("stiff", 0.0))
+
+
+def _sup(model, gains, role="slave", delay_ms=100):
+    return Supervisor(role, gains, model.safety, model.cylinder.stroke_m, model.force_gain_N_per_V,
+                      delay_ms * MS)
+
+
+# --- every check, each with the one input that trips it -------------------------------------
+
+GOOD = dict(position_m=0.05, velocity_m_per_s=0.01, force_N=3.0, stamp_ns=1_000 * MS, now_ns=1_100 * MS)
+
+
+@pytest.mark.parametrize("change, reason", [
+    ({}, None),
+    ({"position_m": math.nan}, "not_finite"),
+    ({"velocity_m_per_s": math.inf}, "not_finite"),
+    ({"force_N": -math.inf}, "not_finite"),
+    ({"position_m": -0.02}, "out_of_range"),
+    ({"position_m": 0.2}, "out_of_range"),
+    ({"velocity_m_per_s": 5.0}, "out_of_range"),
+    ({"force_N": -1e4}, "out_of_range"),
+    ({"stamp_ns": 1_200 * MS}, "future"),           # 100 ms ahead of the local clock
+    ({"stamp_ns": 900 * MS}, "stale"),              # 200 ms old, expected 100 ms + 50 ms margin
+    ({"stamp_ns": 960 * MS}, None),                 # 140 ms old: within the margin
+])
+def test_check_sample(model, change, reason):
+    args = {**GOOD, **change}
+    got = check_sample(args["position_m"], args["velocity_m_per_s"], args["force_N"], args["stamp_ns"],
+                       args["now_ns"], model.safety, model.cylinder.stroke_m, 100 * MS)
+    assert got == reason
+
+
+def _js(name="master", n=1, frame="s1", stamp=1_000 * MS, pos=0.05):
+    return JointState(Header(Time.from_ns(stamp), frame), [name] * n, [pos] * n, [0.0] * n, [1.0] * n)
+
+
+@pytest.mark.parametrize("msg, reason", [
+    (_js(), None),
+    (_js(n=0), "wrong_length"),
+    (_js(n=2), "wrong_length"),
+    (JointState(Header(Time.from_ns(0), "s1"), ["master"], [0.05], [], [1.0]), "wrong_length"),
+    (_js(name="slave"), "wrong_peer"),      # the slave's own stream looped back
+    (_js(frame="other"), "wrong_peer"),     # a second master, or another run, on the same domain
+])
+def test_remote_from_joint_state(msg, reason):
+    got = remote_from_joint_state(msg, "master", "s1")
+    assert (got if isinstance(got, str) else None) == reason
+
+
+def test_rejected_samples_never_reach_the_command(model, gains):
+    from pneu_sim.sides import ControlSide, Remote
+
+    side = ControlSide("slave", _sup(model, gains), 0.05)
+    assert side.receive(Remote(1_000 * MS, 0.06, 0.0, 2.0), 1_050 * MS)
+    good = dataclasses.replace(side.remote)
+    for bad in (Remote(1_010 * MS, math.nan, 0.0, 0.0), Remote(1_010 * MS, 0.06, 0.0, 1e6),
+                Remote(5_000 * MS, 0.06, 0.0, 0.0)):
+        assert not side.receive(bad, 1_060 * MS)
+        assert side.remote == good
+    assert not side.receive_joint_state(_js(frame="intruder", stamp=1_050 * MS, pos=0.09), 1_060 * MS, "s1")
+    assert side.remote == good
+    counts = side.supervisor.state.rejected
+    assert counts["not_finite"] == 1 and counts["out_of_range"] == 1 and counts["future"] == 1
+    assert counts["wrong_peer"] == 1 and set(counts) == set(REJECT_REASONS)
+
+
+# --- watchdog and modes ---------------------------------------------------------------------
+
+def test_slave_enters_safe_hold_within_timeout_plus_one_period(model, gains):
+    sup = _sup(model, gains, delay_ms=0)
+    timeout = int(model.safety.timeout_s * 1e9)
+    last = 500 * MS
+    assert sup.accept(0.05, 0.0, 0.0, last, last)
+    t = last
+    while sup.mode == "running":
+        t += PERIOD
+        sup.command(t, 0.05, 0.0, 0.05, 0.0)
+    assert timeout < t - last <= timeout + PERIOD
+    assert sup.state.reason == "timeout"
+
+
+def test_start_up_grace_is_one_delay_plus_the_timeout(model, gains):
+    sup = _sup(model, gains, delay_ms=100)
+    for k in range(int((0.1 + model.safety.timeout_s) * 1e9 / PERIOD)):
+        sup.command(k * PERIOD, 0.05, 0.0, 0.05, 0.0)
+    assert sup.mode == "running"
+    sup.command(int(0.21e9), 0.05, 0.0, 0.05, 0.0)
+    assert sup.mode == "safe_hold"
+
+
+def test_stale_samples_do_not_feed_the_watchdog(model, gains):
+    sup = _sup(model, gains, delay_ms=0)
+    t = 0
+    for k in range(200):  # every sample 300 ms old: all stale
+        t = k * PERIOD
+        sup.accept(0.05, 0.0, 0.0, t - 300 * MS, t)
+        sup.command(t, 0.05, 0.0, 0.05, 0.0)
+    assert sup.mode == "safe_hold" and sup.state.rejected["stale"] == 200
+
+
+def test_safe_hold_caps_the_actuator_force(model, gains):
+    sup = _sup(model, gains, delay_ms=0)
+    sup.command(0, 0.05, 0.0, 0.05, 0.0)
+    sup.command(int(1e9), 0.05, 0.0, 0.05, 0.0)
+    assert sup.mode == "safe_hold"
+    u = sup.command(int(1e9) + PERIOD, 0.03, 0.0, 0.09, 50.0)  # 20 mm off the hold, remote ignored
+    assert u == pytest.approx(model.safety.hold_force_limit_N / model.force_gain_N_per_V)
+    assert sup.command(int(1e9) + 2 * PERIOD, 0.05, 0.0, 0.09, 50.0) == pytest.approx(0.0)
+
+
+def test_re_enable_needs_fresh_samples_and_ramps_without_a_jump(model, gains):
+    sup = _sup(model, gains, delay_ms=0)
+    sup.command(0, 0.05, 0.0, 0.05, 0.0)
+    t = int(1e9)
+    sup.command(t, 0.05, 0.0, 0.05, 0.0)
+    assert sup.mode == "safe_hold"
+    assert not sup.request_enable(t)  # no fresh sample: refused
+    assert sup.state.enable_refused == 1
+    # the master comes back 10 mm away; the operator re-enables
+    u_prev = None
+    y_s, y_m = 0.05, 0.06
+    jumps = []
+    for k in range(1, 700):
+        t += PERIOD
+        sup.accept(y_m, 0.0, 1.0, t, t)
+        if k == 5:
+            assert sup.request_enable(t)
+        u = sup.command(t, y_s, 0.5, y_m, 1.0)
+        if u_prev is not None:
+            jumps.append(abs(u - u_prev))
+        u_prev = u
+    assert sup.mode == "running"
+    # the command moves by at most C_y * (y_m - y_hold) * period / resume_s per tick, plus the force terms
+    step = gains.cs * (y_m - y_s) * PERIOD / (model.safety.resume_s * 1e9) \
+        + abs(gains.c3 * 1.0 - gains.c5 * 0.5) * PERIOD / (model.safety.resume_s * 1e9)
+    assert max(jumps) <= step * 1.001 + 1e-12
+
+
+def test_master_fades_force_feedback_out_and_back_in(model, gains):
+    sup = _sup(model, gains, role="master", delay_ms=0)
+    t = 0
+    sup.accept(0.05, 0.0, 10.0, t, t)
+    full = sup.command(t, 0.05, 0.0, 0.05, 1.0)
+    assert full == pytest.approx(-gains.c2 * 1.0)
+    fade = int(model.safety.fade_s * 1e9)
+    timeout = int(model.safety.timeout_s * 1e9)
+    us = []
+    while t < timeout + fade + 100 * MS:
+        t += PERIOD
+        us.append(sup.command(t, 0.05, 0.0, 0.05, 1.0))
+    assert sup.mode == "remote_lost" and us[-1] == pytest.approx(0.0, abs=1e-9)
+    assert max(abs(b - a) for a, b in zip(us, us[1:])) <= abs(full) * PERIOD / fade * 1.001
+    for _ in range(int(fade / PERIOD) + 5):  # samples back: fades in again by itself
+        t += PERIOD
+        sup.accept(0.05, 0.0, 10.0, t, t)
+        u = sup.command(t, 0.05, 0.0, 0.05, 1.0)
+    assert sup.mode == "running" and u == pytest.approx(full)
+
+
+# --- the whole loop: a cut link in the simulator, from the bag ----------------------------------
+
+@pytest.mark.parametrize("env, cut_s", [("stiff", 2.5), ("stiff", 1.0), ("free", 1.0)])
+def test_outage_in_the_simulator_holds_the_slave(model, tmp_path, env, cut_s):
+    from pneu_msgs_py.bag import BagReader
+    from pneu_sim.simulate import simulate
+
+    delay = 0.1
+    sc = Scenario(env, delay, outage=(cut_s, 2.0), duration_s=6.0)
+    simulate(sc, model, tmp_path / "bag")
+    reader = BagReader(tmp_path / "bag")
+    status = [(t, {kv.key: kv.value for kv in m.status[0].values}) for _topic, t, m in reader.messages(["/slave/status"])]
+    holds = [t for t, v in status if v["mode"] == "safe_hold"]
+    received = [t for _topic, t, _m in reader.messages(["/slave/master_state"])]
+    last_before = max(t for t in received if t < holds[0])
+    timeout = int(model.safety.timeout_s * 1e9)
+    assert timeout < holds[0] - last_before <= timeout + model.period_ns
+    # and nothing moves afterwards: the slave stays within 0.2 mm of where it stood 0.2 s into the hold
+    states = [(t, m.position[0]) for _topic, t, m in reader.messages(["/slave/state"])]
+    y = np.array([p for t, p in states if t >= holds[0] + 200 * MS])
+    assert np.ptp(y) < 2e-4
+    # it stays in safe hold after the link is back (no re-enable)
+    assert status[-1][1]["mode"] == "safe_hold"
+
+
+def test_re_enable_after_an_outage_resumes_without_a_jump(model):
+    sc = Scenario("free", 0.1, outage=(1.0, 1.0), enable_at=(3.0,), duration_s=6.0)
+    sim = Simulation(sc, model)
+    run = sim.run()
+    modes = [(t / 1e9, role, m) for t, role, m in sim.mode_log if role == "slave"]
+    assert [m for _t, _r, m in modes] == ["safe_hold", "resuming", "running"]
+    assert modes[1][0] == pytest.approx(3.0) and modes[2][0] == pytest.approx(3.0 + model.safety.resume_s, abs=0.003)
+    u = sim.valve_cmd[1]
+    k = int(3.0e9 / model.period_ns)
+    assert np.max(np.abs(np.diff(u[k - 5:k + 600]))) < 0.5  # V per period: no step at the re-enable
+    assert np.all(np.isfinite(run.slave.position_m))
