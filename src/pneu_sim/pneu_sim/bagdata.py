@@ -120,3 +120,60 @@ def run_data_from_bag(path: str | Path) -> RunData:
         delay_to_master_ns=delays(T.MASTER_SLAVE_STATE),
         counts=counts,
     )
+
+
+def mode_timeline(path: str | Path, role: str) -> list[tuple[int, str, dict[str, str]]]:
+    """``(stamp_ns, mode, values)`` of every ``/{role}/status`` in a bag (stamp: the node's clock)."""
+    from pneu_msgs_py.bag import BagReader
+
+    topic = T.MASTER_STATUS if role == "master" else T.SLAVE_STATUS
+    out = []
+    for _topic, _log, msg in BagReader(path).messages([topic]):
+        for st in msg.status:
+            values = {kv.key: kv.value for kv in st.values}
+            out.append((msg.header.stamp.to_ns(), values.get("mode", ""), values))
+    return out
+
+
+def safe_hold_summary(path: str | Path, settle_s: float = 0.2) -> dict:
+    """What a bag shows of the slave's first safe hold.
+
+    Returns ``hold_ns`` (stamp of the first ``/slave/status`` in ``safe_hold``;
+    the nodes publish one at the tick of the change), ``last_received_ns``
+    (log time of the last ``/slave/master_state`` before it: when the slave's
+    input went silent), ``latency_ms`` (the difference), ``drift_mm`` (range
+    of ``y_s`` from ``settle_s`` into the hold to its end: a resume, or the
+    end of the bag), ``resumed_ns`` and ``running_ns`` (first ``resuming`` and
+    ``running`` after the hold, or None) and ``max_step_V`` (largest change of
+    the slave's valve input from one sample to the next over the second
+    after the resume, or None).  Raises :class:`BagError` if the slave never
+    held.
+    """
+    from pneu_msgs_py.bag import BagReader
+
+    modes = mode_timeline(path, "slave")
+    holds = [t for t, m, _v in modes if m == "safe_hold"]
+    if not holds:
+        raise BagError(f"{path}: the slave never entered safe hold")
+    hold = holds[0]
+    after = [(t, m) for t, m, _v in modes if t > hold]
+    resumed = next((t for t, m in after if m == "resuming"), None)
+    running = next((t for t, m in after if m == "running" and resumed is not None and t >= resumed), None)
+    reader = BagReader(path)
+    received = [log for _t, log, _m in reader.messages([T.SLAVE_MASTER_STATE])]
+    before = [t for t in received if t <= hold]
+    end = resumed if resumed is not None else None
+    y = np.array([m.position[0] for _t, _log, m in reader.messages([T.SLAVE_STATE])
+                  if m.header.stamp.to_ns() >= hold + int(settle_s * 1e9)
+                  and (end is None or m.header.stamp.to_ns() < end)])
+    step = None
+    if resumed is not None:
+        u = np.array([m.data for _t, log, m in reader.messages([T.SLAVE_VALVE_CMD])
+                      if resumed - 10_000_000 <= log <= resumed + 1_000_000_000])
+        step = float(np.max(np.abs(np.diff(u)))) if u.size > 1 else None
+    last = max(before) if before else None
+    return {"hold_ns": hold, "last_received_ns": last,
+            "latency_ms": None if last is None else (hold - last) / 1e6,
+            "drift_mm": float(np.ptp(y)) * 1e3 if y.size else None,
+            "resumed_ns": resumed, "running_ns": running, "max_step_V": step,
+            "reason": next(v.get("mode_reason", "") for t, m, v in modes if t == hold)}

@@ -1,0 +1,106 @@
+"""Faults on the node graph: a cut link (--outage) and a killed channel; the slave's safe hold from the bag."""
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from pneu_sim.bagdata import mode_timeline, safe_hold_summary
+from pneu_sim.scenario import load_model
+
+# The bag's clock for "input went silent" is the recorder's receive time of the last
+# /slave/master_state, which the slave receives within a millisecond or two of it; the
+# hold's stamp is the slave's tick.  Allowance for that measurement: 5 ms.
+MEASUREMENT_MS = 5.0
+
+
+@pytest.fixture(scope="module")
+def limits():
+    m = load_model()
+    return m.safety.timeout_s * 1e3, m.period_ns / 1e6
+
+
+def _orchestrate(*args: str) -> subprocess.Popen:
+    return subprocess.Popen([sys.executable, "-m", "pneu_sim.orchestrate", *args, "--json"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+
+
+def test_cut_link_holds_the_slave_and_re_enable_resumes(tmp_path: Path, limits) -> None:
+    timeout_ms, period_ms = limits
+    bag = tmp_path / "bag"
+    proc = _orchestrate("stiff", "0.1", "--duration", "6", "--outage", "2:1.5", "--enable-at", "4.5",
+                        "--out", str(bag))
+    try:
+        out, err = proc.communicate(timeout=120)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == 0, err[-2000:]
+    s = safe_hold_summary(bag)
+    assert s["reason"] == "timeout"
+    assert timeout_ms < s["latency_ms"] <= timeout_ms + period_ms + MEASUREMENT_MS, s
+    assert s["drift_mm"] < 0.2, s  # nothing moves while held
+    assert s["resumed_ns"] is not None and s["running_ns"] is not None, s  # ENABLE at 4.5 s, ramp of 1 s
+    assert s["max_step_V"] < 1.0, s
+    master = [m for _t, m, _v in mode_timeline(bag, "master")]
+    assert "remote_lost" in master and master[-1] in ("running", "stopped")
+    result = json.loads(out)
+    assert result["scenario"]["outage"] == [2.0, 1.5]
+
+
+def _child(pid: int, name: str, timeout: float = 30.0) -> int:
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        todo, seen = [pid], set()
+        while todo:
+            p = todo.pop()
+            try:
+                kids = [int(k) for k in Path(f"/proc/{p}/task/{p}/children").read_text().split()]
+            except OSError:
+                continue
+            for k in kids:
+                if k in seen:
+                    continue
+                seen.add(k)
+                todo.append(k)
+                try:
+                    cmd = Path(f"/proc/{k}/cmdline").read_bytes().replace(b"\0", b" ").decode()
+                except OSError:
+                    continue
+                if f"{name}." in cmd and "-m" in cmd:
+                    return k
+        time.sleep(0.1)
+    raise AssertionError(f"{name} not started")
+
+
+def test_killed_channel_holds_the_slave(tmp_path: Path, limits) -> None:
+    timeout_ms, period_ms = limits
+    bag = tmp_path / "bag"
+    proc = _orchestrate("stiff", "0.1", "--duration", "8", "--allow-exit", "pneu_channel", "--out", str(bag))
+    try:
+        channel = _child(proc.pid, "pneu_channel")
+        # wait for the run to be under way: the orchestrator prints nothing with --json, so give
+        # discovery and the first seconds time
+        deadline = time.monotonic() + 60
+        while time.monotonic() < deadline and not Path(bag).exists():
+            time.sleep(0.1)
+        time.sleep(4.0)
+        os.kill(channel, signal.SIGKILL)
+        out, err = proc.communicate(timeout=120)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == 0, err[-2000:]
+    result = json.loads(out)
+    assert "pneu_channel" in result["died"]
+    s = safe_hold_summary(bag)
+    assert timeout_ms < s["latency_ms"] <= timeout_ms + period_ms + MEASUREMENT_MS, s
+    assert s["drift_mm"] < 0.2, s
+    assert s["resumed_ns"] is None  # no re-enable: it stays held
+    assert [m for _t, m, _v in mode_timeline(bag, "slave")][-2] == "safe_hold"  # (the last one is "stopped")
