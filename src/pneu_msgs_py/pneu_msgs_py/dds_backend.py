@@ -31,9 +31,51 @@ LOCALHOST_CONFIG = """<CycloneDDS xmlns="https://cdds.io/config">
 """Localhost-only, unicast discovery (like ``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST``)."""
 
 
+def network_config(interface: str, peers: list[str]) -> str:
+    """Cyclone DDS configuration for a multi-host run: one interface, unicast discovery of listed peers.
+
+    Parameters
+    ----------
+    interface : str
+        Network interface name (``eth1``) or its IPv4 address.
+    peers : list of str
+        Addresses of every host of the run (this one included), no multicast.
+    """
+    import ipaddress
+    from xml.sax.saxutils import quoteattr
+
+    if not interface:
+        raise MiddlewareError('PNEU_DDS_INTERFACE is empty: name the interface that reaches the other host')
+    if not peers:
+        raise MiddlewareError('PNEU_DDS_PEERS is empty: list the addresses of every host of the run')
+    for p in peers:
+        try:
+            ipaddress.ip_address(p)
+        except ValueError:
+            raise MiddlewareError(f'PNEU_DDS_PEERS: {p!r} is not an IP address') from None
+    try:
+        ipaddress.ip_address(interface)
+        nic = f'<NetworkInterface address={quoteattr(interface)}/>'
+    except ValueError:
+        nic = f'<NetworkInterface name={quoteattr(interface)}/>'
+    peer_xml = ''.join(f'<Peer address={quoteattr(p)}/>' for p in peers)
+    return (LOCALHOST_CONFIG.replace('<NetworkInterface name="lo"/>', nic)
+            .replace('<Peer address="127.0.0.1"/>', peer_xml))
+
+
 def default_config() -> str | None:
-    """``None`` when ``CYCLONEDDS_URI`` is set (the user's configuration wins), else :data:`LOCALHOST_CONFIG`."""
-    return None if os.environ.get('CYCLONEDDS_URI') else LOCALHOST_CONFIG
+    """The Cyclone DDS configuration the nodes use.
+
+    * ``CYCLONEDDS_URI`` set: None (the user's own configuration wins, as with ``rmw_cyclonedds_cpp``);
+    * ``PNEU_DDS_INTERFACE`` and ``PNEU_DDS_PEERS`` (comma-separated addresses) set: :func:`network_config`;
+    * else :data:`LOCALHOST_CONFIG`: loopback only.
+    """
+    if os.environ.get('CYCLONEDDS_URI'):
+        return None
+    iface, peers = os.environ.get('PNEU_DDS_INTERFACE'), os.environ.get('PNEU_DDS_PEERS')
+    if iface is not None or peers is not None:
+        return network_config(iface or '', [p.strip() for p in (peers or '').split(',') if p.strip()])
+    return LOCALHOST_CONFIG
 
 
 def _qos(spec: QosSpec) -> Any:

@@ -1,0 +1,144 @@
+"""Two hosts: master in one network namespace, slave, channel and recorder in another, joined by a veth pair.
+
+The test creates its own namespaces and link (nothing leaves them) and runs a full scenario across it,
+with the nodes' unicast peer configuration (PNEU_DDS_INTERFACE, PNEU_DDS_PEERS) and a start instant
+sent to every process, as the orchestrator does.  It skips, saying why, where the machine forbids
+network namespaces (not root, no `ip`, no veth).
+"""
+from __future__ import annotations
+
+import json
+import os
+import random
+import shutil
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from pneu_msgs_py.bag import read_arrays
+from pneu_sim.params import params_dir
+
+DURATION_S = 6.0
+DELAY_S = 0.1
+
+
+def _ip(*args: str) -> subprocess.CompletedProcess:
+    return subprocess.run(["ip", *args], capture_output=True, text=True)
+
+
+@pytest.fixture()
+def two_hosts():
+    if os.geteuid() != 0:
+        pytest.skip("network namespaces need root")
+    if shutil.which("ip") is None:
+        pytest.skip("the ip tool (iproute2) is not installed")
+    tag = f"{os.getpid() % 10000}{random.randint(0, 99)}"
+    ns = (f"pneu_m{tag}", f"pneu_s{tag}")
+    veth = (f"pm{tag}", f"ps{tag}")
+    net = f"10.{random.randint(200, 250)}.{random.randint(0, 255)}"
+    addr = (f"{net}.1", f"{net}.2")
+    made: list[str] = []
+    try:
+        for n in ns:
+            r = _ip("netns", "add", n)
+            if r.returncode != 0:
+                pytest.skip(f"cannot create a network namespace: {r.stderr.strip()}")
+            made.append(n)
+        r = _ip("link", "add", veth[0], "type", "veth", "peer", "name", veth[1])
+        if r.returncode != 0:
+            pytest.skip(f"cannot create a veth pair: {r.stderr.strip()}")
+        for n, v, a in zip(ns, veth, addr):
+            for cmd in (["link", "set", v, "netns", n], ["-n", n, "addr", "add", f"{a}/24", "dev", v],
+                        ["-n", n, "link", "set", v, "up"], ["-n", n, "link", "set", "lo", "up"]):
+                r = _ip(*cmd)
+                assert r.returncode == 0, (cmd, r.stderr)
+        yield {"ns": ns, "veth": veth, "addr": addr}
+    finally:
+        for n in made:
+            _ip("netns", "del", n)  # deletes the veth ends inside it too
+
+
+def _node(ns: str, iface: str, peers: str, module: str, params: list[str]) -> subprocess.Popen:
+    env = dict(os.environ, ROS_DOMAIN_ID="7", PNEU_DDS_INTERFACE=iface, PNEU_DDS_PEERS=peers,
+               PYTHONUNBUFFERED="1", PNEU_MIDDLEWARE="cyclonedds")
+    env.pop("CYCLONEDDS_URI", None)
+    cmd = ["ip", "netns", "exec", ns, sys.executable, "-m", module, "--ros-args", *params]
+    return subprocess.Popen(cmd, stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            env=env, start_new_session=True)
+
+
+def _wait_line(proc: subprocess.Popen, word: str, timeout: float) -> None:
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        line = proc.stdout.readline()
+        if not line:
+            raise AssertionError(f"process ended before {word}: {proc.stderr.read()[-1500:]}")
+        if line.strip().startswith(word):
+            return
+    raise AssertionError(f"no {word} within {timeout} s")
+
+
+def test_scenario_across_two_namespaces(two_hosts, tmp_path: Path) -> None:
+    ns_m, ns_s = two_hosts["ns"]
+    v_m, v_s = two_hosts["veth"]
+    peers = ",".join(two_hosts["addr"])
+    teleop = str(params_dir() / "teleop.yaml")
+    common = ["--params-file", teleop, "-p", "start:=stdin", "-p", f"duration_s:={DURATION_S}",
+              "-p", f"expected_delay_s:={DELAY_S}", "-p", "session:=twohosts"]
+    bag = tmp_path / "bag"
+    procs = {
+        "recorder": _node(ns_s, v_s, peers, "pneu_msgs_py.recorder",
+                          ["--params-file", teleop, "-p", f"output:={bag}", "-p", "start:=stdin"]),
+        "channel": _node(ns_s, v_s, peers, "pneu_channel.node",
+                         ["--params-file", teleop, "-p", f"delay_s:={DELAY_S}", "-p", "start:=stdin"]),
+        "slave": _node(ns_s, v_s, peers, "pneu_slave.node", [*common, "-p", "environment:=stiff"]),
+        "master": _node(ns_m, v_m, peers, "pneu_master.node", common),
+    }
+    try:
+        for name, p in procs.items():
+            _wait_line(p, "READY", 60.0)
+        t0 = time.time_ns() + 500_000_000
+        for name in ("channel", "slave", "master"):
+            procs[name].stdin.write(f"START {t0}\n")
+            procs[name].stdin.flush()
+        done = {}
+        for name in ("slave", "master"):
+            _wait_line(procs[name], "DONE", DURATION_S + 30)
+        procs["channel"].stdin.write("STOP\n")
+        procs["channel"].stdin.flush()
+        procs["channel"].wait(15)
+        time.sleep(0.3)
+        procs["recorder"].stdin.write("STOP\n")
+        procs["recorder"].stdin.flush()
+        procs["recorder"].wait(60)
+        for name in ("slave", "master"):
+            procs[name].wait(15)
+            done[name] = procs[name].returncode
+        assert done == {"slave": 0, "master": 0}, {n: p.stderr.read()[-800:] for n, p in procs.items()}
+        assert procs["recorder"].returncode == 0
+    finally:
+        for p in procs.values():
+            if p.poll() is None:
+                os.killpg(p.pid, 9)
+                p.wait(5)
+    # the master's samples crossed the link: recorded on the slave's host, at 500 Hz, delayed 0.1 s
+    arrays = read_arrays(bag, ["/master/state", "/slave/state", "/slave/master_state"])
+    for topic in ("/master/state", "/slave/state"):
+        st = np.sort(arrays[topic].stamp_ns)
+        assert st.size >= 0.99 * DURATION_S * 500, (topic, st.size)
+        rate = (st.size - 1) / ((st[-1] - st[0]) / 1e9)
+        assert abs(rate - 500.0) <= 5.0, (topic, rate)
+    rx = arrays["/slave/master_state"]
+    delay_ms = (rx.log_time_ns - rx.stamp_ns) / 1e6
+    assert np.median(delay_ms) == pytest.approx(DELAY_S * 1e3, abs=3.0)
+    # and the run is the scenario's: same metric names and sound figures as in process
+    res = subprocess.run([sys.executable, "-m", "pneu_sim.analyze", str(bag), "--json"], capture_output=True,
+                         text=True)
+    assert res.returncode == 0, res.stderr
+    m = json.loads(res.stdout)
+    assert m["first_contact_s"] == pytest.approx(1.59, abs=0.05)
+    assert m["free_tracking_rms_mm"] < 0.5 and m["stability"]["verdict"] in ("stable", "settling")
