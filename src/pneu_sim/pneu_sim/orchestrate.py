@@ -270,9 +270,10 @@ class Orchestrator:
                     self._waiting = [channel]
                     self._wait(lambda c: c.done, 10.0, "channel stop")
                 time.sleep(0.3)  # last messages in flight reach the recorder
-                recorder.send("STOP")
-                self._waiting = [recorder]
-                self._wait(lambda c: c.done, 60.0, "bag finalization")
+                if recorder.name not in self.died:
+                    recorder.send("STOP")
+                    self._waiting = [recorder]
+                    self._wait(lambda c: c.done, 60.0, "bag finalization")
                 for c in self.children:
                     c.proc.wait(10.0)
                     if c.proc.returncode != 0 and c.name not in self.died:
@@ -324,6 +325,14 @@ def orchestrate(scenario: Scenario, model, bag: Path, domain: int, progress: boo
 
     orch = Orchestrator(scenario, model.source, bag, domain, progress, rt_priority, allow_exit)
     results = orch.run(model)
+    recovered = None
+    if "pneu_recorder" in orch.died:  # killed mid-run: the bag has no summary; keep its complete chunks
+        from pneu_msgs_py.recover import RecoverError, recover
+
+        try:
+            recovered = recover(bag).messages
+        except RecoverError as exc:
+            raise RunError(f"the recorder died and its bag cannot be recovered: {exc}") from None
     data = run_data_from_bag(bag)  # counts: published from the nodes' final status, as analyze reads them
     result = M.compute(data)
     if plot is not None:
@@ -337,6 +346,8 @@ def orchestrate(scenario: Scenario, model, bag: Path, domain: int, progress: boo
     result["session"] = orch.session
     result["nodes"] = results
     result["died"] = orch.died
+    if recovered is not None:
+        result["recovered_messages"] = recovered
     return result
 
 
