@@ -13,6 +13,8 @@ pneu_master:
     rt_priority: 0          # SCHED_FIFO priority (0: normal scheduler)
     expected_delay_s: 0.0   # one-way delay of the channel: samples older than this + safety.stale_margin_s are stale
     session: ""             # the run's id (header.frame_id); samples of another session are rejected
+    driver: sim             # sim (the simulated cylinder) or serial:PORT (an analog I/O board, pneu_sim.driver)
+    driver_timeout_s: 0.005 # longest wait for the board's reply; beyond it: driver fault, safe hold
 pneu_slave:
   ros__parameters:
     environment: stiff      # free, soft, stiff
@@ -24,6 +26,8 @@ pneu_slave:
     rt_priority: 0
     expected_delay_s: 0.0
     session: ""
+    driver: sim
+    driver_timeout_s: 0.005
 pneu_channel:
   ros__parameters:
     delay_s: 0.0            # one-way delay, s

@@ -104,3 +104,31 @@ def test_killed_channel_holds_the_slave(tmp_path: Path, limits) -> None:
     assert s["drift_mm"] < 0.2, s
     assert s["resumed_ns"] is None  # no re-enable: it stays held
     assert [m for _t, m, _v in mode_timeline(bag, "slave")][-2] == "safe_hold"  # (the last one is "stopped")
+
+
+def test_slave_on_a_serial_board_holds_when_the_board_goes_silent(tmp_path: Path, limits) -> None:
+    """Hardware in the loop, in software: the slave node drives a simulated I/O board on a pty."""
+    board = subprocess.Popen([sys.executable, "-m", "pneu_sim.sim_board", "--role", "slave", "--env", "stiff",
+                              "--fault", "silent"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    bag = tmp_path / "bag"
+    proc = None
+    try:
+        port = board.stdout.readline().split()[1]
+        proc = _orchestrate("stiff", "0.1", "--duration", "7", "--slave-driver", f"serial:{port}", "--out", str(bag))
+        deadline = time.monotonic() + 60
+        while time.monotonic() < deadline and not Path(bag).exists():
+            time.sleep(0.1)
+        time.sleep(4.5)
+        board.send_signal(signal.SIGUSR1)  # the board stops answering
+        out, err = proc.communicate(timeout=120)
+    finally:
+        for p in (proc, board):
+            if p is not None and p.poll() is None:
+                p.kill()
+                p.wait(5)
+    assert proc.returncode == 0, err[-2000:]
+    modes = mode_timeline(bag, "slave")
+    held = [(t, v) for t, m, v in modes if m == "safe_hold"]
+    assert held and held[0][1]["mode_reason"].startswith("driver: timeout"), modes[-3:]
+    running = [t for t, m, _v in modes if m == "running"]
+    assert running and running[0] < held[0][0]  # it teleoperated on the board before the fault

@@ -10,7 +10,6 @@ from hypothesis import HealthCheck, given, settings, strategies as st
 from pneu_msgs_py import cdr
 from pneu_msgs_py.msg import Header, JointState, Time
 from pneu_sim.safety import check_sample
-from pneu_sim.scenario import Scenario
 from pneu_sim.sides import build_side
 from pneu_sim.sim_plant import Sensors
 

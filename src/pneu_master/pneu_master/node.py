@@ -29,7 +29,7 @@ from pneu_msgs_py.node_runtime import DelayStats, LoopClock, Parameters, StartGa
 from pneu_sim.control import ARCHITECTURES
 from pneu_sim.errors import PneuError
 from pneu_sim.scenario import load_model
-from pneu_sim.sides import build_side
+from pneu_sim.sides import build_side, open_driver
 
 
 class MasterNode:
@@ -39,7 +39,8 @@ class MasterNode:
         name, given, _rest = parse_ros_args(argv, "pneu_master")
         p = Parameters(name, given)
         p.declare({"params_dir": "", "gains": "sim", "arch": "4ch", "duration_s": 0.0, "start": "auto",
-                   "rt_priority": 0, "expected_delay_s": 0.0, "session": ""})
+                   "rt_priority": 0, "expected_delay_s": 0.0, "session": "", "driver": "sim",
+                   "driver_timeout_s": 0.005})
         p.check_unknown()
         rt = p.int("rt_priority", 0, 98)
         # the middleware's threads (created with the node below) run one level above the
@@ -52,7 +53,9 @@ class MasterNode:
         self.session = p.str("session")
         self.driver, self.side = build_side(model, "master", p.str("gains", sorted(model.gain_sets)),
                                             p.str("arch", ARCHITECTURES),
-                                            expected_delay_ns=int(round(p.float("expected_delay_s", 0.0, 60.0) * 1e9)))
+                                            expected_delay_ns=int(round(p.float("expected_delay_s", 0.0, 60.0) * 1e9)),
+                                            driver=open_driver(p.str("driver"), p.float("driver_timeout_s", 1e-4, 1.0),
+                                                               model.valve.rated_input_V))
         self.driver.warm_up()
         self.stop = threading.Event()
         self.delays = DelayStats()
@@ -86,12 +89,13 @@ class MasterNode:
     def _tick(self, k: int, now: int) -> None:
         """One control period: sample, publish, command the valve, advance the simulated plant."""
         sim_t = k * self.period_ns
-        s = self.driver.read(sim_t)
-        self.pub_state.publish(self._js(now, s.position_m, s.velocity_m_per_s, s.force_N))
-        self.pub_pp.publish(self._fp(now, s.pressure_p_Pa))
-        self.pub_pn.publish(self._fp(now, s.pressure_n_Pa))
-        applied = self.driver.write(self.side.command(s, now))
-        self.pub_u.publish(cdr.serialize_float64(applied))
+        s, applied = self.side.step(self.driver, now, sim_t)  # a driver fault: safe hold, s or applied None
+        if s is not None:
+            self.pub_state.publish(self._js(now, s.position_m, s.velocity_m_per_s, s.force_N))
+            self.pub_pp.publish(self._fp(now, s.pressure_p_Pa))
+            self.pub_pn.publish(self._fp(now, s.pressure_n_Pa))
+        if applied is not None:
+            self.pub_u.publish(cdr.serialize_float64(applied))
         self.driver.advance(sim_t, sim_t + self.period_ns)
         if self.side.mode != self._last_mode:  # mode changes go out at once, not at the next 10 Hz status
             self._last_mode = self.side.mode

@@ -2,6 +2,7 @@
 
 ``python -m pneu_sim.orchestrate ENV DELAY [--jitter S] [--loss P] [--gains G] [--arch A]
 [--duration S] [--seed N] [--order O] [--outage START:LENGTH] [--enable-at S] [--allow-exit NODE]
+[--slave-driver sim|serial:PORT] [--master-driver sim|serial:PORT]
 [--domain-id N] [--out DIR] [--json] [--plot FILE.png]``
 
 Starts the recorder, the channel, the slave and the master as separate OS
@@ -176,7 +177,7 @@ class Child:
 
 
 def node_commands(scenario: Scenario, params_dir: str, bag: Path, scenario_file: Path,
-                  rt_priority: int = 0, session: str = "") -> list[Child]:
+                  rt_priority: int = 0, session: str = "", drivers: dict[str, str] | None = None) -> list[Child]:
     """The four processes of a run, in start order."""
     py = [sys.executable, "-m"]
     defaults = ["--params-file", str(Path(params_dir) / "teleop.yaml")]
@@ -195,8 +196,9 @@ def node_commands(scenario: Scenario, params_dir: str, bag: Path, scenario_file:
                                     "-p", f"loss:={float(scenario.loss)!r}", "-p", f"order:={scenario.order}",
                                     "-p", f"seed:={scenario.seed}", "-p", "start:=stdin", *outage, *rt]),
         Child("pneu_slave", py + ["pneu_slave.node", "--ros-args", "-p", f"environment:={scenario.environment}",
-                                  *common]),
-        Child("pneu_master", py + ["pneu_master.node", "--ros-args", *common]),
+                                  *common, "-p", f"driver:={(drivers or {}).get('slave', 'sim')}"]),
+        Child("pneu_master", py + ["pneu_master.node", "--ros-args", *common,
+                                   "-p", f"driver:={(drivers or {}).get('master', 'sim')}"]),
     ]
 
 
@@ -204,9 +206,11 @@ class Orchestrator:
     """One orchestrated run."""
 
     def __init__(self, scenario: Scenario, params_dir: str, bag: Path, domain: int,
-                 progress: bool = True, rt_priority: int = 0, allow_exit: tuple[str, ...] = ()) -> None:
+                 progress: bool = True, rt_priority: int = 0, allow_exit: tuple[str, ...] = (),
+                 drivers: dict[str, str] | None = None) -> None:
         import secrets
 
+        self.drivers = drivers or {}
         self.rt_priority = rt_priority
         self.allow_exit = allow_exit
         self.session = secrets.token_hex(8)  # the run's id in header.frame_id (pneu_sim.safety)
@@ -245,7 +249,7 @@ class Orchestrator:
             scen_file = Path(tmp) / "scenario.yaml"
             scen_file.write_text(scenario_yaml(self.scenario, model))
             self.children = node_commands(self.scenario, self.params_dir, self.bag, scen_file, self.rt_priority,
-                                          self.session)
+                                          self.session, self.drivers)
             try:
                 for c in self.children:
                     try:
@@ -319,11 +323,12 @@ class Orchestrator:
 
 
 def orchestrate(scenario: Scenario, model, bag: Path, domain: int, progress: bool = True,
-                plot: Path | None = None, rt_priority: int = 0, allow_exit: tuple[str, ...] = ()) -> dict:
+                plot: Path | None = None, rt_priority: int = 0, allow_exit: tuple[str, ...] = (),
+                drivers: dict[str, str] | None = None) -> dict:
     """Run ``scenario`` on the graph; return the metrics (from the bag) with run details."""
     from .bagdata import run_data_from_bag
 
-    orch = Orchestrator(scenario, model.source, bag, domain, progress, rt_priority, allow_exit)
+    orch = Orchestrator(scenario, model.source, bag, domain, progress, rt_priority, allow_exit, drivers)
     results = orch.run(model)
     recovered = None
     if "pneu_recorder" in orch.died:  # killed mid-run: the bag has no summary; keep its complete chunks
@@ -366,7 +371,16 @@ def command(argv: list[str] | None) -> int:
     parser.add_argument("--allow-exit", default="", metavar="NODE[,NODE]",
                         help="fault injection: these nodes may die (be killed) without stopping the run "
                              "(pneu_channel, pneu_recorder)")
+    parser.add_argument("--slave-driver", default="sim", metavar="SPEC",
+                        help="the slave's driver: sim (default) or serial:PORT (pneu_sim.driver)")
+    parser.add_argument("--master-driver", default="sim", metavar="SPEC", help="the master's driver, as --slave-driver")
     args = parser.parse_args(argv)
+    drivers = {}
+    for role in ("slave", "master"):
+        spec = getattr(args, f"{role}_driver")
+        if spec != "sim" and not (spec.startswith("serial:") and len(spec) > 7):
+            raise ScenarioError(f"--{role}-driver", f"{spec!r}: choose sim or serial:PORT")
+        drivers[role] = spec
     allow = tuple(x for x in args.allow_exit.split(",") if x)
     for name in allow:
         if name not in ("pneu_channel", "pneu_recorder"):
@@ -405,7 +419,7 @@ def command(argv: list[str] | None) -> int:
     signal.signal(signal.SIGTERM, on_sigterm)
     try:
         result = orchestrate(scenario, model, bag, domain, progress=not args.json,
-                             plot=args.plot, rt_priority=rt_priority, allow_exit=allow)
+                             plot=args.plot, rt_priority=rt_priority, allow_exit=allow, drivers=drivers)
     except RunError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 1

@@ -37,7 +37,9 @@ Watchdog and modes (:class:`Supervisor`, one per side):
 * master: ``running`` -> ``remote_lost`` after ``timeout_s`` without a slave
   sample: the force feedback and the position coupling fade to zero over
   ``fade_s``, leaving the operator a free master; when samples return they fade
-  back in over ``fade_s`` (``resuming``) with no action needed.
+  back in over ``fade_s`` (``resuming``) with no action needed.  A fault of
+  the master's own driver puts it in ``safe_hold`` with its valve at 0 V
+  (null) until the node is restarted.
 
 All times are integer nanoseconds on the node's clock (the in-process
 simulator's: simulated time).
@@ -52,7 +54,7 @@ from .params import finite, positive
 
 REJECT_REASONS = ("malformed", "wrong_length", "wrong_peer", "not_finite", "out_of_range", "future", "stale")
 SLAVE_MODES = ("running", "safe_hold", "resuming")
-MASTER_MODES = ("running", "remote_lost", "resuming")
+MASTER_MODES = ("running", "remote_lost", "resuming", "safe_hold")
 NS_PER_S = 1_000_000_000
 
 
@@ -220,8 +222,8 @@ class Supervisor:
         return False
 
     def fault(self, now_ns: int, position_m: float, reason: str) -> None:
-        """The driver failed: the slave holds (the master's valve is left to the caller)."""
-        if self.role == "slave" and self.mode != "safe_hold":
+        """The driver failed: safe hold (the slave at ``position_m``, the master with its valve at null)."""
+        if self.mode != "safe_hold":
             self._hold_m = position_m
             self._enable_pending = False
             self._enter("safe_hold", now_ns, reason)
@@ -259,6 +261,8 @@ class Supervisor:
                     return lim if u > lim else (-lim if u < -lim else u)
             return slave_command(g, position_m, force_N, remote_position_m, remote_force_N)
         # master: fade the coupling out while the slave is silent, back in when it returns
+        if self.mode == "safe_hold":  # its own driver failed
+            return 0.0
         rate = 1.0 / (self.limits.fade_s * NS_PER_S)
         dt = 0 if self._alpha_t_ns is None else max(0, now_ns - self._alpha_t_ns)
         self._alpha_t_ns = now_ns

@@ -49,6 +49,7 @@ class ControlSide:
         self.gains = supervisor.gains
         self.remote = Remote(0, rest_position_m, 0.0, 0.0)
         self.received = 0
+        self.last_position_m = rest_position_m
 
     @property
     def mode(self) -> str:
@@ -87,7 +88,32 @@ class ControlSide:
     def command(self, local: Sensors, now_ns: int) -> float:
         """Valve input (V, saturated) from the local sensors and the latest accepted remote sample."""
         r = self.remote
+        self.last_position_m = local.position_m
         return self.supervisor.command(now_ns, local.position_m, local.force_N, r.position_m, r.force_N)
+
+    def step(self, driver, now_ns: int, sim_t_ns: int) -> tuple[Sensors | None, float | None]:
+        """One control period of a node: read the driver, command, write; ``(sensors, applied_V)``.
+
+        A :class:`pneu_sim.driver.DriverFault` on the read or the write puts the
+        side in safe hold (reason ``driver: ...``) and, best effort, the valve at
+        0 V; the missing part of the result is None.
+        """
+        from .driver import DriverFault
+
+        try:
+            s = driver.read(sim_t_ns)
+        except DriverFault as exc:
+            self.supervisor.fault(now_ns, self.last_position_m, f"driver: {exc}")
+            try:
+                return None, driver.write(0.0)
+            except DriverFault:
+                return None, None
+        u = self.command(s, now_ns)
+        try:
+            return s, driver.write(u)
+        except DriverFault as exc:
+            self.supervisor.fault(now_ns, s.position_m, f"driver: {exc}")
+            return s, None
 
 
 def master_driver(model: Model) -> SimulatedCylinder:
@@ -100,6 +126,32 @@ def slave_driver(model: Model, environment: str) -> SimulatedCylinder:
     """Simulated slave cylinder in front of the named environment."""
     return SimulatedCylinder(model.cylinder, model.valve, model.hand.start_m,
                              environment=model.environments[environment], substeps=model.substeps)
+
+
+def open_driver(spec: str, timeout_s: float = 0.005, saturation_V: float = 10.0):
+    """The driver a node's ``driver`` parameter names: ``sim`` (None: the simulated cylinder) or ``serial:PORT``.
+
+    Raises
+    ------
+    pneu_sim.errors.ScenarioError
+        An unknown kind, or a port that cannot be opened (naming ``driver``).
+    """
+    from .errors import ScenarioError
+
+    if spec == "sim":
+        return None
+    if spec.startswith("serial:") and len(spec) > 7:
+        from .driver import DriverFault, SerialBoardDriver
+
+        try:
+            drv = SerialBoardDriver(spec[7:], timeout_s, saturation_V=saturation_V)
+            drv.warm_up()
+        except (OSError, DriverFault, ValueError) as exc:
+            raise ScenarioError("driver", f"{spec}: {exc}") from None
+        except Exception as exc:  # serial.SerialException is not an OSError in every pyserial version
+            raise ScenarioError("driver", f"{spec}: {exc}") from None
+        return drv
+    raise ScenarioError("driver", f"{spec!r}: choose sim or serial:PORT")
 
 
 def build_side(model: Model, role: str, gains: str, architecture: str,

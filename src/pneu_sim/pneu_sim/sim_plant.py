@@ -116,6 +116,7 @@ class SimulatedCylinder:
         self._work = kernel.new_work()
         self._ref = np.zeros(4)
         self._u = 0.0
+        self._enabled = True
         self.impacts = 0
 
     def warm_up(self) -> None:
@@ -135,10 +136,27 @@ class SimulatedCylinder:
         return self._x.copy()
 
     def write(self, u_V: float) -> float:
-        """Set the valve input; returns the voltage actually applied (saturated), V."""
+        """Set the valve input; returns the voltage actually applied (saturated; 0 while disabled), V."""
         lim = self._saturation
+        if not self._enabled:
+            self._u = 0.0
+            return 0.0
         self._u = lim if u_V > lim else (-lim if u_V < -lim else float(u_V))
         return self._u
+
+    @property
+    def applied_V(self) -> float:
+        """The valve input being applied, V."""
+        return self._u
+
+    def enable(self) -> None:
+        """Valve amplifier on (the default)."""
+        self._enabled = True
+
+    def disable(self) -> None:
+        """Valve amplifier off: the valve sits at 0 V (null) whatever is written."""
+        self._enabled = False
+        self._u = 0.0
 
     def read(self, t_ns: int) -> Sensors:
         """Sensor sample at time ``t_ns`` (the state must be at that time)."""

@@ -1,0 +1,90 @@
+"""Hardware-driver interface: the serial board driver against a simulated board on a pseudo-terminal."""
+from __future__ import annotations
+
+import time
+
+import pytest
+
+from pneu_sim.driver import DriverFault, SerialBoardDriver, checksum, frame, unframe
+from pneu_sim.sides import Remote, build_side, open_driver
+from pneu_sim.sim_board import SimBoard
+from pneu_sim.sim_plant import SimulatedCylinder
+
+PERIOD_NS = 2_000_000
+
+
+def _cyl(model, env="stiff"):
+    return SimulatedCylinder(model.cylinder, model.valve, model.hand.start_m,
+                             environment=model.environments[env], substeps=1)
+
+
+def test_framing():
+    assert frame("R") == b"R*52\n" and checksum("R") == "52"
+    assert unframe(b"OK 1.5*" + checksum("OK 1.5").encode() + b"\n") == "OK 1.5"
+    for bad, word in ((b"OK 1.5*00\n", "checksum"), (b"OK 1.5\n", "checksum"), (b"\xff\xfe*00\n", "ASCII"),
+                      (b"OK 1.5*1", "incomplete")):
+        with pytest.raises(DriverFault, match=word):
+            unframe(bad)
+
+
+def test_driver_reads_and_writes_the_board(model):
+    with SimBoard(_cyl(model)) as board:
+        drv = SerialBoardDriver(board.port, timeout_s=0.2)
+        s = drv.read(0)
+        assert s.position_m == pytest.approx(model.hand.start_m) and not s.contact
+        assert drv.write(3.0) == pytest.approx(3.0)
+        assert drv.write(25.0) == pytest.approx(model.valve.rated_input_V)  # saturated
+        drv.disable()
+        assert drv.write(3.0) == 0.0  # amplifier off: null
+        drv.enable()
+        assert drv.write(2.0) == pytest.approx(2.0)
+        time.sleep(0.2)
+        y0 = s.position_m
+        assert drv.read(0).position_m > y0  # +2 V extends the rod, in real time
+        drv.close()
+
+
+def test_board_watchdog_puts_the_valve_at_null(model):
+    with SimBoard(_cyl(model)) as board:
+        drv = SerialBoardDriver(board.port, timeout_s=0.2)
+        drv.write(4.0)
+        time.sleep(0.1)  # no W for 100 ms > 50 ms
+        drv.read(0)
+        assert board.cyl.applied_V == 0.0
+        drv.close()
+
+
+def _loop(side, drv, ticks, fault_at=None, board=None):
+    """The node's period, as its _tick runs it: fresh remote samples, side.step."""
+    t0 = time.time_ns()
+    for k in range(ticks):
+        now = t0 + k * PERIOD_NS
+        if fault_at is not None and k == fault_at:
+            board.inject()
+        side.receive(Remote(now, 0.04, 0.0, 0.0), now)
+        side.step(drv, now, k * PERIOD_NS)
+        time.sleep(PERIOD_NS / 1e9)
+        if side.mode == "safe_hold":
+            return k
+    return None
+
+
+@pytest.mark.parametrize("fault, word", [("silent", "timeout"), ("garbage", "garbage")])
+def test_driver_fault_puts_the_slave_in_safe_hold(model, fault, word):
+    with SimBoard(_cyl(model), fault=fault, fault_after_s=1e9) as board:
+        drv = SerialBoardDriver(board.port, timeout_s=0.01)
+        _d, side = build_side(model, "slave", "exp", "4ch", "stiff", driver=drv)
+        assert _loop(side, drv, 50) is None and side.mode == "running"  # healthy board: teleoperation
+        k = _loop(side, drv, 50, fault_at=0, board=board)
+        assert k == 0, k  # the very period the board failed
+        assert side.supervisor.state.reason.startswith(f"driver: {word}")
+        drv.close()
+
+
+def test_open_driver_refuses_a_bad_spec(tmp_path):
+    from pneu_sim.errors import ScenarioError
+
+    assert open_driver("sim") is None
+    for spec in ("usb", "serial:", f"serial:{tmp_path / 'nope'}"):
+        with pytest.raises(ScenarioError, match="driver"):
+            open_driver(spec)
