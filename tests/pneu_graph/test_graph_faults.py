@@ -49,7 +49,7 @@ def test_cut_link_holds_the_slave_and_re_enable_resumes(tmp_path: Path, limits) 
     assert s["resumed_ns"] is not None and s["running_ns"] is not None, s  # ENABLE at 4.5 s, ramp of 1 s
     assert s["max_step_V"] < 1.0, s
     master = [m for _t, m, _v in mode_timeline(bag, "master")]
-    assert "remote_lost" in master and master[-1] in ("running", "stopped")
+    assert master[-1] == "stopped" and "remote_lost" in master and master[-2] == "running"  # faded back in
     result = json.loads(out)
     assert result["scenario"]["outage"] == [2.0, 1.5]
 

@@ -9,10 +9,12 @@ from __future__ import annotations
 
 import json
 import os
+import queue
 import random
 import shutil
 import subprocess
 import sys
+import threading
 import time
 from pathlib import Path
 
@@ -62,24 +64,44 @@ def two_hosts():
             _ip("netns", "del", n)  # deletes the veth ends inside it too
 
 
+def _lines(proc: subprocess.Popen) -> queue.Queue:
+    """Its stdout, line by line, from a reader thread (so that waiting for a line can time out)."""
+    q: queue.Queue = queue.Queue()
+
+    def pump() -> None:
+        for line in proc.stdout:
+            q.put(line)
+        q.put(None)
+
+    threading.Thread(target=pump, daemon=True).start()
+    return q
+
+
 def _node(ns: str, iface: str, peers: str, module: str, params: list[str]) -> subprocess.Popen:
     env = dict(os.environ, ROS_DOMAIN_ID="7", PNEU_DDS_INTERFACE=iface, PNEU_DDS_PEERS=peers,
                PYTHONUNBUFFERED="1", PNEU_MIDDLEWARE="cyclonedds")
     env.pop("CYCLONEDDS_URI", None)
     cmd = ["ip", "netns", "exec", ns, sys.executable, "-m", module, "--ros-args", *params]
-    return subprocess.Popen(cmd, stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+    proc = subprocess.Popen(cmd, stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True,
                             env=env, start_new_session=True)
+    proc.lines = _lines(proc)
+    return proc
 
 
 def _wait_line(proc: subprocess.Popen, word: str, timeout: float) -> None:
     end = time.monotonic() + timeout
-    while time.monotonic() < end:
-        line = proc.stdout.readline()
-        if not line:
-            raise AssertionError(f"process ended before {word}: {proc.stderr.read()[-1500:]}")
+    while True:
+        left = end - time.monotonic()
+        if left <= 0:
+            raise AssertionError(f"no {word} within {timeout} s")
+        try:
+            line = proc.lines.get(timeout=left)
+        except queue.Empty:
+            raise AssertionError(f"no {word} within {timeout} s") from None
+        if line is None:
+            raise AssertionError(f"process ended before {word} (exit code {proc.wait()})")
         if line.strip().startswith(word):
             return
-    raise AssertionError(f"no {word} within {timeout} s")
 
 
 def test_scenario_across_two_namespaces(two_hosts, tmp_path: Path) -> None:
@@ -118,7 +140,7 @@ def test_scenario_across_two_namespaces(two_hosts, tmp_path: Path) -> None:
         for name in ("slave", "master"):
             procs[name].wait(15)
             done[name] = procs[name].returncode
-        assert done == {"slave": 0, "master": 0}, {n: p.stderr.read()[-800:] for n, p in procs.items()}
+        assert done == {"slave": 0, "master": 0}, done
         assert procs["recorder"].returncode == 0
     finally:
         for p in procs.values():

@@ -112,7 +112,7 @@ EXPECTED = {
     '/master/valve_cmd': ('std_msgs/msg/Float64', tp.QOS_STREAM),
     '/slave/valve_cmd': ('std_msgs/msg/Float64', tp.QOS_STREAM),
     '/slave/contact': ('std_msgs/msg/Bool', tp.QOS_STREAM),
-    '/slave/enable': ('std_msgs/msg/Bool', tp.QOS_STREAM),  # issue 5: leave safe hold
+    '/slave/enable': ('std_msgs/msg/String', tp.QOS_STREAM),  # issue 5: leave safe hold (the session id)
     '/master/status': ('diagnostic_msgs/msg/DiagnosticArray', tp.QOS_STREAM),
     '/slave/status': ('diagnostic_msgs/msg/DiagnosticArray', tp.QOS_STREAM),
     '/channel/status': ('diagnostic_msgs/msg/DiagnosticArray', tp.QOS_STREAM),

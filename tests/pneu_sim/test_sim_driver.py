@@ -88,3 +88,42 @@ def test_open_driver_refuses_a_bad_spec(tmp_path):
     for spec in ("usb", "serial:", f"serial:{tmp_path / 'nope'}"):
         with pytest.raises(ScenarioError, match="driver"):
             open_driver(spec)
+
+
+def test_one_lost_reply_is_one_fault_then_the_driver_works_again(model):
+    with SimBoard(_cyl(model)) as board:
+        drv = SerialBoardDriver(board.port, timeout_s=0.2)
+        drv.read(0)
+        board._seq += 3  # the board answered requests the host never saw
+        with pytest.raises(DriverFault, match="sequence"):
+            drv.read(0)
+        drv.read(0)  # resynchronized
+        drv.close()
+
+
+def test_after_a_driver_fault_the_valve_is_at_null_and_re_enable_waits_for_a_healthy_driver(model):
+    with SimBoard(_cyl(model), fault="garbage", fault_after_s=1e9) as board:
+        drv = SerialBoardDriver(board.port, timeout_s=0.01)
+        _d, side = build_side(model, "slave", "exp", "4ch", "stiff", driver=drv)
+        t = time.time_ns()
+        side.receive(Remote(t, 0.04, 0.0, 0.0), t)
+        side.step(drv, t, 0)
+        drv.write(3.0)
+        board.inject()
+        s, applied = side.step(drv, t + PERIOD_NS, PERIOD_NS)
+        assert s is None and side.mode == "safe_hold"
+        assert board.cyl.applied_V == 0.0  # the 0 V write got through (only the replies are garbled)
+        assert not side.supervisor.request_enable(t + 2 * PERIOD_NS)
+        drv.close()
+
+
+def test_non_finite_board_values_are_a_fault(model):
+    import os
+
+    with SimBoard(_cyl(model)) as board:
+        drv = SerialBoardDriver(board.port, timeout_s=0.2)
+        body = "S 1 nan 0 0 3e5 3e5 0"
+        board._handle = lambda line, now: (os.write(board._master_fd, frame(body)), None)[1]
+        with pytest.raises(DriverFault, match="non-finite"):
+            drv.read(0)
+        drv.close()

@@ -214,3 +214,55 @@ def test_re_enable_after_an_outage_resumes_without_a_jump(model):
     k = int(3.0e9 / model.period_ns)
     assert np.max(np.abs(np.diff(u[k - 5:k + 600]))) < 0.5  # V per period: no step at the re-enable
     assert np.all(np.isfinite(run.slave.position_m))
+
+
+def test_out_of_order_and_replayed_samples_are_rejected(model, gains):
+    sup = _sup(model, gains, delay_ms=100)
+    assert sup.accept(0.05, 0.0, 0.0, 1_000 * MS, 1_100 * MS)
+    assert not sup.accept(0.06, 0.0, 0.0, 1_000 * MS, 1_102 * MS)  # the same stamp again: a replay
+    assert not sup.accept(0.06, 0.0, 0.0, 998 * MS, 1_104 * MS)    # older than the one in use
+    assert sup.state.rejected["out_of_order"] == 2
+
+
+def test_the_sample_in_use_may_not_outlive_the_stale_limit(model, gains):
+    """Even if arrival times look fresh (a wrong clock, a race), a sample whose stamp is older than
+    delay + stale margin + timeout stops driving the slave."""
+    sup = _sup(model, gains, delay_ms=100)
+    sup.command(1_000 * MS, 0.05, 0.0, 0.05, 0.0)
+    sup.accept(0.05, 0.0, 0.0, 1_000 * MS, 1_100 * MS)
+    sup._last_fresh_ns = 1_300 * MS  # as if it had just arrived
+    sup.command(1_249 * MS, 0.05, 0.0, 0.05, 0.0)
+    assert sup.mode == "running"     # 249 ms old: within 100 + 50 + 100 ms
+    sup.command(1_251 * MS, 0.05, 0.0, 0.05, 0.0)
+    assert sup.mode == "safe_hold"
+
+
+def test_enable_is_refused_during_and_right_after_a_driver_fault(model, gains):
+    sup = _sup(model, gains, delay_ms=0)
+    t = 0
+    sup.accept(0.05, 0.0, 0.0, t, t)
+    sup.command(t, 0.05, 0.0, 0.05, 0.0)
+    sup.fault(t, 0.05, "driver: timeout")
+    assert sup.mode == "safe_hold"
+    t += PERIOD
+    sup.accept(0.05, 0.0, 0.0, t, t)
+    assert not sup.request_enable(t)  # the driver failed 2 ms ago
+    sup.fault(t, 0.05, "driver: timeout")
+    t += 200 * MS
+    sup.accept(0.05, 0.0, 0.0, t, t)
+    assert sup.request_enable(t)      # healthy again for longer than the timeout
+    sup.fault(t, 0.05, "driver: garbage")  # fails again before the enable is carried out
+    sup.command(t + PERIOD, 0.05, 0.0, 0.05, 0.0)
+    assert sup.mode == "safe_hold"    # the pending enable was dropped
+
+
+def test_enable_needs_a_real_sample_not_the_start_up_grace(model, gains):
+    sup = _sup(model, gains, delay_ms=100)
+    sup.command(0, 0.05, 0.0, 0.05, 0.0)
+    sup.fault(PERIOD, 0.05, "driver: timeout")
+    assert not sup.request_enable(200 * MS)  # within the grace, but no master sample ever came
+
+
+def test_supervisor_refuses_gains_its_ramp_cannot_handle(model, gains):
+    with pytest.raises(ValueError, match="C_1 == C_s"):
+        Supervisor("slave", dataclasses.replace(gains, c1=gains.cs * 2), model.safety, 0.1, 10.0)

@@ -79,16 +79,26 @@ def test_random_joint_states(model, slave_side, msg):
     else:
         assert slave_side.remote == before  # a rejected sample never replaces the one the valve uses
         assert sum(slave_side.supervisor.state.rejected.values()) == total + 1
-        if well_formed:  # then it was the values or the stamp
+        if well_formed:  # then it was the values, the stamp, or not newer than the sample in use
             p, v, f = msg.position[0], msg.velocity[0], msg.effort[0]
-            assert check_sample(p, v, f, msg.header.stamp.to_ns(), NOW, model.safety, model.cylinder.stroke_m,
-                                100_000_000) is not None
+            stamp = msg.header.stamp.to_ns()
+            assert check_sample(p, v, f, stamp, NOW, model.safety, model.cylinder.stroke_m,
+                                100_000_000) is not None or (before.stamp_ns and stamp <= before.stamp_ns)
     _command_ok(slave_side)
+
+
+@SETTINGS
+@given(y=floats, f=floats)
+def test_non_finite_or_wild_local_readings_never_give_a_wild_valve_command(slave_side, y, f):
+    u = slave_side.command(Sensors(NOW, y, 0.0, f, 3e5, 3e5, False), NOW)
+    assert math.isfinite(u) and abs(u) <= slave_side.gains.saturation_V
+    if not (math.isfinite(y) and math.isfinite(f)):
+        assert u == 0.0  # NaN never reaches the valve as a saturated command: null
 
 
 def test_truncated_and_padded_messages_are_malformed(slave_side):
     good = cdr.serialize(JointState(Header(Time.from_ns(NOW), SESSION), ["master"], [0.05], [0.0], [1.0]))
     assert slave_side.receive_bytes(good, NOW, SESSION)
-    for bad in (good[:-3], good[:10], b"", b"\x00\x01\x00\x00"):
-        assert not slave_side.receive_bytes(bad, NOW, SESSION)
-    assert slave_side.supervisor.state.rejected["malformed"] == 4
+    for bad in (good[:-3], good[:10], b"", b"\x00\x01\x00\x00", b"\x00\x02\x00\x00" + good[4:]):
+        assert not slave_side.receive_bytes(bad, NOW, SESSION)  # the last: an encapsulation we do not speak
+    assert slave_side.supervisor.state.rejected["malformed"] == 5

@@ -12,8 +12,9 @@ keeps every message of the complete chunks, and writes a new, whole bag
 in its place.  The damaged original is kept beside it as ``BAG.partial``.
 At most the chunk being written when the process died is lost.
 
-A bag that already opens is left alone.  Exit code 2 with one line for a
-path that is not a bag directory; 1 if nothing can be recovered.
+A bag that already opens is left alone, and so is one whose file a process
+still holds open (a live recorder).  Exit code 2 with one line for a path
+that is not a bag directory; 1 if it cannot be recovered.
 """
 from __future__ import annotations
 
@@ -80,6 +81,24 @@ def read_partial_mcap(path: Path) -> tuple[list[tuple[str, int, bytes]], str]:
     return out, why
 
 
+def writers_of(path: Path) -> list[int]:
+    """PIDs of processes holding ``path`` open (from /proc; empty where /proc cannot be read)."""
+    target = path.resolve()
+    pids = []
+    for fd_dir in Path("/proc").glob("[0-9]*/fd"):
+        try:
+            for fd in fd_dir.iterdir():
+                try:
+                    if Path(fd.readlink()).resolve() == target:
+                        pids.append(int(fd_dir.parent.name))
+                        break
+                except OSError:
+                    continue
+        except OSError:
+            continue
+    return pids
+
+
 def recover(bag: str | Path) -> Recovery:
     """Make ``bag`` open again; returns what was done.  See the module notes."""
     from .bag import BagWriter
@@ -92,11 +111,21 @@ def recover(bag: str | Path) -> Recovery:
     files = sorted(bag.glob("*.mcap"))
     if len(files) != 1:
         raise RecoverError(f"{bag}: expected one .mcap file, found {len(files)}")
+    busy = writers_of(files[0])
+    if busy:
+        raise RecoverError(f"{files[0]} is still open in process {', '.join(map(str, busy))}; stop it first")
     msgs, why = read_partial_mcap(files[0])
     if not msgs:
         raise RecoverError(f"{files[0]}: no complete chunk to recover ({why})")
     known = [t for t in dict.fromkeys(t for t, _, _ in msgs) if t in TOPICS]
     skipped = sorted({t for t, _, _ in msgs if t not in TOPICS})
+    partial = bag.with_name(bag.name + ".partial")
+    rebuilt = bag.with_name(bag.name + ".recovered")
+    for p in (partial, rebuilt):
+        if p.exists():
+            raise RecoverError(f"{p} exists; move it away first")
+    # the rebuilt bag is written beside the original under a visible name, then the two are swapped:
+    # if this is interrupted, BAG (or BAG.partial) and BAG.recovered are both there, named for what they are
     tmp = Path(tempfile.mkdtemp(prefix=f".{bag.name}.recover.", dir=bag.parent)) / bag.name
     counts: dict[str, int] = {}
     try:
@@ -104,13 +133,14 @@ def recover(bag: str | Path) -> Recovery:
             for topic, t, data in sorted((m for m in msgs if m[0] in TOPICS), key=lambda m: m[1]):
                 writer.write(topic, t, data)
                 counts[topic] = counts.get(topic, 0) + 1
-        partial = bag.with_name(bag.name + ".partial")
-        if partial.exists():
-            raise RecoverError(f"{partial} exists; move it away first")
-        bag.rename(partial)
-        tmp.rename(bag)
+        tmp.rename(rebuilt)
+    except (ValueError, OSError) as exc:
+        raise RecoverError(f"{bag}: cannot write the recovered bag: {exc}") from None
     finally:
         shutil.rmtree(tmp.parent, ignore_errors=True)
+    # the rebuilt bag carries the original's directory name inside (its .mcap file is named after it)
+    bag.rename(partial)
+    rebuilt.rename(bag)
     return Recovery(bag, True, counts, skipped, why, partial)
 
 

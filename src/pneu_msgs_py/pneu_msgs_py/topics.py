@@ -173,7 +173,7 @@ def _specs() -> dict[str, TopicSpec]:
         (MASTER_VALVE_CMD, Float64, s, 'master servovalve input voltage u applied (after saturation), V'),
         (SLAVE_VALVE_CMD, Float64, s, 'slave servovalve input voltage u applied (after saturation), V'),
         (SLAVE_CONTACT, Bool, s, 'slave in contact with the environment'),
-        (SLAVE_ENABLE, Bool, s, 'true: request to leave safe hold (re-enable teleoperation)'),
+        (SLAVE_ENABLE, String, s, "request to leave safe hold: data = the run's session id"),
         (MASTER_STATUS, DiagnosticArray, s, 'master mode, loop timing, counts, rejected samples'),
         (SLAVE_STATUS, DiagnosticArray, s, 'slave mode, loop timing, counts, rejected samples'),
         (CHANNEL_STATUS, DiagnosticArray, s, 'channel delay, counts, drops'),

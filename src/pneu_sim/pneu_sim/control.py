@@ -117,6 +117,9 @@ class FourChannelGains:
 
 
 def _clip(u: float, limit: float) -> float:
+    """``u`` limited to ``±limit``; a NaN (a non-finite input got through) gives 0 V, the valve's null."""
+    if u != u:
+        return 0.0
     return limit if u > limit else (-limit if u < -limit else u)
 
 

@@ -26,6 +26,9 @@ line closed by ``*HH``: two hex digits of the XOR of its bytes before ``*``)::
 The board saturates ``u`` to its rated input and must put the valves at 0 V
 by itself if no ``W`` arrives for 50 ms (its own watchdog): a dead host or a
 cut cable then leaves the valves at null.  ``seq`` increases by one per ``R``.
+A reply longer than 256 bytes, or not whole within ``timeout_s``, is a fault;
+so are non-finite values.  After a failed ``W`` nothing is retried: the
+board's watchdog brings the valve to null within 50 ms.
 """
 from __future__ import annotations
 
@@ -36,6 +39,7 @@ from typing import Protocol
 from .sim_plant import Sensors
 
 BOARD_WATCHDOG_S = 0.05
+MAX_LINE = 256  # bytes: a longer reply is garbage
 
 
 class DriverFault(Exception):
@@ -113,18 +117,36 @@ class SerialBoardDriver:
     def _request(self, body: str) -> str:
         import serial
 
+        timeout = self._port.timeout
         try:
             self._port.reset_input_buffer()
             self._port.write(frame(body))
-            line = self._port.readline()
+            line = self._readline(timeout)
         except serial.SerialException as exc:
             raise DriverFault(f"port: {exc}") from None
-        if not line:
-            raise DriverFault(f"timeout: no reply to {body.split()[0]} within {self._port.timeout * 1e3:g} ms")
+        finally:
+            self._port.timeout = timeout
+        if not line.endswith(b"\n"):
+            raise DriverFault(f"timeout: no whole reply to {body.split()[0]} within {timeout * 1e3:g} ms")
         reply = unframe(line)
         if reply.startswith("ERR"):
             raise DriverFault(f"board: {reply[3:].strip()}")
         return reply
+
+    def _readline(self, timeout_s: float) -> bytes:
+        """One reply line, or what came before the deadline (pyserial's timeout is per read, not per line)."""
+        deadline = time.monotonic() + timeout_s
+        buf = b""
+        while not buf.endswith(b"\n") and len(buf) < MAX_LINE:
+            left = deadline - time.monotonic()
+            if left <= 0:
+                break
+            self._port.timeout = left
+            chunk = self._port.read(max(1, min(MAX_LINE - len(buf), self._port.in_waiting or 1)))
+            if not chunk:
+                break
+            buf += chunk
+        return buf
 
     def read(self, t_ns: int) -> Sensors:
         parts = self._request("R").split()
@@ -136,13 +158,16 @@ class SerialBoardDriver:
             contact = parts[7] == "1"
         except ValueError:
             raise DriverFault(f"garbage: unparsable sample {' '.join(parts)[:40]!r}") from None
-        if self._seq is not None and seq != self._seq + 1:
-            raise DriverFault(f"board: sample sequence jumped from {self._seq} to {seq}")
-        self._seq = seq
+        if not all(math.isfinite(x) for x in (y, v, f, pp, pn)):
+            raise DriverFault("garbage: non-finite value in the sample")
+        prev, self._seq = self._seq, seq  # resynchronize, so that one lost reply is one fault, not all
+        if prev is not None and seq != prev + 1:
+            raise DriverFault(f"board: sample sequence jumped from {prev} to {seq}")
         return Sensors(t_ns, y, v, f, pp, pn, contact)
 
     def write(self, u_V: float) -> float:
-        u = max(-self._sat, min(self._sat, float(u_V)))
+        u = float(u_V)
+        u = 0.0 if not math.isfinite(u) else max(-self._sat, min(self._sat, u))
         parts = self._request(f"W {u:.6f}").split()
         if len(parts) != 2 or parts[0] != "OK":
             raise DriverFault(f"garbage: unexpected reply to W: {' '.join(parts)[:40]!r}")

@@ -235,7 +235,7 @@ class Orchestrator:
 
     def _wait(self, event_of, timeout_s: float, what: str) -> None:
         end = time.monotonic() + timeout_s
-        while not all(event_of(c).is_set() for c in self._waiting):
+        while not all(event_of(c).is_set() or c.name in self.died for c in self._waiting):
             self._check()
             if time.monotonic() > end:
                 late = [c.name for c in self._waiting if not event_of(c).is_set()]
@@ -351,7 +351,7 @@ def orchestrate(scenario: Scenario, model, bag: Path, domain: int, progress: boo
     result["session"] = orch.session
     result["nodes"] = results
     result["died"] = orch.died
-    if recovered is not None:
+    if recovered is not None:  # the metrics then cover what the bag kept, not the whole run
         result["recovered_messages"] = recovered
     return result
 
@@ -429,6 +429,11 @@ def command(argv: list[str] | None) -> int:
     print(f"graph run {scenario.describe()}, domain {result['domain_id']}")
     print(M.summary(result))
     print(f"bag {result['bag']}")
+    for name, code in result["died"].items():
+        print(f"note: {name} died during the run (exit code {code})")
+    if "recovered_messages" in result:
+        print(f"note: the bag was recovered from its complete chunks ({sum(result['recovered_messages'].values())} "
+              "messages); the metrics cover what it kept")
     if args.plot is not None:
         print(f"plot {args.plot}")
     return 0

@@ -18,7 +18,12 @@ reach a valve:
   ``position_margin_m``, speed above ``max_speed_m_per_s``, |force| above
   ``max_force_N``;
 * ``future`` - stamped later than the local clock plus ``future_tolerance_s``;
-* ``stale`` - older than the expected one-way delay plus ``stale_margin_s``.
+* ``stale`` - older than the expected one-way delay plus ``stale_margin_s``;
+* ``out_of_order`` - not newer than the sample in use (a replay, a reordering).
+
+The sample in use ages between arrivals; if its stamp gets older than the
+expected delay plus ``stale_margin_s`` plus ``timeout_s`` (the most the
+watchdog allows) the slave holds at once, whatever the arrival times say.
 
 Watchdog and modes (:class:`Supervisor`, one per side):
 
@@ -52,7 +57,8 @@ from dataclasses import dataclass, field
 from .control import FourChannelGains, master_command, slave_command
 from .params import finite, positive
 
-REJECT_REASONS = ("malformed", "wrong_length", "wrong_peer", "not_finite", "out_of_range", "future", "stale")
+REJECT_REASONS = ("malformed", "wrong_length", "wrong_peer", "not_finite", "out_of_range", "future", "stale",
+                  "out_of_order")
 SLAVE_MODES = ("running", "safe_hold", "resuming")
 MASTER_MODES = ("running", "remote_lost", "resuming", "safe_hold")
 NS_PER_S = 1_000_000_000
@@ -141,6 +147,13 @@ class SupervisorState:
     enable_refused: int = 0
 
 
+def _clamp(u: float, limit: float) -> float:
+    """``u`` limited to ``±limit``; 0 V (the valve's null) for a NaN."""
+    if u != u:
+        return 0.0
+    return limit if u > limit else (-limit if u < -limit else u)
+
+
 class Supervisor:
     """Watchdog, mode and the command law of one side in every mode.
 
@@ -165,6 +178,8 @@ class Supervisor:
             raise ValueError("role must be master or slave")
         if expected_delay_ns < 0:
             raise ValueError("expected_delay_ns must be >= 0")
+        if gains.c1 != gains.cs:  # the resume ramp is jump-free only then (every preset has it)
+            raise ValueError("the supervisor's resume ramp needs C_1 == C_s")
         self.role = role
         self.gains = gains
         self.limits = limits
@@ -173,7 +188,10 @@ class Supervisor:
         self.hold_limit_V = min(gains.saturation_V, limits.hold_force_limit_N / force_gain_N_per_V)
         self.state = SupervisorState()
         self._timeout_ns = int(round(limits.timeout_s * NS_PER_S))
-        self._last_fresh_ns: int | None = None
+        self._last_fresh_ns: int | None = None  # written by the receiving thread only
+        self._last_stamp_ns: int | None = None
+        self._armed_ns: int | None = None       # first command: start of the start-up grace
+        self._last_fault_ns: int | None = None
         self._hold_m = 0.0
         self._alpha = 1.0          # master: coupling weight, 0..1
         self._alpha_t_ns: int | None = None  # when alpha was last updated
@@ -202,9 +220,12 @@ class Supervisor:
         """Check a received sample; count it if rejected.  True: the controller may use it."""
         why = check_sample(position_m, velocity_m_per_s, force_N, stamp_ns, now_ns, self.limits, self.stroke_m,
                            self.expected_delay_ns)
+        if why is None and self._last_stamp_ns is not None and stamp_ns <= self._last_stamp_ns:
+            why = "out_of_order"
         if why is not None:
             self.reject(why)
             return False
+        self._last_stamp_ns = stamp_ns
         self._last_fresh_ns = now_ns
         return True
 
@@ -213,25 +234,44 @@ class Supervisor:
         self.state.rejected[reason] += 1
 
     def request_enable(self, now_ns: int) -> bool:
-        """Slave: ask to leave safe hold.  Accepted only in safe hold with fresh samples arriving."""
+        """Slave: ask to leave safe hold.
+
+        Accepted only in safe hold, with real samples arriving (not the start-up
+        grace) and no driver fault for ``timeout_s``; a refused request is not kept.
+        """
         self.state.enable_requests += 1
-        if self.role == "slave" and self.mode == "safe_hold" and self._fresh(now_ns):
+        last = self._last_fresh_ns
+        driver_ok = self._last_fault_ns is None or now_ns - self._last_fault_ns > self._timeout_ns
+        if (self.role == "slave" and self.mode == "safe_hold" and last is not None
+                and now_ns - last <= self._timeout_ns and driver_ok):
             self._enable_pending = True
             return True
         self.state.enable_refused += 1
         return False
 
     def fault(self, now_ns: int, position_m: float, reason: str) -> None:
-        """The driver failed: safe hold (the slave at ``position_m``, the master with its valve at null)."""
+        """The driver failed: safe hold (the slave at ``position_m``, the master with its valve at null).
+
+        Also drops a re-enable not yet carried out: the operator must ask again once the driver works.
+        """
+        self._last_fault_ns = now_ns
+        self._enable_pending = False
         if self.mode != "safe_hold":
-            self._hold_m = position_m
-            self._enable_pending = False
+            if math.isfinite(position_m):
+                self._hold_m = position_m
             self._enter("safe_hold", now_ns, reason)
 
     def _fresh(self, now_ns: int) -> bool:
-        if self._last_fresh_ns is None:  # grace after the start: the first sample is one delay away
-            self._last_fresh_ns = now_ns + self.expected_delay_ns
-        return now_ns - self._last_fresh_ns <= self._timeout_ns
+        """An accepted sample within ``timeout_s``; before the first one, the start-up grace (a delay more)."""
+        if self._armed_ns is None:
+            self._armed_ns = now_ns
+        last = self._last_fresh_ns
+        if last is None:
+            return now_ns - self._armed_ns <= self.expected_delay_ns + self._timeout_ns
+        if self._last_stamp_ns is not None and now_ns - self._last_stamp_ns > (
+                self.expected_delay_ns + self.limits.stale_margin_s * NS_PER_S + self._timeout_ns):
+            return False  # the sample in use is too old, whatever the arrival times say
+        return now_ns - last <= self._timeout_ns
 
     def command(self, now_ns: int, position_m: float, force_N: float, remote_position_m: float,
                 remote_force_N: float) -> float:
@@ -240,7 +280,7 @@ class Supervisor:
         g = self.gains
         if self.role == "slave":
             if not fresh and self.mode != "safe_hold":
-                self._hold_m = position_m
+                self._hold_m = position_m if math.isfinite(position_m) else self._hold_m
                 self._enable_pending = False
                 self._enter("safe_hold", now_ns, "timeout")
             if self.mode == "safe_hold" and self._enable_pending and fresh:
@@ -248,8 +288,7 @@ class Supervisor:
                 self._enter("resuming", now_ns, "enabled")
             if self.mode == "safe_hold":
                 u = -g.cs * (position_m - self._hold_m)
-                lim = self.hold_limit_V
-                return lim if u > lim else (-lim if u < -lim else u)
+                return _clamp(u, self.hold_limit_V)
             if self.mode == "resuming":
                 beta = min(1.0, (now_ns - self.state.entered_ns) / (self.limits.resume_s * NS_PER_S))
                 if beta >= 1.0:
@@ -257,8 +296,7 @@ class Supervisor:
                 else:
                     ref = self._hold_m + beta * (remote_position_m - self._hold_m)
                     u = -g.cs * position_m + g.c1 * ref + beta * (g.c3 * remote_force_N - g.c5 * force_N)
-                    lim = self.hold_limit_V + beta * (g.saturation_V - self.hold_limit_V)
-                    return lim if u > lim else (-lim if u < -lim else u)
+                    return _clamp(u, self.hold_limit_V + beta * (g.saturation_V - self.hold_limit_V))
             return slave_command(g, position_m, force_N, remote_position_m, remote_force_N)
         # master: fade the coupling out while the slave is silent, back in when it returns
         if self.mode == "safe_hold":  # its own driver failed

@@ -7,6 +7,7 @@ plants, ``advance(t0_ns, t1_ns)`` (:class:`~pneu_sim.sim_plant.SimulatedCylinder
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 from .hand import IntendedMotion
@@ -56,7 +57,10 @@ class ControlSide:
         return self.supervisor.mode
 
     def receive(self, remote: Remote, now_ns: int) -> bool:
-        """Offer a sample from the other side at local time ``now_ns``; True if accepted (the newest wins)."""
+        """Offer a sample from the other side at local time ``now_ns``; True if accepted.
+
+        Only a sample newer than the one in use is accepted (see :mod:`pneu_sim.safety`).
+        """
         if not self.supervisor.accept(remote.position_m, remote.velocity_m_per_s, remote.force_N,
                                       remote.stamp_ns, now_ns):
             return False
@@ -102,6 +106,8 @@ class ControlSide:
 
         try:
             s = driver.read(sim_t_ns)
+            if not (math.isfinite(s.position_m) and math.isfinite(s.velocity_m_per_s) and math.isfinite(s.force_N)):
+                raise DriverFault("garbage: non-finite reading")
         except DriverFault as exc:
             self.supervisor.fault(now_ns, self.last_position_m, f"driver: {exc}")
             try:

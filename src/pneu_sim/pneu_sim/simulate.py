@@ -148,7 +148,7 @@ class Simulation:
                 s_side.supervisor.request_enable(t)
                 counts[T.SLAVE_ENABLE] += 1
                 if write is not None:
-                    write(T.SLAVE_ENABLE, t, cdr.serialize_bool(True))
+                    write(T.SLAVE_ENABLE, t, cdr.serialize_string(""))  # the session id (none in process)
             modes = (m_side.mode, s_side.mode)
             u_m = master.write(m_side.command(sm, t))
             u_s = slave.write(s_side.command(ss, t))

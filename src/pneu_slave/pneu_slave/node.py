@@ -16,8 +16,9 @@ stale limit), ``session`` (the run's id: samples whose ``header.frame_id``
 differs are rejected, see :mod:`pneu_sim.safety`).
 
 Faults (:mod:`pneu_sim.safety`): every received sample is checked; without
-fresh master samples the slave enters safe hold; it leaves it on a ``true``
-on ``/slave/enable`` (or the line ``ENABLE`` on stdin with ``start:=stdin``).
+fresh master samples the slave enters safe hold; it leaves it on a
+``/slave/enable`` whose data is the run's session id (or the line ``ENABLE``
+on stdin with ``start:=stdin``).
 The mode is on ``/slave/status`` (key ``mode``), published at once on a change.
 """
 from __future__ import annotations
@@ -91,11 +92,17 @@ class SlaveNode:
             self.delays.add(received_ns - self.side.remote.stamp_ns)
 
     def _on_enable(self, data: bytes, received_ns: int) -> None:
+        """A re-enable counts only if it names this run's session (another run's operator cannot do it)."""
         try:
-            if cdr.deserialize(data, T.TOPICS[T.SLAVE_ENABLE].ros_type).data:
-                self._enable_requested.set()
+            session = cdr.deserialize(data, T.TOPICS[T.SLAVE_ENABLE].ros_type).data
         except cdr.CdrError:
             log(self.name, "malformed /slave/enable ignored")
+            return
+        if session == self.session:
+            self._enable_requested.set()
+        else:
+            self.side.supervisor.state.enable_refused += 1
+            log(self.name, f"/slave/enable for session {session!r} ignored (this run: {self.session!r})")
 
     def _stdin_commands(self) -> None:
         for line in sys.stdin:
