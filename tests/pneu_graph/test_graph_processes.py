@@ -161,6 +161,9 @@ def test_interrupt_stops_everything(tmp_path: Path) -> None:
     (["stiff", "0.1", "--loss", "2"], "argument --loss"),
     (["stiff", "0.1", "--domain-id", "999"], "argument --domain-id"),
     (["stiff", "0.1", "--params-dir", "/nonexistent"], "/nonexistent"),
+    (["stiff", "0.1", "--outage", "1"], "argument --outage"),
+    (["stiff", "0.1", "--allow-exit", "pneu_slave"], "argument --allow-exit"),
+    (["stiff", "0.1", "--slave-driver", "usb0"], "argument --slave-driver"),
 ])
 def test_bad_input_starts_nothing(tmp_path: Path, args: list[str], needle: str) -> None:
     t0 = time.monotonic()

@@ -114,6 +114,12 @@ def test_cli_json_and_bag(tmp_path: Path) -> None:
     (["stiff", "0.1", "--arch", "3ch"], "argument --arch"),
     (["stiff", "0.1", "--duration", "0"], "argument --duration"),
     (["stiff", "0.1", "--seed", "x"], "argument --seed"),
+    (["stiff", "0.1", "--outage", "3"], "argument --outage: expected START:LENGTH"),
+    (["stiff", "0.1", "--outage", "3:x"], "argument --outage: not a number"),
+    (["stiff", "0.1", "--outage", "3:0"], "argument --outage"),
+    (["stiff", "0.1", "--outage", "-1:2"], "argument --outage"),
+    (["stiff", "0.1", "--enable-at", "99"], "argument --enable-at"),
+    (["stiff", "0.1", "--enable-at", "a"], "argument --enable-at: not a number"),
 ])
 def test_cli_bad_arguments(tmp_path: Path, args: list[str], needle: str) -> None:
     res = _cli(*args, cwd=tmp_path)
