@@ -117,7 +117,7 @@ def test_cli_json_and_bag(tmp_path: Path) -> None:
     (["stiff", "0.1", "--outage", "3"], "argument --outage: expected START:LENGTH"),
     (["stiff", "0.1", "--outage", "3:x"], "argument --outage: not a number"),
     (["stiff", "0.1", "--outage", "3:0"], "argument --outage"),
-    (["stiff", "0.1", "--outage", "-1:2"], "argument --outage"),
+    (["stiff", "0.1", "--outage=-1:2"], "argument --outage: START must be >= 0"),
     (["stiff", "0.1", "--enable-at", "99"], "argument --enable-at"),
     (["stiff", "0.1", "--enable-at", "a"], "argument --enable-at: not a number"),
 ])
