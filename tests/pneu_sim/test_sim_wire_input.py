@@ -93,7 +93,12 @@ def test_non_finite_or_wild_local_readings_never_give_a_wild_valve_command(slave
     u = slave_side.command(Sensors(NOW, y, 0.0, f, 3e5, 3e5, False), NOW)
     assert math.isfinite(u) and abs(u) <= slave_side.gains.saturation_V
     if not (math.isfinite(y) and math.isfinite(f)):
-        assert u == 0.0  # NaN never reaches the valve as a saturated command: null
+        assert u == 0.0  # a NaN or an infinity never reaches the valve as a saturated command: null
+
+
+@pytest.mark.parametrize("y, f", [(0.0, math.inf), (0.0, -math.inf), (math.nan, 1.0), (math.inf, 0.0)])
+def test_non_finite_local_readings_examples(slave_side, y, f):
+    assert slave_side.command(Sensors(NOW, y, 0.0, f, 3e5, 3e5, False), NOW) == 0.0
 
 
 def test_truncated_and_padded_messages_are_malformed(slave_side):

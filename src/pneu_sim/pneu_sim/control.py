@@ -32,6 +32,8 @@ V/m and a force gain C_f in V/N):
 """
 from __future__ import annotations
 
+import math
+
 from dataclasses import dataclass
 
 from .params import InvalidField, finite, positive
@@ -117,8 +119,8 @@ class FourChannelGains:
 
 
 def _clip(u: float, limit: float) -> float:
-    """``u`` limited to ``±limit``; a NaN (a non-finite input got through) gives 0 V, the valve's null."""
-    if u != u:
+    """``u`` limited to ``±limit``; a non-finite ``u`` (a NaN or an infinity got through) gives 0 V, the null."""
+    if not math.isfinite(u):
         return 0.0
     return limit if u > limit else (-limit if u < -limit else u)
 

@@ -148,8 +148,8 @@ class SupervisorState:
 
 
 def _clamp(u: float, limit: float) -> float:
-    """``u`` limited to ``±limit``; 0 V (the valve's null) for a NaN."""
-    if u != u:
+    """``u`` limited to ``±limit``; 0 V (the valve's null) for a NaN or an infinity."""
+    if not math.isfinite(u):
         return 0.0
     return limit if u > limit else (-limit if u < -limit else u)
 
