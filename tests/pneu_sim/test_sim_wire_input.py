@@ -15,7 +15,10 @@ from pneu_sim.sim_plant import Sensors
 
 NOW = 1_700_000_000 * 1_000_000_000  # a wall-clock time, ns
 SESSION = "a1b2c3d4e5f60718"
-SETTINGS = settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+# derandomize: CI runs the same 500 examples every time (a failure reproduces); vary it locally with
+# --hypothesis-seed=random
+SETTINGS = settings(max_examples=500, deadline=None, derandomize=True,
+                    suppress_health_check=[HealthCheck.function_scoped_fixture])
 
 floats = st.one_of(st.floats(allow_nan=True, allow_infinity=True, width=64),
                    st.floats(-0.02, 0.12), st.floats(-3.0, 3.0), st.floats(-600.0, 600.0))
