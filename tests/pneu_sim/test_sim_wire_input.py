@@ -3,6 +3,7 @@ rejects, and lets only checked samples reach the valve command (hypothesis)."""
 from __future__ import annotations
 
 import math
+import os
 
 import pytest
 from hypothesis import HealthCheck, given, settings, strategies as st
@@ -15,16 +16,17 @@ from pneu_sim.sim_plant import Sensors
 
 NOW = 1_700_000_000 * 1_000_000_000  # a wall-clock time, ns
 SESSION = "a1b2c3d4e5f60718"
-# derandomize: CI runs the same 500 examples every time (a failure reproduces); vary it locally with
-# --hypothesis-seed=random
-SETTINGS = settings(max_examples=500, deadline=None, derandomize=True,
+# derandomize: CI runs the same 500 examples every time (a failure reproduces); to explore more,
+# run with HYPOTHESIS_EXPLORE=1 (random examples, 20x as many)
+_EXPLORE = bool(os.environ.get("HYPOTHESIS_EXPLORE"))
+SETTINGS = settings(max_examples=10_000 if _EXPLORE else 500, deadline=None, derandomize=not _EXPLORE,
                     suppress_health_check=[HealthCheck.function_scoped_fixture])
 
 floats = st.one_of(st.floats(allow_nan=True, allow_infinity=True, width=64),
                    st.floats(-0.02, 0.12), st.floats(-3.0, 3.0), st.floats(-600.0, 600.0))
 stamps = st.one_of(st.integers(0, 2 ** 31 - 1).map(lambda s: s * 1_000_000_000),
                    st.integers(-400, 100).map(lambda ms: NOW + ms * 1_000_000))
-text = st.characters(exclude_characters="\x00")  # a ROS string cannot hold NUL (the serializer refuses it)
+text = st.characters(exclude_characters="\x00", exclude_categories=("Cs",))  # a ROS string: UTF-8, no NUL
 names = st.one_of(st.just("master"), st.just("slave"), st.text(text, max_size=8))
 frames = st.one_of(st.just(SESSION), st.text(text, max_size=20))
 
