@@ -15,8 +15,9 @@ from pneu_sim.bagdata import mode_timeline, safe_hold_summary
 from pneu_sim.scenario import load_model
 
 # The bag's clock for "input went silent" is the recorder's receive time of the last
-# /slave/master_state, which the slave receives within a millisecond or two of it; the
-# hold's stamp is the slave's tick.  Allowance for that measurement: 5 ms.
+# /slave/master_state, which the slave receives within a millisecond or two of it (before
+# or after); the hold's stamp is the slave's tick.  Allowance for that measurement: 5 ms
+# either way.
 MEASUREMENT_MS = 5.0
 
 
@@ -44,7 +45,7 @@ def test_cut_link_holds_the_slave_and_re_enable_resumes(tmp_path: Path, limits) 
     assert proc.returncode == 0, err[-2000:]
     s = safe_hold_summary(bag)
     assert s["reason"] == "timeout"
-    assert timeout_ms < s["latency_ms"] <= timeout_ms + period_ms + MEASUREMENT_MS, s
+    assert timeout_ms - MEASUREMENT_MS < s["latency_ms"] <= timeout_ms + period_ms + MEASUREMENT_MS, s
     assert s["drift_mm"] < 0.2, s  # nothing moves while held
     assert s["resumed_ns"] is not None and s["running_ns"] is not None, s  # ENABLE at 4.5 s, ramp of 1 s
     assert s["max_step_V"] < 1.0, s
@@ -100,7 +101,7 @@ def test_killed_channel_holds_the_slave(tmp_path: Path, limits) -> None:
     result = json.loads(out)
     assert "pneu_channel" in result["died"]
     s = safe_hold_summary(bag)
-    assert timeout_ms < s["latency_ms"] <= timeout_ms + period_ms + MEASUREMENT_MS, s
+    assert timeout_ms - MEASUREMENT_MS < s["latency_ms"] <= timeout_ms + period_ms + MEASUREMENT_MS, s
     assert s["drift_mm"] < 0.2, s
     assert s["resumed_ns"] is None  # no re-enable: it stays held
     assert [m for _t, m, _v in mode_timeline(bag, "slave")][-2] == "safe_hold"  # (the last one is "stopped")
@@ -114,7 +115,9 @@ def test_slave_on_a_serial_board_holds_when_the_board_goes_silent(tmp_path: Path
     proc = None
     try:
         port = board.stdout.readline().split()[1]
-        proc = _orchestrate("stiff", "0.1", "--duration", "7", "--slave-driver", f"serial:{port}", "--out", str(bag))
+        # the simulated board is a Python process on a shared 2-core machine: give it 50 ms to answer
+        proc = _orchestrate("stiff", "0.1", "--duration", "7", "--slave-driver", f"serial:{port}",
+                            "--driver-timeout", "0.05", "--out", str(bag))
         deadline = time.monotonic() + 60
         while time.monotonic() < deadline and not Path(bag).exists():
             time.sleep(0.1)

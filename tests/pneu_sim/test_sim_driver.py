@@ -127,3 +127,20 @@ def test_non_finite_board_values_are_a_fault(model):
         with pytest.raises(DriverFault, match="non-finite"):
             drv.read(0)
         drv.close()
+
+
+def test_a_dead_board_costs_its_timeout_once_per_retry_interval_not_every_period(model):
+    from pneu_sim.sides import DRIVER_RETRY_S
+
+    with SimBoard(_cyl(model), fault="silent", fault_after_s=1e9) as board:
+        drv = SerialBoardDriver(board.port, timeout_s=0.02)
+        _d, side = build_side(model, "slave", "sim", "4ch", "stiff", driver=drv)
+        board.inject()
+        blocked, t0 = 0, time.monotonic()
+        while time.monotonic() - t0 < 0.5:
+            a = time.monotonic()
+            side.step(drv, time.time_ns(), 0)
+            blocked += time.monotonic() - a > 0.01
+        assert side.mode == "safe_hold"
+        assert blocked <= 0.5 / DRIVER_RETRY_S + 1, blocked
+        drv.close()

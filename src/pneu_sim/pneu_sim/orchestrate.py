@@ -2,7 +2,7 @@
 
 ``python -m pneu_sim.orchestrate ENV DELAY [--jitter S] [--loss P] [--gains G] [--arch A]
 [--duration S] [--seed N] [--order O] [--outage START:LENGTH] [--enable-at S] [--allow-exit NODE]
-[--slave-driver sim|serial:PORT] [--master-driver sim|serial:PORT]
+[--slave-driver sim|serial:PORT] [--master-driver sim|serial:PORT] [--driver-timeout S]
 [--domain-id N] [--out DIR] [--json] [--plot FILE.png]``
 
 Starts the recorder, the channel, the slave and the master as separate OS
@@ -177,7 +177,8 @@ class Child:
 
 
 def node_commands(scenario: Scenario, params_dir: str, bag: Path, scenario_file: Path,
-                  rt_priority: int = 0, session: str = "", drivers: dict[str, str] | None = None) -> list[Child]:
+                  rt_priority: int = 0, session: str = "", drivers: dict[str, str] | None = None,
+                  driver_timeout_s: float = 0.005) -> list[Child]:
     """The four processes of a run, in start order."""
     py = [sys.executable, "-m"]
     defaults = ["--params-file", str(Path(params_dir) / "teleop.yaml")]
@@ -185,7 +186,7 @@ def node_commands(scenario: Scenario, params_dir: str, bag: Path, scenario_file:
     common = [*defaults, "-p", f"params_dir:={params_dir}", "-p", f"gains:={scenario.gains}",
               "-p", f"arch:={scenario.architecture}", "-p", f"duration_s:={scenario.duration_s!r}",
               "-p", f"expected_delay_s:={scenario.expected_delay_ns / 1e9!r}", "-p", f"session:={session}",
-              "-p", "start:=stdin", *rt]
+              "-p", f"driver_timeout_s:={float(driver_timeout_s)!r}", "-p", "start:=stdin", *rt]
     outage = [] if scenario.outage is None else ["-p", f"outage_start_s:={float(scenario.outage[0])!r}",
                                                  "-p", f"outage_length_s:={float(scenario.outage[1])!r}"]
     return [
@@ -207,10 +208,11 @@ class Orchestrator:
 
     def __init__(self, scenario: Scenario, params_dir: str, bag: Path, domain: int,
                  progress: bool = True, rt_priority: int = 0, allow_exit: tuple[str, ...] = (),
-                 drivers: dict[str, str] | None = None) -> None:
+                 drivers: dict[str, str] | None = None, driver_timeout_s: float = 0.005) -> None:
         import secrets
 
         self.drivers = drivers or {}
+        self.driver_timeout_s = driver_timeout_s
         self.rt_priority = rt_priority
         self.allow_exit = allow_exit
         self.session = secrets.token_hex(8)  # the run's id in header.frame_id (pneu_sim.safety)
@@ -249,7 +251,7 @@ class Orchestrator:
             scen_file = Path(tmp) / "scenario.yaml"
             scen_file.write_text(scenario_yaml(self.scenario, model))
             self.children = node_commands(self.scenario, self.params_dir, self.bag, scen_file, self.rt_priority,
-                                          self.session, self.drivers)
+                                          self.session, self.drivers, self.driver_timeout_s)
             try:
                 for c in self.children:
                     try:
@@ -324,11 +326,12 @@ class Orchestrator:
 
 def orchestrate(scenario: Scenario, model, bag: Path, domain: int, progress: bool = True,
                 plot: Path | None = None, rt_priority: int = 0, allow_exit: tuple[str, ...] = (),
-                drivers: dict[str, str] | None = None) -> dict:
+                drivers: dict[str, str] | None = None, driver_timeout_s: float = 0.005) -> dict:
     """Run ``scenario`` on the graph; return the metrics (from the bag) with run details."""
     from .bagdata import run_data_from_bag
 
-    orch = Orchestrator(scenario, model.source, bag, domain, progress, rt_priority, allow_exit, drivers)
+    orch = Orchestrator(scenario, model.source, bag, domain, progress, rt_priority, allow_exit, drivers,
+                        driver_timeout_s)
     results = orch.run(model)
     recovered = None
     if "pneu_recorder" in orch.died:  # killed mid-run: the bag has no summary; keep its complete chunks
@@ -374,7 +377,15 @@ def command(argv: list[str] | None) -> int:
     parser.add_argument("--slave-driver", default="sim", metavar="SPEC",
                         help="the slave's driver: sim (default) or serial:PORT (pneu_sim.driver)")
     parser.add_argument("--master-driver", default="sim", metavar="SPEC", help="the master's driver, as --slave-driver")
+    parser.add_argument("--driver-timeout", default="0.005", metavar="S",
+                        help="longest wait for a board's reply, s (serial drivers; default 0.005)")
     args = parser.parse_args(argv)
+    try:
+        driver_timeout = float(args.driver_timeout)
+    except ValueError:
+        raise ScenarioError("--driver-timeout", f"not a number: {args.driver_timeout!r}") from None
+    if not 1e-4 <= driver_timeout <= 1.0:
+        raise ScenarioError("--driver-timeout", f"must be in [0.0001, 1] s, got {driver_timeout!r}")
     drivers = {}
     for role in ("slave", "master"):
         spec = getattr(args, f"{role}_driver")
@@ -419,7 +430,8 @@ def command(argv: list[str] | None) -> int:
     signal.signal(signal.SIGTERM, on_sigterm)
     try:
         result = orchestrate(scenario, model, bag, domain, progress=not args.json,
-                             plot=args.plot, rt_priority=rt_priority, allow_exit=allow, drivers=drivers)
+                             plot=args.plot, rt_priority=rt_priority, allow_exit=allow, drivers=drivers,
+                             driver_timeout_s=driver_timeout)
     except RunError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 1

@@ -8,6 +8,7 @@ plants, ``advance(t0_ns, t1_ns)`` (:class:`~pneu_sim.sim_plant.SimulatedCylinder
 from __future__ import annotations
 
 import math
+import time
 from dataclasses import dataclass
 
 from .hand import IntendedMotion
@@ -16,6 +17,8 @@ from .scenario import Model
 from .sim_plant import Sensors, SimulatedCylinder
 
 ROLES = ("master", "slave")
+DRIVER_RETRY_S = 0.1
+"""After a driver fault, the driver is tried again at most this often, s."""
 
 
 @dataclass(frozen=True)
@@ -51,6 +54,7 @@ class ControlSide:
         self.remote = Remote(0, rest_position_m, 0.0, 0.0)
         self.received = 0
         self.last_position_m = rest_position_m
+        self._driver_retry_ns: int | None = None
 
     @property
     def mode(self) -> str:
@@ -100,10 +104,17 @@ class ControlSide:
 
         A :class:`pneu_sim.driver.DriverFault` on the read or the write puts the
         side in safe hold (reason ``driver: ...``) and, best effort, the valve at
-        0 V; the missing part of the result is None.
+        0 V; the missing part of the result is None.  After a fault the driver
+        is tried again only every ``DRIVER_RETRY_S`` (a dead board would
+        otherwise cost its timeout every period); in between nothing is read or
+        written (the board's own watchdog holds its valve at null).
         """
         from .driver import DriverFault
 
+        if self._driver_retry_ns is not None and now_ns < self._driver_retry_ns:
+            return None, None
+        self._driver_retry_ns = None
+        began = time.monotonic_ns()  # a failed attempt's own duration is added to the retry time
         try:
             s = driver.read(sim_t_ns)
             if not (math.isfinite(s.position_m) and math.isfinite(s.velocity_m_per_s) and math.isfinite(s.force_N)):
@@ -114,11 +125,14 @@ class ControlSide:
                 return None, driver.write(0.0)
             except DriverFault:
                 return None, None
+            finally:
+                self._driver_retry_ns = now_ns + (time.monotonic_ns() - began) + int(DRIVER_RETRY_S * 1e9)
         u = self.command(s, now_ns)
         try:
             return s, driver.write(u)
         except DriverFault as exc:
             self.supervisor.fault(now_ns, s.position_m, f"driver: {exc}")
+            self._driver_retry_ns = now_ns + (time.monotonic_ns() - began) + int(DRIVER_RETRY_S * 1e9)
             return s, None
 
 
