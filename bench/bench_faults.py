@@ -18,17 +18,17 @@ from __future__ import annotations
 
 import argparse
 import json
-import re
 import statistics
 import subprocess
 import sys
 import tempfile
 from pathlib import Path
 
+from benchmarks_md import markers, write_section
+
 import numpy as np
 
-ROOT = Path(__file__).resolve().parents[1]
-BEGIN, END = "<!-- bench_faults:begin -->", "<!-- bench_faults:end -->"
+BEGIN, END = markers("bench_faults")
 CUT_LENGTH_S = 1.5
 
 
@@ -95,11 +95,7 @@ def main() -> int:
     text = "\n".join(lines)
     print(text)
     if not args.no_write:
-        path = ROOT / "BENCHMARKS.md"
-        old = path.read_text()
-        new = (re.sub(re.escape(BEGIN) + ".*?" + re.escape(END), lambda _m: text, old, flags=re.S)
-               if BEGIN in old else old.rstrip("\n") + "\n\n" + text + "\n")
-        path.write_text(new)
+        print(f"updated {write_section('bench_faults', text)}", file=sys.stderr)
     return 0
 
 

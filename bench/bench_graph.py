@@ -30,10 +30,11 @@ import tempfile
 import time
 from pathlib import Path
 
+from benchmarks_md import markers, write_section
+
 import numpy as np
 
-ROOT = Path(__file__).resolve().parents[1]
-BEGIN, END = "<!-- bench_graph:begin -->", "<!-- bench_graph:end -->"
+BEGIN, END = markers("bench_graph")
 RUNS = [("free", "0", 20), ("stiff", "0.01", 20), ("stiff", "0.1", 20), ("stiff", "0.1", 0)]
 
 
@@ -107,14 +108,7 @@ def main() -> int:
     text = "\n".join(lines)
     print(text)
     if not args.no_write:
-        path = ROOT / "BENCHMARKS.md"
-        old = path.read_text()
-        if BEGIN in old:
-            head, rest = old.split(BEGIN, 1)
-            new = head + text + rest.split(END, 1)[1]
-        else:
-            new = old.rstrip() + "\n\n" + text + "\n"
-        path.write_text(new)
+        path = write_section("bench_graph", text)
         print(f"updated {path}", file=sys.stderr)
     return 0
 

@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import argparse
 import os
-import re
 import statistics
 import subprocess
 import sys
@@ -17,8 +16,9 @@ import tempfile
 import time
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[1]
-BEGIN, END = "<!-- bench_report:begin -->", "<!-- bench_report:end -->"
+from benchmarks_md import markers, write_section
+
+BEGIN, END = markers("bench_report")
 
 
 def main() -> int:
@@ -46,13 +46,7 @@ def main() -> int:
         END])
     print(text)
     if not args.no_write:
-        path = ROOT / "BENCHMARKS.md"
-        old = path.read_text()
-        if BEGIN in old:
-            new = re.sub(re.escape(BEGIN) + ".*?" + re.escape(END), lambda _m: text, old, flags=re.S)
-        else:
-            new = old.rstrip("\n") + "\n\n" + text + "\n"
-        path.write_text(new)
+        print(f"updated {write_section('bench_report', text)}", file=sys.stderr)
     return 0
 
 

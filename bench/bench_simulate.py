@@ -25,8 +25,10 @@ import tempfile
 import time
 from pathlib import Path
 
+from benchmarks_md import markers, write_section
+
 ROOT = Path(__file__).resolve().parents[1]
-BEGIN, END = "<!-- bench_simulate:begin -->", "<!-- bench_simulate:end -->"
+BEGIN, END = markers("bench_simulate")
 
 
 def _timed_runs(repeat: int, with_bag: bool) -> list[float]:
@@ -187,15 +189,7 @@ def main() -> int:
     text = "\n".join(lines)
     print(text)
     if not args.no_write:
-        path = ROOT / "BENCHMARKS.md"
-        old = path.read_text() if path.exists() else "# Benchmarks\n\nEvery figure here is measured by the script named in its section.\n"
-        if BEGIN in old:
-            head, rest = old.split(BEGIN, 1)
-            tail = rest.split(END, 1)[1]
-            new = head + text + tail
-        else:
-            new = old.rstrip() + "\n\n" + text + "\n"
-        path.write_text(new)
+        path = write_section("bench_simulate", text)
         print(f"updated {path}", file=sys.stderr)
     return 0
 
