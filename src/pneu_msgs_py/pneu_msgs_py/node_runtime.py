@@ -314,13 +314,14 @@ STATUS_EVERY_S = 0.1
 
 def periodic_run(name: str, gate: StartGate, stop: threading.Event, period_ns: int, duration_s: float,
                  tick: Callable[[int, int], None], status: Callable[[int, LoopClock, str], None],
-                 report: Callable[[], dict[str, Any]]) -> int:
+                 report: Callable[[], dict[str, Any]], mode: Callable[[], str] | None = None) -> int:
     """The control loop of a side node.
 
     Waits for the start, then calls ``tick(k, wake_time_ns)`` every period
-    (``duration_s`` 0: until ``stop``), ``status(now, clock, mode)`` at 10 Hz
-    and once more with mode ``stopped``, and prints ``DONE {...}`` with the
-    loop's timing and ``report()``.  Returns the exit code.
+    (``duration_s`` 0: until ``stop``), ``status(now, clock, mode)`` at 10 Hz,
+    at once after a tick that changed ``mode()`` (default: always
+    ``running``), and once more with mode ``stopped``; then prints
+    ``DONE {...}`` with the loop's timing and ``report()``.  Returns the exit code.
     """
     t0 = gate.wait(stop)
     if t0 is None:
@@ -329,13 +330,20 @@ def periodic_run(name: str, gate: StartGate, stop: threading.Event, period_ns: i
     steps = int(round(duration_s * 1e9 / period_ns)) if duration_s > 0 else None
     status_every = max(1, int(round(STATUS_EVERY_S * 1e9 / period_ns)))
     k = 0
+    last = None
     while steps is None or k <= steps:
         now = clock.wait_next(stop)
         if now is None:
             break
         tick(k, now)
-        if k % status_every == 0:
-            status(now, clock, 'running')
+        current = mode() if mode is not None else 'running'
+        if current != last:  # a mode change goes out at once, not at the next 10 Hz status
+            if k:
+                log(name, f'mode {current}')
+            last = current
+            status(now, clock, current)
+        elif k % status_every == 0:
+            status(now, clock, current)
         k += 1
     status(time.time_ns(), clock, 'stopped')
     say('DONE ' + json.dumps({'node': name, 'cycles': k, 'overruns': clock.overruns, **clock.stats_ms(),

@@ -60,6 +60,12 @@ class ControlSide:
     def mode(self) -> str:
         return self.supervisor.mode
 
+    def status_values(self) -> dict[str, str]:
+        """The supervisor's status values (its ``mode`` goes in the status's own field) and the samples received."""
+        values = self.supervisor.status_values()
+        del values["mode"]
+        return {**values, "received": str(self.received)}
+
     def receive(self, remote: Remote, now_ns: int) -> bool:
         """Offer a sample from the other side at local time ``now_ns``; True if accepted.
 

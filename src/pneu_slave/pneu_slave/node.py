@@ -65,7 +65,6 @@ class SlaveNode:
         self.driver.warm_up()
         self.stop = threading.Event()
         self.delays = DelayStats()
-        self._clock_ref: LoopClock | None = None
         node = create_node(name)
         self.node = node
         self.pub_state = node.publisher(T.TOPICS[T.SLAVE_STATE])
@@ -81,7 +80,6 @@ class SlaveNode:
         self.gate = StartGate(self.start_mode, self._peers_ready)
         self._js = cdr.joint_state_serializer("slave", self.session)
         self._enable_requested = threading.Event()
-        self._last_mode = self.side.mode
         self._fp = cdr.fluid_pressure_serializer()
 
     def _peers_ready(self) -> bool:
@@ -112,7 +110,8 @@ class SlaveNode:
     def run(self) -> int:
         """Wait for the start, run the loop, publish a last status; return the exit code."""
         return periodic_run(self.name, self.gate, self.stop, self.period_ns, self.duration_s, self._tick,
-                            self._status, lambda: {"received": self.side.received, **self.delays.summary_ms()})
+                            self._status, lambda: {"received": self.side.received, **self.delays.summary_ms()},
+                            mode=lambda: self.side.mode)
 
     def _tick(self, k: int, now: int) -> None:
         """One control period: sample, publish, command the valve, advance the simulated plant."""
@@ -132,22 +131,11 @@ class SlaveNode:
         if applied is not None:
             self.pub_u.publish(cdr.serialize_float64(applied))
         self.driver.advance(sim_t, sim_t + self.period_ns)
-        if self.side.mode != self._last_mode:  # mode changes go out at once, not at the next 10 Hz status
-            self._last_mode = self.side.mode
-            log(self.name, f"mode {self.side.mode} ({self.side.supervisor.state.reason})")
-            self._status(now, self._clock_ref, "running")
 
-    def _status(self, now: int, clock: LoopClock | None, mode: str) -> None:
-        """``mode``: ``stopped`` at the end, else the supervisor's mode is published."""
-        if clock is not None:
-            self._clock_ref = clock
-        if self._clock_ref is None:
-            return
-        clock = self._clock_ref
-        sup = self.side.supervisor.status_values()
-        self.pub_status.publish(status_message(now, self.name, mode if mode == "stopped" else sup.pop("mode"), {
-            **{k: v for k, v in sup.items() if k != "mode"},
-            "cycles": str(clock.k), "received": str(self.side.received), "overruns": str(clock.overruns),
+    def _status(self, now: int, clock: LoopClock, mode: str) -> None:
+        """``mode``: the supervisor's (``running``, ``safe_hold``, ...), or ``stopped`` at the end."""
+        self.pub_status.publish(status_message(now, self.name, mode, {
+            **self.side.status_values(), "cycles": str(clock.k), "overruns": str(clock.overruns),
             "impacts": str(self.driver.impacts),
             **{k: f"{v:.3f}" for k, v in clock.stats_ms().items()}}))
 
