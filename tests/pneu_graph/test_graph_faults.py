@@ -11,6 +11,8 @@ from pathlib import Path
 
 import pytest
 
+from graph_procs import wait_nodes
+
 from pneu_sim.bagdata import mode_timeline, safe_hold_summary
 from pneu_sim.scenario import load_model
 
@@ -55,37 +57,12 @@ def test_cut_link_holds_the_slave_and_re_enable_resumes(tmp_path: Path, limits) 
     assert result["scenario"]["outage"] == [2.0, 1.5]
 
 
-def _child(pid: int, name: str, timeout: float = 30.0) -> int:
-    end = time.monotonic() + timeout
-    while time.monotonic() < end:
-        todo, seen = [pid], set()
-        while todo:
-            p = todo.pop()
-            try:
-                kids = [int(k) for k in Path(f"/proc/{p}/task/{p}/children").read_text().split()]
-            except OSError:
-                continue
-            for k in kids:
-                if k in seen:
-                    continue
-                seen.add(k)
-                todo.append(k)
-                try:
-                    cmd = Path(f"/proc/{k}/cmdline").read_bytes().replace(b"\0", b" ").decode()
-                except OSError:
-                    continue
-                if f"{name}." in cmd and "-m" in cmd:
-                    return k
-        time.sleep(0.1)
-    raise AssertionError(f"{name} not started")
-
-
 def test_killed_channel_holds_the_slave(tmp_path: Path, limits) -> None:
     timeout_ms, period_ms = limits
     bag = tmp_path / "bag"
     proc = _orchestrate("stiff", "0.1", "--duration", "8", "--allow-exit", "pneu_channel", "--out", str(bag))
     try:
-        channel = _child(proc.pid, "pneu_channel")
+        channel = wait_nodes(proc.pid, ("pneu_channel",))["pneu_channel"]
         # wait for the run to be under way: the orchestrator prints nothing with --json, so give
         # discovery and the first seconds time
         deadline = time.monotonic() + 60

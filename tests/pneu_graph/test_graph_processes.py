@@ -15,52 +15,12 @@ from cyclonedds.idl.annotations import final
 from cyclonedds.idl.types import float64, int32, sequence, uint32
 from dataclasses import dataclass
 
-
-def _children(pid: int) -> set[int]:
-    """All descendants of ``pid`` (from /proc)."""
-    out: set[int] = set()
-    todo = [pid]
-    while todo:
-        p = todo.pop()
-        try:
-            kids = Path(f"/proc/{p}/task/{p}/children").read_text().split()
-        except OSError:
-            continue
-        for k in map(int, kids):
-            if k not in out:
-                out.add(k)
-                todo.append(k)
-    return out
-
-
-def _cmdline(pid: int) -> str:
-    try:
-        return Path(f"/proc/{pid}/cmdline").read_bytes().replace(b"\0", b" ").decode()
-    except OSError:
-        return ""
-
-
-def _alive(pids: set[int]) -> set[int]:
-    return {p for p in pids if Path(f"/proc/{p}").exists() and "pneu" in _cmdline(p)}
+from graph_procs import alive, cmdline, descendants, wait_nodes
 
 
 def _start(tmp_path: Path, *args: str) -> subprocess.Popen:
     return subprocess.Popen([sys.executable, "-m", "pneu_sim.orchestrate", *args, "--out", str(tmp_path / "bag")],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-
-
-def _wait_nodes(proc: subprocess.Popen, names: tuple[str, ...], timeout: float = 30.0) -> dict[str, int]:
-    end = time.monotonic() + timeout
-    while time.monotonic() < end:
-        found = {}
-        for pid in _children(proc.pid):
-            for n in names:
-                if f"{n}." in _cmdline(pid) and "-m" in _cmdline(pid):
-                    found[n] = pid
-        if len(found) == len(names):
-            return found
-        time.sleep(0.1)
-    raise AssertionError(f"nodes {names} not started")
 
 
 # sensor_msgs/msg/JointState written from the ROS 2 type names alone (not our code).
@@ -125,9 +85,9 @@ def test_independent_ros2_style_subscriber_reads_master_state(tmp_path: Path) ->
 def test_node_death_is_reported_and_leaves_no_orphans(tmp_path: Path) -> None:
     proc = _start(tmp_path, "stiff", "0.1", "--duration", "20")
     try:
-        nodes = _wait_nodes(proc, ("pneu_slave", "pneu_master", "pneu_channel"))
+        nodes = wait_nodes(proc.pid, ("pneu_slave", "pneu_master", "pneu_channel"))
         time.sleep(4.0)  # discovery done, run under way
-        every = _children(proc.pid)
+        every = descendants(proc.pid)
         os.kill(nodes["pneu_slave"], signal.SIGKILL)
         out, err = proc.communicate(timeout=30)
     finally:
@@ -136,15 +96,15 @@ def test_node_death_is_reported_and_leaves_no_orphans(tmp_path: Path) -> None:
     assert proc.returncode == 1
     assert "pneu_slave" in err and "exited" in err
     time.sleep(0.5)
-    assert not _alive(every), [_cmdline(p) for p in _alive(every)]
+    assert not alive(every), [cmdline(p) for p in alive(every)]
 
 
 def test_interrupt_stops_everything(tmp_path: Path) -> None:
     proc = _start(tmp_path, "soft", "0", "--duration", "20")
     try:
-        _wait_nodes(proc, ("pneu_slave", "pneu_master", "pneu_channel"))
+        wait_nodes(proc.pid, ("pneu_slave", "pneu_master", "pneu_channel"))
         time.sleep(3.0)
-        every = _children(proc.pid)
+        every = descendants(proc.pid)
         proc.send_signal(signal.SIGINT)
         proc.communicate(timeout=30)
     finally:
@@ -152,7 +112,7 @@ def test_interrupt_stops_everything(tmp_path: Path) -> None:
             proc.kill()
     assert proc.returncode == 130
     time.sleep(0.5)
-    assert not _alive(every)
+    assert not alive(every)
 
 
 @pytest.mark.parametrize("args, needle", [

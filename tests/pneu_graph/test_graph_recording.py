@@ -9,40 +9,12 @@ import sys
 import time
 from pathlib import Path
 
+from graph_procs import descendants, wait_nodes
+
 
 # rosbags closes an MCAP chunk at 1 MiB; the graph records about 0.6 MB/s, so the chunk being
 # written when the process dies holds at most about 2 s of messages: allow 3 s.
 MAX_LOSS_S = 3.0
-
-
-def _descendants(pid: int) -> list[int]:
-    out, todo = [], [pid]
-    while todo:
-        p = todo.pop()
-        try:
-            kids = [int(k) for k in Path(f"/proc/{p}/task/{p}/children").read_text().split()]
-        except OSError:
-            continue
-        out += kids
-        todo += kids
-    return out
-
-
-def _cmd(pid: int) -> str:
-    try:
-        return Path(f"/proc/{pid}/cmdline").read_bytes().replace(b"\0", b" ").decode()
-    except OSError:
-        return ""
-
-
-def _wait_for(pid: int, name: str, timeout: float = 30.0) -> int:
-    end = time.monotonic() + timeout
-    while time.monotonic() < end:
-        for k in _descendants(pid):
-            if f"{name} " in _cmd(k) or _cmd(k).rstrip().endswith(name):
-                return k
-        time.sleep(0.1)
-    raise AssertionError(f"{name} not started")
 
 
 def _opens(bag: Path) -> int:
@@ -71,7 +43,7 @@ def test_recorder_killed_mid_run(tmp_path: Path) -> None:
                              "--allow-exit", "pneu_recorder", "--out", str(bag), "--json"],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
-        rec = _wait_for(proc.pid, "pneu_msgs_py.recorder")
+        rec = wait_nodes(proc.pid, ("pneu_msgs_py.recorder",))["pneu_msgs_py.recorder"]
         deadline = time.monotonic() + 60
         while not any(bag.glob("*.mcap")) and time.monotonic() < deadline:
             time.sleep(0.1)
@@ -95,12 +67,12 @@ def test_whole_run_killed(tmp_path: Path) -> None:
     proc = subprocess.Popen([sys.executable, "-m", "pneu_sim.orchestrate", "soft", "0", "--duration", "20",
                              "--out", str(bag)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
-        _wait_for(proc.pid, "pneu_msgs_py.recorder")
+        wait_nodes(proc.pid, ("pneu_msgs_py.recorder",))
         deadline = time.monotonic() + 60
         while not any(bag.glob("*.mcap")) and time.monotonic() < deadline:
             time.sleep(0.1)
         time.sleep(7.0)
-        every = [proc.pid] + _descendants(proc.pid)
+        every = [proc.pid, *descendants(proc.pid)]
         killed_ns = time.time_ns()
         for p in every:  # all at once, as a power cut would: nobody finalizes anything
             try:
