@@ -11,6 +11,10 @@ import math
 import time
 from dataclasses import dataclass
 
+from pneu_msgs_py import cdr
+from pneu_msgs_py.msg import JointState
+
+from .driver import DriverFault
 from .hand import IntendedMotion
 from .safety import Supervisor, remote_from_joint_state
 from .scenario import Model
@@ -50,7 +54,6 @@ class ControlSide:
             raise ValueError(f"role must be one of {ROLES}")
         self.role = role
         self.supervisor = supervisor
-        self.gains = supervisor.gains
         self.remote = Remote(0, rest_position_m, 0.0, 0.0)
         self.received = 0
         self.last_position_m = rest_position_m
@@ -59,6 +62,11 @@ class ControlSide:
     @property
     def mode(self) -> str:
         return self.supervisor.mode
+
+    @property
+    def gains(self):
+        """The controller gains (the supervisor's)."""
+        return self.supervisor.gains
 
     def status_values(self) -> dict[str, str]:
         """The supervisor's status values (its ``mode`` goes in the status's own field) and the samples received."""
@@ -80,9 +88,6 @@ class ControlSide:
 
     def receive_bytes(self, data: bytes, now_ns: int, session: str) -> bool:
         """Offer the CDR bytes of a JointState as the middleware delivered them (the nodes' input path)."""
-        from pneu_msgs_py import cdr
-        from pneu_msgs_py.msg import JointState
-
         try:
             msg = cdr.deserialize(data, JointState.ROS_TYPE)
         except (cdr.CdrError, ValueError, OverflowError):
@@ -115,8 +120,6 @@ class ControlSide:
         otherwise cost its timeout every period); in between nothing is read or
         written (the board's own watchdog holds its valve at null).
         """
-        from .driver import DriverFault
-
         if self._driver_retry_ns is not None and now_ns < self._driver_retry_ns:
             return None, None
         self._driver_retry_ns = None

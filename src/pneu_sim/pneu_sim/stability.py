@@ -372,6 +372,25 @@ def _first_unstable(verdicts: list[str]) -> int | None:
     return next((i for i, v in enumerate(verdicts) if v == "unstable"), None)
 
 
+def _predicted_and_observed(model, environment: str, gains: str, architecture: str, delay_s: float) -> dict:
+    """One sweep point: :func:`dominant_mode` (the prediction) and :func:`observe` (the simulator)."""
+    row = dominant_mode(model, environment, gains, architecture, delay_s)
+    row.update({k: v for k, v in observe(model, environment, gains, delay_s, architecture=architecture).items()
+                if k != "delay_s"})
+    return row
+
+
+def _boundaries(rows: list[dict], grid: list[float]) -> dict:
+    """First grid value predicted and observed unstable (None: none), their agreement within one step
+    (both None included), and the grid values whose two verdicts differ."""
+    ip = _first_unstable([r["predicted"] for r in rows])
+    io = _first_unstable([r["observed"] for r in rows])
+    agree = (ip is None and io is None) or (ip is not None and io is not None and abs(ip - io) <= 1)
+    return {"predicted_index": ip, "predicted": None if ip is None else grid[ip],
+            "observed": None if io is None else grid[io], "agree_within_one_step": bool(agree),
+            "mismatches": [x for x, r in zip(grid, rows) if r["predicted"] != r["observed"]]}
+
+
 def delay_sweep(model, environment: str, gains: str, delays: list[float], *, architecture: str = "4ch",
                 progress=None) -> dict:
     """Predicted (sampled-data model) and observed (simulator) verdict at each delay, and the boundaries.
@@ -383,21 +402,14 @@ def delay_sweep(model, environment: str, gains: str, delays: list[float], *, arc
     """
     rows = []
     for i, d in enumerate(delays):
-        row = dominant_mode(model, environment, gains, architecture, d)
-        row.update({k: v for k, v in observe(model, environment, gains, d, architecture=architecture).items()
-                    if k != "delay_s"})
-        rows.append(row)
+        rows.append(_predicted_and_observed(model, environment, gains, architecture, d))
         if progress is not None:
             progress((i + 1) / len(delays))
-    ip = _first_unstable([r["predicted"] for r in rows])
-    io = _first_unstable([r["observed"] for r in rows])
-    agree = (ip is None and io is None) or (ip is not None and io is not None and abs(ip - io) <= 1)
+    b = _boundaries(rows, list(delays))
     return {"environment": environment, "gains": gains, "architecture": architecture,
             "delays_s": list(delays), "rows": rows,
-            "predicted_boundary_s": None if ip is None else delays[ip],
-            "observed_boundary_s": None if io is None else delays[io],
-            "agree_within_one_step": bool(agree),
-            "mismatches": [r["delay_s"] for r in rows if r["predicted"] != r["observed"]]}
+            "predicted_boundary_s": b["predicted"], "observed_boundary_s": b["observed"],
+            "agree_within_one_step": b["agree_within_one_step"], "mismatches": b["mismatches"]}
 
 
 def force_gain_sweep(model, environment: str, delay_s: float, position_gain_V_per_m: float,
@@ -426,12 +438,9 @@ def force_gain_sweep(model, environment: str, delay_s: float, position_gain_V_pe
     rows = []
     for cf in force_gains:
         m, name = with_cf(cf)
-        row = {"force_gain_V_per_N": cf, **dominant_mode(m, environment, name, architecture, delay_s)}
-        row.update({k: v for k, v in observe(m, environment, name, delay_s, architecture=architecture).items()
-                    if k != "delay_s"})
-        rows.append(row)
-    ip = _first_unstable([r["predicted"] for r in rows])
-    io = _first_unstable([r["observed"] for r in rows])
+        rows.append({"force_gain_V_per_N": cf, **_predicted_and_observed(m, environment, name, architecture, delay_s)})
+    b = _boundaries(rows, list(force_gains))
+    ip = b["predicted_index"]
     critical = None
     if ip is not None and ip > 0:
         lo, hi = force_gains[ip - 1], force_gains[ip]
@@ -439,13 +448,10 @@ def force_gain_sweep(model, environment: str, delay_s: float, position_gain_V_pe
             mid = 0.5 * (lo + hi)
             lo, hi = (mid, hi) if radius(mid) < 1.0 else (lo, mid)
         critical = 0.5 * (lo + hi)
-    agree = (ip is None and io is None) or (ip is not None and io is not None and abs(ip - io) <= 1)
     return {"environment": environment, "delay_s": delay_s, "position_gain_V_per_m": position_gain_V_per_m,
             "rows": rows, "predicted_critical_V_per_N": critical,
-            "predicted_first_unstable_V_per_N": None if ip is None else force_gains[ip],
-            "observed_first_unstable_V_per_N": None if io is None else force_gains[io],
-            "agree_within_one_step": bool(agree),
-            "mismatches": [r["force_gain_V_per_N"] for r in rows if r["predicted"] != r["observed"]]}
+            "predicted_first_unstable_V_per_N": b["predicted"], "observed_first_unstable_V_per_N": b["observed"],
+            "agree_within_one_step": b["agree_within_one_step"], "mismatches": b["mismatches"]}
 
 
 def nyquist_curves(model, environment: str, gains: str, delays: list[float],
