@@ -183,13 +183,14 @@ def test_master_fades_force_feedback_out_and_back_in(model, gains):
 @pytest.mark.parametrize("env, cut_s", [("stiff", 2.5), ("stiff", 1.0), ("free", 1.0)])
 def test_outage_in_the_simulator_holds_the_slave(model, tmp_path, env, cut_s):
     from pneu_msgs_py.bag import BagReader
+    from pneu_sim.bagdata import mode_timeline
     from pneu_sim.simulate import simulate
 
     delay = 0.1
     sc = Scenario(env, delay, outage=(cut_s, 2.0), duration_s=6.0)
     simulate(sc, model, tmp_path / "bag")
     reader = BagReader(tmp_path / "bag")
-    status = [(t, {kv.key: kv.value for kv in m.status[0].values}) for _topic, t, m in reader.messages(["/slave/status"])]
+    status = [(t, v) for t, _mode, v in mode_timeline(tmp_path / "bag", "slave")]  # stamps = log times here
     holds = [t for t, v in status if v["mode"] == "safe_hold"]
     received = [t for _topic, t, _m in reader.messages(["/slave/master_state"])]
     last_before = max(t for t in received if t < holds[0])

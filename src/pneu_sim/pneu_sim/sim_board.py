@@ -20,7 +20,7 @@ import sys
 import threading
 import time
 
-from .driver import BOARD_WATCHDOG_S, checksum, frame
+from .driver import BOARD_WATCHDOG_S, DriverFault, checksum, frame, unframe
 from .sim_plant import SimulatedCylinder
 
 STEP_NS = 1_000_000  # the plant is advanced in steps of at most 1 ms
@@ -98,9 +98,9 @@ class SimBoard:
     def _handle(self, line: bytes, now: int) -> bytes | None:
         if self.fault == "silent" and now >= self.fault_after_ns:
             return None
-        text = line.decode("ascii", "replace").rstrip("\r\n")
-        body, sep, cs = text.rpartition("*")
-        if not sep or cs.upper() != checksum(body):
+        try:
+            body = unframe(line)
+        except DriverFault:
             return self._reply("ERR bad checksum", now)
         parts = body.split()
         self._advance_to(now)
