@@ -12,7 +12,7 @@ from pathlib import Path
 from graph_procs import descendants, wait_nodes
 
 
-# rosbags closes an MCAP chunk at 1 MiB; the graph records about 0.6 MB/s, so the chunk being
+# rosbags closes an MCAP chunk at 1 MiB; the graph records about 0.5 MB/s, so the chunk being
 # written when the process dies holds at most about 2 s of messages: allow 3 s.
 MAX_LOSS_S = 3.0
 
