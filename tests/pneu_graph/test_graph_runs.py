@@ -107,3 +107,22 @@ def test_analyze_gives_what_orchestrate_printed(graph_runs) -> None:
     assert set(printed) - {"scenario", "domain_id", "nodes", "session", "died", "stuck_at_exit"} == set(analysed)
     for key in analysed:
         assert analysed[key] == printed[key], key
+
+
+def test_recorder_status_counts_what_the_bag_holds(graph_runs) -> None:
+    """``/recorder/status`` (1 Hz, and ``stopped`` at the end) counts what went into the bag and what was lost."""
+    from rosbags.highlevel import AnyReader
+
+    bag = graph_runs[("stiff", "0.1")]["bag"]
+    with AnyReader([bag]) as reader:
+        total = sum(c.msgcount for c in reader.connections)
+        conns = [c for c in reader.connections if c.topic == "/recorder/status"]
+        statuses = [reader.deserialize(raw, c.msgtype) for c, _, raw in reader.messages(connections=conns)]
+    assert len(statuses) >= 10  # a 10 s run at 1 Hz, and the last one
+    modes = [s.status[0].message for s in statuses]
+    assert set(modes[:-1]) == {"recording"} and modes[-1] == "stopped", modes
+    last = {kv.key: kv.value for kv in statuses[-1].status[0].values}
+    assert int(last["recorded_total"]) == total - 1  # all but this last status itself
+    assert last["lost_total"] == "0" and statuses[-1].status[0].level == 0
+    recorded = [int({kv.key: kv.value for kv in s.status[0].values}["recorded_total"]) for s in statuses]
+    assert recorded == sorted(recorded) and recorded[0] < recorded[-1]

@@ -25,7 +25,8 @@ STATES = {"/master/state": JointState, "/slave/state": JointState, "/slave/maste
 OTHERS = {"/master/pressure_p": FluidPressure, "/master/pressure_n": FluidPressure,
           "/slave/pressure_p": FluidPressure, "/slave/pressure_n": FluidPressure, "/master/valve_cmd": Float64,
           "/slave/valve_cmd": Float64, "/slave/contact": Bool, "/master/status": DiagnosticArray,
-          "/slave/status": DiagnosticArray, "/channel/status": DiagnosticArray, "/slave/enable": String}
+          "/slave/status": DiagnosticArray, "/channel/status": DiagnosticArray, "/recorder/status": DiagnosticArray,
+          "/slave/enable": String}
 
 
 def main() -> None:

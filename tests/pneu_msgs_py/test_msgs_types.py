@@ -116,6 +116,7 @@ EXPECTED = {
     '/master/status': ('diagnostic_msgs/msg/DiagnosticArray', tp.QOS_EVENTS),
     '/slave/status': ('diagnostic_msgs/msg/DiagnosticArray', tp.QOS_EVENTS),
     '/channel/status': ('diagnostic_msgs/msg/DiagnosticArray', tp.QOS_EVENTS),
+    '/recorder/status': ('diagnostic_msgs/msg/DiagnosticArray', tp.QOS_EVENTS),
     '/scenario': ('std_msgs/msg/String', tp.QOS_LATCHED),
 }
 

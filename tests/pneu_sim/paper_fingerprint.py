@@ -6,6 +6,10 @@ every message's log time and CDR bytes in order, plus the metrics as JSON
 (``repr`` of every float, so equal means equal to the last bit).  The
 ``/scenario`` message and the metrics' ``scenario`` entry are left out: they
 list the run's choices, and issue 11 adds two (``plant``, ``hose_m``).
+:func:`comparable` also drops, from the metrics' per-topic ``counts``, topics
+the reference does not know and that carried nothing (a topic added to the
+contract later, such as ``/recorder/status``, which an in-process run leaves
+empty): a new empty topic is not a change of any message or figure.
 
 ``python tests/pneu_sim/paper_fingerprint.py`` regenerates
 ``data/paper_fingerprint.json``; it was generated once from the code before the
@@ -54,6 +58,16 @@ def fingerprint(kwargs: dict) -> dict:
     metrics.pop("bag")
     return {"topics": {t: {"count": counts[t], "sha256": digests[t].hexdigest()} for t in sorted(digests)},
             "metrics": json.dumps(metrics, sort_keys=True)}
+
+
+def comparable(fresh: dict, reference: dict) -> dict:
+    """``fresh`` without the metrics' count entries of topics ``reference`` lacks and that carried nothing."""
+    metrics = json.loads(fresh["metrics"])
+    known = json.loads(reference["metrics"]).get("counts", {})
+    counts = metrics.get("counts", {})
+    for topic in [t for t, c in counts.items() if t not in known and not any(c.values())]:
+        del counts[topic]
+    return {**fresh, "metrics": json.dumps(metrics, sort_keys=True)}
 
 
 def main() -> int:

@@ -29,7 +29,7 @@ from pneu_sim.sides import build_side
 from pneu_sim.sim_plant import SimulatedCylinder
 from pneu_sim.valve import ValvePolynomial
 
-from paper_fingerprint import CASES, FIXTURE, fingerprint
+from paper_fingerprint import CASES, FIXTURE, comparable, fingerprint
 
 PERIOD_NS = 2_000_000
 
@@ -41,7 +41,8 @@ def test_paper_plant_and_zero_hoses_are_bit_for_bit(name: str, explicit: bool) -
     kwargs = dict(CASES[name])
     if explicit:
         kwargs.update(plant="paper", hose_m=0.0)
-    assert fingerprint(kwargs) == json.loads(FIXTURE.read_text())[name]
+    reference = json.loads(FIXTURE.read_text())[name]
+    assert comparable(fingerprint(kwargs), reference) == reference
 
 
 def test_pure_python_kernel_matches_numba_with_the_rig() -> None:

@@ -26,12 +26,15 @@ from pathlib import Path
 from . import cdr, topics as T
 from .bag import BagWriter
 from .middleware import ParamSpec, create_node
-from .node_runtime import NodeArgumentError, Parameters, StdinCommands, node_main, say, set_priorities
+from .node_runtime import NodeArgumentError, Parameters, StdinCommands, node_main, say, set_priorities, \
+    status_message
 
 POLL_S = 0.01
 """The recorder takes and writes what arrived every this many seconds."""
 HISTORY_DEPTH = 1000
 """Reader history per topic, samples (2 s of a 500 Hz stream)."""
+STATUS_EVERY_S = 1.0
+"""Period of ``/recorder/status`` (and once more, ``stopped``, at the end), s."""
 
 RECORDER_PARAMETERS: tuple[ParamSpec, ...] = (
     ParamSpec("output", "", "bag directory to create (required)"),
@@ -75,8 +78,10 @@ class RecorderNode:
         self.counts = {t: 0 for t in T.TOPICS}
         self.subs = {topic: self.node.subscription(spec, HISTORY_DEPTH) for topic, spec in T.TOPICS.items()}
         self.pub_scenario = self.node.publisher(T.TOPICS[T.SCENARIO]) if self.scenario is not None else None
-        # every stream has a publisher before the run; /scenario is ours, /slave/enable an operator's event
-        self.expect = [t for t in T.TOPICS if t not in (T.SCENARIO, T.SLAVE_ENABLE)]
+        self.pub_status = self.node.publisher(T.TOPICS[T.RECORDER_STATUS])
+        # every stream has a publisher before the run; /scenario and /recorder/status are ours,
+        # /slave/enable an operator's event
+        self.expect = [t for t in T.TOPICS if t not in (T.SCENARIO, T.SLAVE_ENABLE, T.RECORDER_STATUS)]
         # the middleware's threads stamp arrivals: real-time; the thread that writes the bag: normal
         set_priorities(0, name, p.int("rt_priority", 0, 98))
 
@@ -100,20 +105,33 @@ class RecorderNode:
                 self.pub_scenario.publish(cdr.serialize_string(self.scenario))
             if self.start_mode == "stdin":
                 threading.Thread(target=self._announce, daemon=True).start()
-            next_serve = time.monotonic()
+            next_serve = next_status = time.monotonic()
             while not self.stop.is_set():
                 self.stop.wait(POLL_S)
                 self._drain(bag)
                 if time.monotonic() >= next_serve:
                     self.node.serve()
                     next_serve += 0.1
+                if time.monotonic() >= next_status:
+                    self._status("recording")
+                    next_status += STATUS_EVERY_S
             self._drain(bag)
+            self._status("stopped")
+            time.sleep(POLL_S)
+            self._drain(bag)  # its own last status, into the bag
         finally:
             bag.close()
         lost = {t: s.lost for t, s in self.subs.items() if s.lost}
         say("DONE " + json.dumps({"node": self.name, "bag": str(self.path), "recorded": self.counts,
                                   "lost": lost, "lost_total": sum(lost.values()), **self.node.info}))
         return 0
+
+    def _status(self, mode: str) -> None:
+        """``/recorder/status``: what was recorded, and lost (a writer's sequence gaps), in total and per topic."""
+        lost = {t: s.lost for t, s in self.subs.items() if s.lost}
+        self.pub_status.publish(status_message(time.time_ns(), self.name, mode, {
+            "recorded_total": str(sum(self.counts.values())), "lost_total": str(sum(lost.values())),
+            **{f"lost {t}": str(n) for t, n in lost.items()}, **self.node.info}, level=1 if lost else 0))
 
     def _announce(self) -> None:
         while not self.stop.is_set() and not self._ready():

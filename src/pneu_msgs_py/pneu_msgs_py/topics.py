@@ -27,6 +27,7 @@ __all__ = [
     'QOS_LATCHED',
     'QOS_STREAM',
     'QosSpec',
+    'RECORDER_STATUS',
     'SCENARIO',
     'SLAVE_CONTACT',
     'SLAVE_ENABLE',
@@ -156,6 +157,7 @@ SLAVE_ENABLE = '/slave/enable'
 MASTER_STATUS = '/master/status'
 SLAVE_STATUS = '/slave/status'
 CHANNEL_STATUS = '/channel/status'
+RECORDER_STATUS = '/recorder/status'
 SCENARIO = '/scenario'
 
 
@@ -189,6 +191,7 @@ def _specs() -> dict[str, TopicSpec]:
         (MASTER_STATUS, DiagnosticArray, e, 'master mode, loop timing, counts, rejected samples'),
         (SLAVE_STATUS, DiagnosticArray, e, 'slave mode, loop timing, counts, rejected samples'),
         (CHANNEL_STATUS, DiagnosticArray, e, 'channel delay, counts, drops'),
+        (RECORDER_STATUS, DiagnosticArray, e, 'recorder: messages recorded and lost per topic (1 Hz, and at the end)'),
         (SCENARIO, String, QOS_LATCHED, 'the scenario and all parameters as YAML, published once'),
     ]
     return {name: TopicSpec(name, cls, qos, desc) for name, cls, qos, desc in rows}

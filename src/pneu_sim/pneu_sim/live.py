@@ -157,7 +157,7 @@ class FoxgloveSink:
 def _events() -> set[str]:
     from pneu_msgs_py import topics as T
 
-    return {T.SCENARIO, T.SLAVE_ENABLE, T.MASTER_STATUS, T.SLAVE_STATUS, T.CHANNEL_STATUS}
+    return {T.SCENARIO, T.SLAVE_ENABLE, T.MASTER_STATUS, T.SLAVE_STATUS, T.CHANNEL_STATUS, T.RECORDER_STATUS}
 
 
 def serve_graph(sink: FoxgloveSink, topics: list[str], display_hz: float, stop: threading.Event,
