@@ -24,8 +24,9 @@ SCRIPTS = {"pneu_simulate": "pneu_sim.simulate", "pneu_orchestrate": "pneu_sim.o
 
 
 def _slug(heading: str) -> str:
-    """GitHub's anchor of a heading: lower case, punctuation dropped, spaces to hyphens."""
-    text = re.sub(r"[`*_]", "", heading.strip().lower())
+    """GitHub's anchor of a heading: lower case, punctuation but ``-`` and ``_`` dropped, spaces to hyphens
+    (the headings here use no ``_`` emphasis, so an underscore is always text, as in ``L_M``)."""
+    text = re.sub(r"[`*]", "", heading.strip().lower())
     return re.sub(r"[^\w\- ]", "", text).replace(" ", "-")
 
 
@@ -92,3 +93,47 @@ def test_every_command_option_exists(doc: Path) -> None:
         text = _help(target)
         missing += [(target, o) for o in sorted(opts) if o not in text]
     assert not missing, missing
+
+
+GUIDES = ["reproducing-the-paper.md", "model-and-control.md", "node-graph.md", "deployment.md", "development.md"]
+README_LIMIT_CHARS = 12_000
+
+
+def test_readme_is_an_entry_page_and_the_guides_exist() -> None:
+    text = (ROOT / "README.md").read_text()
+    assert len(text) <= README_LIMIT_CHARS, f"README.md has {len(text)} characters (at most {README_LIMIT_CHARS})"
+    missing = [g for g in GUIDES if not (ROOT / "docs" / g).is_file()]
+    assert not missing, missing
+    linked = set(re.findall(r"\]\(docs/([\w-]+\.md)", text))
+    assert set(GUIDES) <= linked, set(GUIDES) - linked
+
+
+def test_readme_topic_table_is_the_contract() -> None:
+    """Every topic of ``pneu_msgs_py.topics`` is in the README's table with its type, and nothing else."""
+    from pneu_msgs_py import topics as T
+
+    text = (ROOT / "README.md").read_text()
+    section = text[text.index("## Topics"):]
+    section = section[:section.index("\n## ", 1)]
+    table: dict[str, str] = {}
+    for row in re.findall(r"^\| (`/.*?) \| `([\w/]+)` \|", section, re.M):
+        for name in re.findall(r"`(/[\w/]+)`", row[0]):
+            table[name] = row[1]
+    assert table == {name: spec.ros_type for name, spec in T.TOPICS.items()}
+
+
+def test_every_figure_is_shown_and_its_command_named() -> None:
+    """Each PNG under docs/figures is shown by a guide, each shown figure exists (the link test), and every
+    guide that shows one names the script that regenerates them all."""
+    figures = {p.name for p in (ROOT / "docs" / "figures").glob("*.png")}
+    assert figures, "no figures in docs/figures"
+    shown: set[str] = set()
+    for guide in (ROOT / "docs").glob("*.md"):
+        text = guide.read_text()
+        here = set(re.findall(r"!\[[^\]]*\]\(figures/([\w.-]+\.png)\)", text))
+        if here:
+            assert "scripts/docs_figures.sh" in text, f"{guide.name} shows figures but not how to regenerate them"
+        shown |= here
+    assert figures <= shown, figures - shown
+    script = (ROOT / "scripts" / "docs_figures.sh").read_text()
+    assert all(f in script for f in figures), [f for f in figures if f not in script]

@@ -167,3 +167,20 @@ def test_run_shorter_than_the_delay_still_reads_back(model, tmp_path: Path) -> N
     printed = simulate(Scenario("stiff", 5.0, duration_s=1.0), model, tmp_path / "short")
     again = metrics.compute(run_data_from_bag(tmp_path / "short"))
     assert printed["delay_ms"] == again["delay_ms"] and again["delay_ms"]["master_to_slave"]["count"] == 0
+
+
+def test_output_into_a_closed_pipe_ends_quietly() -> None:
+    """``simulate ... | head -1``: the reader goes away; the command exits 141 without a traceback."""
+    import subprocess
+    import sys
+
+    code = ("import sys; from pneu_sim.cli import run_command\n"
+            "def command(argv):\n"
+            "    for _ in range(1000): sys.stdout.write('x' * 100_000)\n"  # far more than a pipe holds
+            "    sys.stdout.flush(); return 0\n"
+            "sys.exit(run_command(command, None))\n")
+    proc = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    proc.stdout.read(1)
+    proc.stdout.close()
+    err = proc.stderr.read().decode()
+    assert proc.wait(timeout=60) == 141 and "Traceback" not in err, err

@@ -11,7 +11,11 @@ from .errors import PneuError
 
 
 def run_command(command: Callable[[list[str] | None], int], argv: list[str] | None) -> int:
-    """Run ``command(argv)``; a :class:`PneuError` prints one line and returns 2."""
+    """Run ``command(argv)``; a :class:`PneuError` prints one line and returns 2.
+
+    Output piped into a reader that stops early (``... | head``) ends the
+    command quietly with 141, as a shell tool would, instead of a traceback.
+    """
     try:
         return command(argv)
     except PneuError as exc:
@@ -20,6 +24,10 @@ def run_command(command: Callable[[list[str] | None], int], argv: list[str] | No
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:
+        # Python flushes stdout again at exit; point it at /dev/null so that flush cannot fail too
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 141
 
 
 def check_writable(argument: str, path: Path, suffix: str | None = None) -> None:

@@ -225,11 +225,11 @@ def summary(metrics: dict[str, Any]) -> str:
     ]
     for key, label in (("master_to_slave", "master->slave"), ("slave_to_master", "slave->master")):
         s = d[key]
-        lines.append(f"delay {label:14s}   mean {_f(s['mean'])} p50 {_f(s['p50'])} p99 {_f(s['p99'])} "
+        lines.append(f"{'delay ' + label:25s}mean {_f(s['mean'])} p50 {_f(s['p50'])} p99 {_f(s['p99'])} "
                      f"max {_f(s['max'])} ms ({s['count']} samples)")
     for side in ("master", "slave"):
         p = metrics["period_ms"][side]
-        lines.append(f"{side} period {'':10s}   p50 {_f(p['p50'])} p99 {_f(p['p99'])} max {_f(p['max'])} ms")
+        lines.append(f"{side + ' period':25s}p50 {_f(p['p50'])} p99 {_f(p['p99'])} max {_f(p['max'])} ms")
     lines.append(f"stability                {st['verdict']}: last {st['window_s']:g} s oscillation "
                  f"{_f(st['position_oscillation_mm'], '.3f')} mm, {_f(st['force_oscillation_N'], '.3f')} N "
                  f"(x{_f(st['decay_ratio'], '.2f')} per s); "

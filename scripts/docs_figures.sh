@@ -1,0 +1,27 @@
+#!/usr/bin/env bash
+# Regenerates the figures of docs/ with the project's own commands:
+#
+#   bash scripts/docs_figures.sh
+#
+#   docs/figures/run_stiff_0.1.png     python -m pneu_sim.simulate stiff 0.1 --no-bag --plot ...
+#   docs/figures/hybrid_matrix.png     python -m pneu_sim.transparency --plot ...
+#   docs/figures/stability.png         python -m pneu_sim.report (its stability.png)
+#   docs/figures/tdpa_vs_4ch.png       python -m pneu_sim.report (its beyond_controllers.png)
+#
+# The report takes 3-4 minutes; everything runs in the venv of scripts/dev.sh.
+set -euo pipefail
+root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+out="$root/docs/figures"
+tmp="$(mktemp -d)"
+trap 'rm -rf "$tmp"' EXIT
+mkdir -p "$out"
+dev() { bash "$root/scripts/dev.sh" python "$@"; }
+dev -m pneu_sim.simulate stiff 0.1 --no-bag --quiet --plot "$tmp/run_stiff_0.1.png" >/dev/null
+dev -m pneu_sim.transparency --plot "$tmp/hybrid_matrix.png" >/dev/null
+dev -m pneu_sim.report --out "$tmp/report" >/dev/null
+cp "$tmp/report/stability.png" "$tmp/stability.png"
+cp "$tmp/report/beyond_controllers.png" "$tmp/tdpa_vs_4ch.png"
+for f in run_stiff_0.1 hybrid_matrix stability tdpa_vs_4ch; do
+  mv "$tmp/$f.png" "$out/$f.png"
+  echo "wrote docs/figures/$f.png"
+done
