@@ -466,11 +466,13 @@ def command(argv: list[str] | None) -> int:
     parser.add_argument("--domain-id", default=None, metavar="N", help="DDS domain (default: a free one)")
     parser.add_argument("--out", type=Path, default=None, help="bag directory (default bags/<env>_<delay>_<UTC>)")
     parser.add_argument("--json", action="store_true", help="print the metrics as one JSON object")
-    parser.add_argument("--plot", type=Path, default=None, metavar="FILE.png")
+    parser.add_argument("--plot", type=Path, default=None, metavar="FILE.png",
+                        help="draw positions, forces, contact, valve inputs and delays from the bag")
     parser.add_argument("--rt-priority", default=str(DEFAULT_RT_PRIORITY), metavar="N",
-                        help="SCHED_FIFO priority 1-96 of the master and slave loops (channel 2 above, recorder 10 below (default "
-                             f"{DEFAULT_RT_PRIORITY}; 0: the normal scheduler; without the privilege "
-                             "the nodes warn and use the normal scheduler)")
+                        help="SCHED_FIFO priority 1-96 of the master and slave loops (default "
+                             f"{DEFAULT_RT_PRIORITY}; the channel 2 above, the recorder's middleware 10 below; "
+                             "0: the normal scheduler; without the privilege the nodes warn and use the normal "
+                             "scheduler)")
     parser.add_argument("--live", nargs="?", const=f"127.0.0.1:{LIVE_PORT}", default=None, metavar="[HOST:]PORT",
                         help=f"serve the run to Foxglove as well (python -m pneu_sim.live; default 127.0.0.1:{LIVE_PORT})")
     parser.add_argument("--allow-exit", default="", metavar="NODE[,NODE]",
