@@ -2,7 +2,9 @@
 
 Around a set point ``(y^e, u^e)`` the chambers rest at the valve's balance
 pressures ``P_p^e = P_bal(u^e)``, ``P_n^e = P_bal(-u^e)`` (zero flow), the
-piston at rest, held by the external force ``S (P_p^e - P_n^e)``.  With
+piston at rest, held by the external force ``S (P_p^e - P_n^e)``
+(:func:`pneu_sim.equilibrium.set_point`, with the blocked-actuator force gain
+``K_F`` that the parameter loader needs too).  With
 ``x = [dP_p, dP_n, dv, dy]`` (Pa, Pa, m/s, m)::
 
     A = [[-1/tau_P, 0,        -k P_p S / V_p, 0],
@@ -39,47 +41,12 @@ import numpy as np
 
 from . import kernel
 from .cli import run_command
+from .equilibrium import SetPoint, set_point, static_force_gain
 from .errors import ScenarioError
 from .plant import CylinderParams, cylinder_rhs
+from .scenario import load_model
 from .sim_plant import SimulatedCylinder, pack_cylinder
-from .valve import ValvePolynomial, balance_pressure
-
-
-@dataclass(frozen=True)
-class SetPoint:
-    """An equilibrium of Eq. (1).
-
-    Attributes
-    ----------
-    position_m, input_V : float
-        ``y^e`` and ``u^e``.
-    pressure_p_Pa, pressure_n_Pa : float
-        Balance pressures of the chambers.
-    external_force_N : float
-        Force that holds the piston there, ``S (P_p - P_n)``.
-    """
-
-    position_m: float
-    input_V: float
-    pressure_p_Pa: float
-    pressure_n_Pa: float
-    external_force_N: float
-
-    @property
-    def state(self) -> np.ndarray:
-        return np.array([self.pressure_p_Pa, self.pressure_n_Pa, 0.0, self.position_m])
-
-
-def set_point(cyl: CylinderParams, valve: ValvePolynomial, y_m: float, u_V: float = 0.0) -> SetPoint:
-    """The equilibrium at position ``y_m`` with input ``u_V``."""
-    if not 0.0 < y_m < cyl.stroke_m:
-        raise ValueError(f"set point {y_m} m outside the open stroke (0, {cyl.stroke_m})")
-    if abs(u_V) > valve.rated_input_V:
-        raise ValueError(f"set-point input {u_V} V beyond the rated {valve.rated_input_V} V")
-    lo, hi = 0.5 * cyl.exhaust_pressure_Pa, 1.5 * cyl.supply_pressure_Pa
-    p_p = balance_pressure(valve, u_V, lo, hi)
-    p_n = balance_pressure(valve, -u_V, lo, hi)
-    return SetPoint(y_m, u_V, p_p, p_n, cyl.piston_area_m2 * (p_p - p_n))
+from .valve import ValvePolynomial
 
 
 @dataclass(frozen=True)
@@ -160,19 +127,6 @@ def numerical_jacobian(cyl: CylinderParams, valve: ValvePolynomial, point: SetPo
     h = rel_step * valve.rated_input_V
     b = (f(x0, point.input_V + h) - f(x0, point.input_V - h)) / (2 * h)
     return a, b
-
-
-def static_force_gain(cyl: CylinderParams, valve: ValvePolynomial, y_m: float, u_V: float = 0.0) -> float:
-    """K_F: force per volt of the blocked actuator at ``(y_m, u_V)``, ``S (G_p/C_p + G_n/C_n)``, N/V.
-
-    At rest each chamber sits at its balance pressure, so a small input step
-    ``du`` moves it by ``(G/C) du``; the piston force changes by
-    ``S (G_p/C_p + G_n/C_n) du``.
-    """
-    point = set_point(cyl, valve, y_m, u_V)
-    g_p, dq_p = valve.derivatives(u_V, point.pressure_p_Pa)
-    g_n, dq_n = valve.derivatives(-u_V, point.pressure_n_Pa)
-    return float(cyl.piston_area_m2 * (g_p / -dq_p + g_n / -dq_n))
 
 
 def linearize(cyl: CylinderParams, valve: ValvePolynomial, y_m: float, u_V: float = 0.0) -> LinearModel:
@@ -416,8 +370,6 @@ def amplitude_for(lin: LinearModel, omega_rad_s: float, displacement_m: float) -
 
 
 def command(argv: list[str] | None) -> int:
-    from .scenario import load_model
-
     parser = argparse.ArgumentParser(prog="python -m pneu_sim.linearize",
                                      description="Tangent linearized model (Eq. 5-8) and its validation.")
     parser.add_argument("--y", type=float, default=None, help="set-point position, m (default mid-stroke)")

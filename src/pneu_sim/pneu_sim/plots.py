@@ -93,20 +93,22 @@ def _pyplot():
     return plt
 
 
-def plot_hybrid(comparisons: list, path: Path, title: str = "") -> Path:
+def plot_hybrid(comparisons: list, path: Path, title: str = "", *,
+                elements: tuple[tuple[str, str], ...], band_Hz: tuple[float, float]) -> Path:
     """Bode plots of h11, h12, h21, h22: identified (markers), linearized model (line), paper (dashed).
 
     ``comparisons`` are :class:`pneu_sim.transparency.Comparison`; one colour each.
+    ``elements`` (name, unit) and ``band_Hz`` are the caller's
+    (:data:`pneu_sim.transparency.ELEMENTS`, :data:`~pneu_sim.transparency.BAND_HZ`):
+    this module sits below the transparency analysis and does not import it.
     """
-    from .transparency import BAND_HZ, ELEMENTS
-
     plt = _pyplot()
     fig, ax = plt.subplots(2, 4, figsize=(15, 6.5), sharex=True, constrained_layout=True)
     for c_i, cmp in enumerate(comparisons):
         color = f"C{c_i}"
         label = f"{cmp.gains} gains, $T_d$ = {cmp.delay_s:g} s"
         f, fd = cmp.identified.frequencies_Hz, cmp.linear_dense.frequencies_Hz
-        for j, (name, unit) in enumerate(ELEMENTS):
+        for j, (name, unit) in enumerate(elements):
             hi, hl, he = (e.element(name) for e in (cmp.identified, cmp.linear_dense, cmp.ideal_dense))
             ax[0, j].loglog(fd, np.abs(hl), "-", lw=1, color=color, label=f"{label}: linear model, Eq. (12)")
             ax[0, j].loglog(f, np.abs(hi), "o", ms=3.5, color=color, label=f"{label}: identified")
@@ -123,7 +125,7 @@ def plot_hybrid(comparisons: list, path: Path, title: str = "") -> Path:
             ax[1, j].set_yticks([-180, -90, 0, 90, 180])
     for a in ax.ravel():
         a.grid(True, which="both", alpha=0.3)
-        a.set_xlim(*BAND_HZ)
+        a.set_xlim(*band_Hz)
     handles, labels = ax[0, 0].get_legend_handles_labels()
     fig.legend(handles, labels, loc="outside lower center", ncol=3, fontsize=8)
     fig.suptitle(title or "Hybrid matrix H (Eq. 9): [f_h, -y_s] = H [y_m, f_e]")

@@ -91,16 +91,18 @@ def _find(rows: list[dict], env: str, delay: float, gains: str = "sim") -> dict:
 
 def _transparency(model, out: Path) -> list:
     from .plots import plot_hybrid
-    from .transparency import compare
+    from .transparency import BAND_HZ, ELEMENTS, compare
 
     cmps = []
     for gains, delay in H_CONFIGS:
         cmps.append(compare(model, gains, delay))
         _progress(f"hybrid matrix, {gains} gains, delay {delay:g} s")
     plot_hybrid([c for c in cmps if c.delay_s == 0.0], out / "hybrid_no_delay.png",
-                title="Hybrid matrix without delay: identified on the simulator vs Eq. (12) and Eq. (13)")
+                title="Hybrid matrix without delay: identified on the simulator vs Eq. (12) and Eq. (13)",
+                elements=ELEMENTS, band_Hz=BAND_HZ)
     plot_hybrid([c for c in cmps if c.delay_s > 0.0], out / "hybrid_delay_0.1.png",
-                title="Hybrid matrix with a 0.1 s delay: identified vs Eq. (12) and Eq. (15)")
+                title="Hybrid matrix with a 0.1 s delay: identified vs Eq. (12) and Eq. (15)",
+                elements=ELEMENTS, band_Hz=BAND_HZ)
     return cmps
 
 

@@ -19,6 +19,7 @@ import yaml
 from .control import ARCHITECTURES, FourChannelGains, GainSet
 from .delay import ORDER_POLICIES, ChannelParams
 from .environment import ENVIRONMENTS, EnvironmentParams
+from .equilibrium import static_force_gain
 from .errors import ParameterError, ScenarioError
 from .hand import HandParams
 from .lines import Lines, load_lines
@@ -202,8 +203,6 @@ class Model:
     @functools.cached_property
     def force_gain_N_per_V(self) -> float:
         """K_F of the actuator at mid-stroke null (see :mod:`pneu_sim.control`), N/V."""
-        from .linearize import static_force_gain
-
         return static_force_gain(self.cylinder, self.valve, 0.5 * self.cylinder.stroke_m, 0.0)
 
 

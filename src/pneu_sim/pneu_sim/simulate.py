@@ -44,6 +44,7 @@ from . import metrics as M
 from .cli import check_writable, run_command
 from .delay import DelayLine
 from .errors import ScenarioError
+from .plots import plot_run
 from .scenario import (Model, Scenario, add_arguments, default_bag_dir, load_model, scenario_from_args,
                        scenario_yaml)
 from .sides import Remote, build_side
@@ -254,8 +255,6 @@ def simulate(scenario: Scenario, model: Model, out: Path | None,
     if out is None:
         data = sim.run(None, progress)
         if plot is not None:
-            from .plots import plot_run
-
             plot_run(data, plot, title, sim.valve_cmd)
     else:
         import shutil
@@ -274,8 +273,6 @@ def simulate(scenario: Scenario, model: Model, out: Path | None,
             with BagWriter(staging / out.name) as bag:
                 data = sim.run(bag, progress)
             if plot is not None:
-                from .plots import plot_run
-
                 plot_run(data, plot, title, sim.valve_cmd)
             (staging / out.name).rename(out)
         finally:

@@ -50,6 +50,7 @@ import numpy as np
 
 from .cli import check_writable, run_command
 from .errors import ScenarioError
+from .plots import plot_hybrid
 
 #: Operator band of the issue, Hz.
 BAND_HZ = (0.1, 20.0)
@@ -421,7 +422,6 @@ def compare(model, gains: str, delay_s: float, *, architecture: str = "4ch", rig
 
 
 def command(argv: list[str] | None) -> int:
-    from .plots import plot_hybrid
     from .scenario import load_model
 
     parser = argparse.ArgumentParser(prog="python -m pneu_sim.transparency", description=__doc__.split("\n\n")[0])
@@ -449,7 +449,7 @@ def command(argv: list[str] | None) -> int:
     Scenario("free", delay, gains=args.gains, architecture=args.arch)
     cmp = compare(model, args.gains, delay, architecture=args.arch)
     if args.plot is not None:
-        plot_hybrid([cmp], args.plot)
+        plot_hybrid([cmp], args.plot, elements=ELEMENTS, band_Hz=BAND_HZ)
     if args.json:
         print(json.dumps(cmp.to_json()))
         return 0
