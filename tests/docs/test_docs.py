@@ -137,3 +137,24 @@ def test_every_figure_is_shown_and_its_command_named() -> None:
     assert figures <= shown, figures - shown
     script = (ROOT / "scripts" / "docs_figures.sh").read_text()
     assert all(f in script for f in figures), [f for f in figures if f not in script]
+
+
+def test_development_guide_shows_the_layers_of_the_layering_test() -> None:
+    """docs/development.md's layer table names every module of ``tests/test_layering.py``'s map in its row."""
+    sys.path.insert(0, str(ROOT / "tests"))
+    try:
+        from test_layering import LAYERS
+    finally:
+        sys.path.remove(str(ROOT / "tests"))
+    text = (ROOT / "docs" / "development.md").read_text()
+    rows = {m.group(1): m.group(0) for m in re.finditer(r"^\| (\w+) \|.*$", text, re.M)}
+    assert [name for name, _ in LAYERS] == [n for n in rows if n in dict(LAYERS)], list(rows)
+    missing = []
+    for name, modules in LAYERS:
+        for module in modules:
+            short = module.split("/", 1)[1] if "/" in module else module
+            short = short.removeprefix("pneu_sim.") if short != "pneu_sim" else short
+            short = short.removeprefix("pneu_msgs_py.") if short.startswith("pneu_msgs_py.") else short
+            if short not in rows[name]:
+                missing.append((name, module))
+    assert not missing, missing

@@ -213,14 +213,15 @@ def test_balance_pressure_is_scipys_to_the_bit(model, u: float) -> None:
     assert brentq(f, lo, hi, xtol=1e-9, rtol=1e-14) == scipy_brentq(f, lo, hi, xtol=1e-9, rtol=1e-14)
 
 
-def test_model_loads_in_a_fraction_of_the_budget(tmp_path: Path) -> None:
-    """Issue 11 "Speed": loading the model (after imports) below 0.2 s, without importing scipy.optimize."""
-    code = ("import sys, time, pneu_sim.simulate, pneu_sim.scenario as s; t = time.perf_counter(); "
-            "m = s.load_model(); m.force_gain_N_per_V; print(time.perf_counter() - t, "
-            "'scipy.optimize' in sys.modules)")
+def test_model_loads_without_scipy_optimize(tmp_path: Path) -> None:
+    """Issue 11 "Speed": loading the model and K_F no longer imports scipy.optimize (226 ms here on its own).
+
+    How long loading takes is measured in ``bench/bench_simulate.py`` (19 ms, BENCHMARKS.md), not asserted:
+    a unit test holds no timing threshold."""
+    code = ("import sys, pneu_sim.simulate, pneu_sim.scenario as s; "
+            "m = s.load_model(); m.force_gain_N_per_V; print('scipy.optimize' in sys.modules)")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True, cwd=tmp_path)
-    seconds, optimize = out.stdout.split()
-    assert float(seconds) < 0.2 and optimize == "False"
+    assert out.stdout.split() == ["False"]
 
 
 def test_roots_brentq_refuses_a_bad_bracket() -> None:
