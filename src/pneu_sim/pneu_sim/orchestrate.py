@@ -554,7 +554,7 @@ def command(argv: list[str] | None) -> int:
     worst = max((r for r in result["nodes"].values() if "publish_max_ms" in r), key=lambda r: r["publish_max_ms"],
                 default=None)
     if worst is not None:
-        print(f"longest publish      {worst['publish_max_ms']:.3f} ms ({worst['node']}, {worst['publish_max_topic']})")
+        print(f"longest publish          {worst['publish_max_ms']:.3f} ms ({worst['node']}, {worst['publish_max_topic']})")
     print(f"bag {result['bag']}")
     if "pneu_live" in result["nodes"] and result["nodes"]["pneu_live"].get("url"):
         lv = result["nodes"]["pneu_live"]
