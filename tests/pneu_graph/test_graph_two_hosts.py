@@ -12,16 +12,19 @@ from __future__ import annotations
 import json
 import os
 import queue
+import signal
 import subprocess
 import sys
 import threading
 import time
+import warnings
 from pathlib import Path
 
 import numpy as np
 import pytest
 
 from pneu_msgs_py.bag import read_arrays
+from pneu_msgs_py.node_runtime import TEARDOWN_TIMEOUT_MARK
 from pneu_sim.params import params_dir
 
 from netns import ip as _ip
@@ -43,14 +46,35 @@ def _lines(proc: subprocess.Popen) -> queue.Queue:
     return q
 
 
-def _node(ns: str, profile: Path, module: str, params: list[str]) -> subprocess.Popen:
+def _node(ns: str, profile: Path, module: str, params: list[str], log: Path) -> subprocess.Popen:
     env = dict(os.environ, ROS_DOMAIN_ID="7", ROS_AUTOMATIC_DISCOVERY_RANGE="SYSTEM_DEFAULT",
                FASTRTPS_DEFAULT_PROFILES_FILE=str(profile), PYTHONUNBUFFERED="1")
     cmd = ["ip", "netns", "exec", ns, sys.executable, "-m", module, "--ros-args", *params]
-    proc = subprocess.Popen(cmd, stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True,
-                            env=env, start_new_session=True)
+    with open(log, "w") as err:  # the child keeps its own descriptor
+        proc = subprocess.Popen(cmd, stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=err, text=True,
+                                env=env, start_new_session=True)
     proc.lines = _lines(proc)
+    proc.log = log
     return proc
+
+
+def _exit_code(name: str, proc: subprocess.Popen, timeout: float) -> int:
+    """Its exit code, 0 also when its run completed but its middleware's teardown timed out (the node then
+    prints its stacks and exits with 1; shown as a warning, as the orchestrator names it in
+    ``stuck_at_exit``); if it has not exited within ``timeout``, its threads' stacks (SIGUSR1: the nodes dump
+    them on stderr) in the failure."""
+    try:
+        code = proc.wait(timeout)
+        log = proc.log.read_text()
+        if code != 0 and TEARDOWN_TIMEOUT_MARK in log:
+            warnings.warn(f"{name}: teardown timed out after its run:\n{log[log.index(TEARDOWN_TIMEOUT_MARK):][:3000]}")
+            return 0
+        return code
+    except subprocess.TimeoutExpired:
+        os.kill(proc.pid, signal.SIGUSR1)  # `ip netns exec` execs the node: this is its PID
+        time.sleep(1.0)
+        tail = proc.log.read_text()[-3000:]
+        raise AssertionError(f"{name} did not exit within {timeout} s of STOP; its stderr:\n{tail}") from None
 
 
 def _rx_bytes(ns: str, iface: str) -> int:
@@ -91,11 +115,14 @@ def test_scenario_across_two_namespaces(two_hosts, tmp_path: Path) -> None:
     bag = tmp_path / "bag"
     procs = {
         "recorder": _node(ns_s, prof_s, "pneu_msgs_py.recorder",
-                          ["--params-file", teleop, "-p", f"output:={bag}", "-p", "start:=stdin"]),
+                          ["--params-file", teleop, "-p", f"output:={bag}", "-p", "start:=stdin"],
+                          tmp_path / "recorder.log"),
         "channel": _node(ns_s, prof_s, "pneu_channel.node",
-                         ["--params-file", teleop, "-p", f"delay_s:={DELAY_S}", "-p", "start:=stdin"]),
-        "slave": _node(ns_s, prof_s, "pneu_slave.node", [*common, "-p", "environment:=stiff"]),
-        "master": _node(ns_m, prof_m, "pneu_master.node", common),
+                         ["--params-file", teleop, "-p", f"delay_s:={DELAY_S}", "-p", "start:=stdin"],
+                         tmp_path / "channel.log"),
+        "slave": _node(ns_s, prof_s, "pneu_slave.node", [*common, "-p", "environment:=stiff"],
+                       tmp_path / "slave.log"),
+        "master": _node(ns_m, prof_m, "pneu_master.node", common, tmp_path / "master.log"),
     }
     rx0 = _rx_bytes(ns_s, v_s)
     try:
@@ -110,17 +137,16 @@ def test_scenario_across_two_namespaces(two_hosts, tmp_path: Path) -> None:
             _wait_line(procs[name], "DONE", DURATION_S + 30)
         procs["channel"].stdin.write("STOP\n")
         procs["channel"].stdin.flush()
-        procs["channel"].wait(15)
+        _exit_code("channel", procs["channel"], 15)
         for name in ("slave", "master"):
             procs[name].stdin.write("STOP\n")
             procs[name].stdin.flush()
         time.sleep(0.3)
         procs["recorder"].stdin.write("STOP\n")
         procs["recorder"].stdin.flush()
-        procs["recorder"].wait(60)
+        _exit_code("recorder", procs["recorder"], 60)
         for name in ("slave", "master"):
-            procs[name].wait(15)
-            done[name] = procs[name].returncode
+            done[name] = _exit_code(name, procs[name], 15)
         assert done == {"slave": 0, "master": 0}, done
         assert procs["recorder"].returncode == 0
     finally:

@@ -100,3 +100,28 @@ def test_priorities_without_privilege_fall_back(monkeypatch: pytest.MonkeyPatch,
     monkeypatch.setattr(os, "sched_getscheduler", lambda _tid: os.SCHED_OTHER)
     assert node_runtime.set_priorities(20, "n") is False
     assert "real-time priority 20 refused" in capsys.readouterr().err
+
+
+def test_a_teardown_that_hangs_ends_the_node_with_its_stacks(tmp_path) -> None:
+    """After its run, a node whose middleware teardown does not return prints every thread's stack (after
+    TEARDOWN_TIMEOUT_MARK) and exits with code 1 instead of hanging (here with a 0.5 s limit)."""
+    import subprocess
+    import sys
+
+    code = ("import threading, time\n"
+            "import pneu_msgs_py.node_runtime as R\n"
+            "R.TEARDOWN_TIMEOUT_S = 0.5\n"
+            "class Middleware:\n"
+            "    def close(self): time.sleep(120)  # a teardown that never returns\n"
+            "    def wake(self): pass\n"
+            "class Node:\n"
+            "    stop = threading.Event(); node = Middleware()\n"
+            "    def run(self): print('DONE {}', flush=True); return 0\n"
+            "R.node_main(lambda argv: Node(), 'fake', [])\n")
+    res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60, cwd=tmp_path)
+    from pneu_msgs_py.node_runtime import TEARDOWN_TIMEOUT_MARK
+
+    assert res.returncode == 1, (res.returncode, res.stderr[-1000:])
+    assert res.stdout.startswith("DONE")
+    dump = res.stderr[res.stderr.index(TEARDOWN_TIMEOUT_MARK):]
+    assert "in close" in dump, dump

@@ -422,6 +422,16 @@ def periodic_run(name: str, gate: StartGate, stop: threading.Event, period_ns: i
     return 0
 
 
+TEARDOWN_TIMEOUT_S = 5.0
+"""After its run, a node has this long to destroy its middleware entities and exit (it takes milliseconds).
+Beyond it, :mod:`faulthandler` prints every thread's Python stack after a line starting with
+:data:`TEARDOWN_TIMEOUT_MARK` and ends the process with exit code 1: a teardown that does not return (seen
+once, a master alone in its network namespace, in two full test runs) is then shown where it hung, not
+waited for.  The orchestrator and the tests read the mark: the run's results stand, the node is named."""
+TEARDOWN_TIMEOUT_MARK = "Timeout ("
+"""How :func:`faulthandler.dump_traceback_later`'s report begins (``Timeout (0:00:05)!``)."""
+
+
 def node_main(factory: Callable[[list[str]], Any], label: str, argv: list[str] | None,
               errors: tuple[type[BaseException], ...] = ()) -> None:
     """Entry point shared by the node processes.
@@ -453,5 +463,8 @@ def node_main(factory: Callable[[list[str]], Any], label: str, argv: list[str] |
     try:
         code = node.run()
     finally:
+        # the run and its report are complete: the middleware's teardown and the interpreter's exit get
+        # TEARDOWN_TIMEOUT_S, then every thread's stack is printed and the process ends (code 1)
+        faulthandler.dump_traceback_later(TEARDOWN_TIMEOUT_S, exit=True)
         node.node.close()
     sys.exit(code)

@@ -39,6 +39,8 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from pneu_msgs_py.node_runtime import TEARDOWN_TIMEOUT_MARK, TEARDOWN_TIMEOUT_S
+
 from . import metrics as M
 from .cli import check_writable, run_command
 from .errors import PneuError, ScenarioError
@@ -114,6 +116,9 @@ class Child:
     done: threading.Event = field(default_factory=threading.Event)
     result: dict = field(default_factory=dict)
     stderr_tail: list[str] = field(default_factory=list)
+    teardown_dump: list[str] | None = None
+    """What the node printed from :data:`~pneu_msgs_py.node_runtime.TEARDOWN_TIMEOUT_MARK` on (its
+    threads' stacks), if its teardown timed out after its run."""
 
     def start(self, env: dict[str, str]) -> None:
         self.proc = subprocess.Popen(self.cmd, stdin=subprocess.PIPE, stdout=subprocess.PIPE,
@@ -141,6 +146,10 @@ class Child:
         assert self.proc is not None and self.proc.stderr is not None
         for line in self.proc.stderr:
             self.stderr_tail = (self.stderr_tail + [line.rstrip()])[-20:]
+            if self.teardown_dump is None and self.done.is_set() and line.startswith(TEARDOWN_TIMEOUT_MARK):
+                self.teardown_dump = []
+            if self.teardown_dump is not None and len(self.teardown_dump) < 80:
+                self.teardown_dump.append(line.rstrip())
 
     def send(self, line: str) -> None:
         if self.proc is not None and self.proc.poll() is None and self.proc.stdin is not None:
@@ -355,6 +364,12 @@ class Orchestrator:
                     self._wait(lambda c: c.done, 60.0, "bag finalization")
                 for c in self.children:
                     if not self._wait_exit(c, EXIT_TIMEOUT_S):
+                        continue
+                    if c.proc.returncode != 0 and c.teardown_dump is not None:
+                        # its run is complete and reported; its middleware's teardown hung and it said where
+                        self.stuck[c.name] = c.teardown_dump
+                        self._say(f"node {c.name} did not finish its teardown within {TEARDOWN_TIMEOUT_S:g} s "
+                                  "after its run (its stacks are in the result's stuck_at_exit)")
                         continue
                     if c.proc.returncode != 0 and c.name not in self.died:
                         raise RunError(f"node {c.name} exited with code {c.proc.returncode}: {c.why()}")
