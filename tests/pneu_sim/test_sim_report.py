@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import json
+import shutil
 import subprocess
 import sys
 
@@ -84,13 +85,28 @@ def test_report_refuses_a_directory_that_is_not_a_report(tmp_path):
     assert r.returncode == 2 and "does not exist" in r.stderr
 
 
-def test_report_replaces_its_own_previous_report(report):
-    out, _ = report
-    before = (out / "report.json").read_text()
+def test_report_replaces_its_own_previous_report(report, tmp_path):
+    """The swap of the real report (made once by the fixture, copied here): a second report replaces it,
+    stale files go, nothing temporary is left; a failing build leaves the previous report in place."""
+    from pneu_sim.report import write_replacing
+
+    out = tmp_path / "report"
+    shutil.copytree(report[0], out)
     (out / "stale.png").write_bytes(b"old")
-    r = subprocess.run([sys.executable, "-m", "pneu_sim.report", "--out", str(out)], capture_output=True,
-                       text=True, timeout=1500)
-    assert r.returncode == 0, r.stderr
-    assert not (out / "stale.png").exists() and json.loads((out / "report.json").read_text())["claims"]
+
+    def build(tmp):
+        (tmp / "report.json").write_text(json.dumps({"claims": ["new"]}))
+        return {"claims": ["new"]}
+
+    assert write_replacing(out, build) == {"claims": ["new"]}
+    assert not (out / "stale.png").exists() and json.loads((out / "report.json").read_text())["claims"] == ["new"]
     assert not [p for p in out.parent.iterdir() if p.name.startswith(".")]  # no temporary or old copy left
-    assert before
+
+    def failing(tmp):
+        (tmp / "half.png").write_bytes(b"x")
+        raise RuntimeError("interrupted")
+
+    with pytest.raises(RuntimeError):
+        write_replacing(out, failing)
+    assert json.loads((out / "report.json").read_text())["claims"] == ["new"] and not (out / "half.png").exists()
+    assert not [p for p in out.parent.iterdir() if p.name.startswith(".")]

@@ -582,20 +582,18 @@ def _check_out(out: Path) -> None:
 def make_report(out: Path, params_dir: str | None = None) -> dict:
     """Build the report into ``out``; returns the JSON summary.
 
-    Written into a temporary sibling directory and swapped in at the end; an
-    existing ``out`` is replaced only if it is empty or carries :data:`MARKER`.
+    Written into a temporary sibling directory and swapped in at the end
+    (:func:`write_replacing`); an existing ``out`` is replaced only if it is
+    empty or carries :data:`MARKER`.
     """
     from .scenario import load_model
 
     out = Path(out)
     _check_out(out)
     model = load_model(params_dir)
-    t0 = time.perf_counter()
-    parent = out.parent if str(out.parent) else Path(".")
-    tmp = Path(tempfile.mkdtemp(prefix="." + out.name + ".", dir=parent))
-    old = None
-    try:
-        tmp.chmod(0o755)
+
+    def build(tmp: Path) -> dict:
+        t0 = time.perf_counter()
         rows = _scenarios(model, tmp)
         cmps = _transparency(model, tmp)
         stab = _stability(model, tmp)
@@ -607,6 +605,26 @@ def make_report(out: Path, params_dir: str | None = None) -> dict:
         summary = {"elapsed_s": elapsed, "scenarios": rows, "hybrid": [c.to_json() for c in cmps],
                    "stability": stab, "beyond": beyond, "claims": [c.__dict__ for c in claims]}
         (tmp / "report.json").write_text(json.dumps(json_safe(summary), indent=1, allow_nan=False))
+        return summary
+
+    return write_replacing(out, build)
+
+
+def write_replacing(out: Path, build) -> dict:
+    """Run ``build(tmp)`` into a temporary sibling of ``out``, mark it (:data:`MARKER`) and swap it in.
+
+    An existing ``out`` is replaced only if it is empty or a previous report; if
+    ``build`` fails, nothing is left behind and a previous report stays.
+    Returns what ``build`` returned.
+    """
+    out = Path(out)
+    _check_out(out)
+    parent = out.parent if str(out.parent) else Path(".")
+    tmp = Path(tempfile.mkdtemp(prefix="." + out.name + ".", dir=parent))
+    old = None
+    try:
+        tmp.chmod(0o755)
+        summary = build(tmp)
         (tmp / MARKER).write_text("written by python -m pneu_sim.report; the directory is replaced on the next run\n")
         _check_out(out)  # again: nothing may have appeared meanwhile
         if out.exists():
