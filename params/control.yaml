@@ -24,4 +24,4 @@
                                        # short against the delayed loop's modes (1/(4 T_d) <= 2.5 Hz from 0.1 s
                                        # on); a one-period step (0) asks for a force step the chambers cannot make
                                        # and left 13 Hz limit cycles with a loose grip; 40 ms let a delayed
-                                       # instability through (rig_study, README "Beyond the paper")
+                                       # instability through (rig_study, docs/reproducing-the-paper.md, "Beyond the paper")

@@ -7,7 +7,7 @@ pneu_master:
   ros__parameters:
     params_dir: ""          # model parameter directory ("" = this one)
     gains: sim              # gain set of control.yaml
-    arch: 4ch               # 4ch, 4ch-literal, peb, dfr
+    arch: 4ch               # 4ch, 4ch-literal, peb, dfr, tdpa
     duration_s: 0.0         # 0: until stopped
     start: auto             # auto: when peers are matched; stdin: READY / START <t0_ns>
     rt_priority: 0          # SCHED_FIFO priority (0: normal scheduler)

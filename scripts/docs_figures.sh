@@ -8,7 +8,7 @@
 #   docs/figures/stability.png         python -m pneu_sim.report (its stability.png)
 #   docs/figures/tdpa_vs_4ch.png       python -m pneu_sim.report (its beyond_controllers.png)
 #
-# The report takes 3-4 minutes; everything runs in the venv of scripts/dev.sh.
+# The report takes about 2.5 minutes; everything runs in the venv of scripts/dev.sh.
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 out="$root/docs/figures"

@@ -8,7 +8,7 @@ from graph_scenarios import SCENARIOS
 
 # The graph is asynchronous: the other side's sample reaches a controller 0-2 ms
 # later than in the in-process simulator and loops wake with jitter. The contact
-# phase at 500 Hz chatters (README): its peaks scatter from run to run (soft 0:
+# phase at 500 Hz chatters (docs/reproducing-the-paper.md): its peaks scatter from run to run (soft 0:
 # 5.7-10.2 N over five graph runs, 5.7 N in process), so contact is compared by
 # its mean force, and peaks only against a loose bound.
 TOLERANCES = {

@@ -49,7 +49,7 @@ def test_fitted_polynomial_balance_and_signs(model) -> None:
     lo, hi = model.cylinder.exhaust_pressure_Pa, model.cylinder.supply_pressure_Pa
     pb = [balance_pressure(poly, u, 0.5 * lo, 1.5 * hi) for u in (-10.0, 0.0, 10.0)]
     assert pb[0] < pb[1] < pb[2]
-    # the cubic fit overshoots the physical range by a few percent (README, limitations)
+    # the cubic fit overshoots the physical range by a few percent (docs/model-and-control.md, limits of the model)
     assert 0.9 * lo < pb[0] and pb[2] < 1.05 * hi
     dq_du, dq_dp = poly.derivatives(0.0, pb[1])
     assert dq_du > 0 and dq_dp < 0

@@ -10,8 +10,12 @@ RMW that ``RMW_IMPLEMENTATION`` selects) and, with ``record:=true``
 publishers' QoS, best effort for the 500 Hz streams).  The nodes start on
 their own once their peers are matched (``start:=auto``); with
 ``duration_s:=0.0`` they run until Ctrl-C.  Discovery follows the
-environment: ``export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST`` keeps it on
-this host, as the orchestrator does.  The parameter file is given first, so
+environment. To keep it on this host as the orchestrator does, on Fast DDS
+give the nodes the shipped profile (UDP on 127.0.0.1, no shared memory:
+a stopped reader cannot hold a writer): ``export
+ROS_AUTOMATIC_DISCOVERY_RANGE=SYSTEM_DEFAULT
+FASTRTPS_DEFAULT_PROFILES_FILE=<install>/share/pneu_sim/params/fastdds_localhost.xml``;
+on another RMW, ``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST``.  The parameter file is given first, so
 the launch arguments override it.
 """
 from launch import LaunchDescription

@@ -23,7 +23,7 @@ V/m and a force gain C_f in V/N):
 * ``4ch-literal``: the same with the paper's printed C_5 = C_6 = C_f - 1,
   the 1 read as 1 V/N.  Kept to reproduce that reading: with this valve model
   (K_F of about 10 N/V) it makes the operator feel a negative stiffness in
-  contact (README, "Deviations").
+  contact (docs/model-and-control.md, "Deviation, and why").
 * ``peb``: position error based, C_1 = C_s = C_m = C_y, C_4 = -C_y, no force
   channel.
 * ``dfr``: direct force reflection, the slave tracks the master's position
