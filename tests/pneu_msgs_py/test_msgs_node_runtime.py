@@ -125,3 +125,23 @@ def test_a_teardown_that_hangs_ends_the_node_with_its_stacks(tmp_path) -> None:
     assert res.stdout.startswith("DONE")
     dump = res.stderr[res.stderr.index(TEARDOWN_TIMEOUT_MARK):]
     assert "in close" in dump, dump
+
+
+@pytest.mark.parametrize("value", ["8876331821041531", "true", "1e3", "it's", "/tmp/a b", "", "sim"])
+def test_param_arg_keeps_a_string_a_string(value: str) -> None:
+    """A random session id of digits only once made the master refuse its session (rcl read an integer)."""
+    from pneu_msgs_py.middleware import ParamSpec, create_node
+    from pneu_msgs_py.node_runtime import param_arg
+
+    node = create_node("param_arg", ["--ros-args", *param_arg("session", value)], [ParamSpec("session", "", "id")])
+    try:
+        assert node.parameters["session"] == value
+    finally:
+        node.close()
+
+
+@pytest.mark.parametrize("value, text", [(True, "true"), (3, "3"), (0.1, "0.1"), (-1.0, "-1.0")])
+def test_param_arg_writes_numbers_and_bools_as_literals(value, text: str) -> None:
+    from pneu_msgs_py.node_runtime import param_arg
+
+    assert param_arg("x", value) == ["-p", f"x:={text}"]

@@ -422,6 +422,19 @@ def periodic_run(name: str, gate: StartGate, stop: threading.Event, period_ns: i
     return 0
 
 
+def param_arg(name: str, value: Any) -> list[str]:
+    """``["-p", "name:=value"]`` as rcl parses it (the value is YAML): a string single-quoted, so that one
+    that looks like a number or a bool (a session id ``8876331821041531``, a directory ``2026``) stays a
+    string; bools as ``true``/``false``; numbers as Python's shortest round-trip form."""
+    if isinstance(value, bool):
+        text = "true" if value else "false"
+    elif isinstance(value, (int, float)):
+        text = repr(value)
+    else:
+        text = "'" + str(value).replace("'", "''") + "'"
+    return ["-p", f"{name}:={text}"]
+
+
 TEARDOWN_TIMEOUT_S = 5.0
 """After its run, a node has this long to destroy its middleware entities and exit (it takes milliseconds).
 Beyond it, :mod:`faulthandler` prints every thread's Python stack after a line starting with

@@ -39,7 +39,7 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from pneu_msgs_py.node_runtime import TEARDOWN_TIMEOUT_MARK, TEARDOWN_TIMEOUT_S
+from pneu_msgs_py.node_runtime import TEARDOWN_TIMEOUT_MARK, TEARDOWN_TIMEOUT_S, param_arg
 
 from . import metrics as M
 from .cli import check_writable, run_command
@@ -246,31 +246,31 @@ def node_commands(scenario: Scenario, params_dir: str, bag: Path, scenario_file:
     every ``-p`` follows it.
     """
     py = [sys.executable, "-m"]
+    p = param_arg
     defaults = ["--params-file", str(Path(params_dir) / "teleop.yaml")]
-    rt = ["-p", f"rt_priority:={rt_priority}"]
     prio = priority_ladder(rt_priority)
-    common = [*defaults, "-p", f"params_dir:={params_dir}", "-p", f"gains:={scenario.gains}",
-              "-p", f"arch:={scenario.architecture}", "-p", f"duration_s:={scenario.duration_s!r}",
-              "-p", f"expected_delay_s:={scenario.expected_delay_ns / 1e9!r}", "-p", f"session:={session}",
-              "-p", f"driver_timeout_s:={float(driver_timeout_s)!r}", "-p", "start:=stdin", *rt,
-              "-p", f"plant:={scenario.plant}", "-p", f"seed:={scenario.seed}",
-              "-p", f"hose_m:={-1.0 if scenario.hose_m is None else float(scenario.hose_m)!r}"]
-    outage = [] if scenario.outage is None else ["-p", f"outage_start_s:={float(scenario.outage[0])!r}",
-                                                 "-p", f"outage_length_s:={float(scenario.outage[1])!r}"]
+    common = [*defaults, *p("params_dir", str(params_dir)), *p("gains", scenario.gains),
+              *p("arch", scenario.architecture), *p("duration_s", float(scenario.duration_s)),
+              *p("expected_delay_s", scenario.expected_delay_ns / 1e9), *p("session", session),
+              *p("driver_timeout_s", float(driver_timeout_s)), *p("start", "stdin"),
+              *p("rt_priority", int(rt_priority)), *p("plant", scenario.plant), *p("seed", int(scenario.seed)),
+              *p("hose_m", -1.0 if scenario.hose_m is None else float(scenario.hose_m))]
+    outage = [] if scenario.outage is None else [*p("outage_start_s", float(scenario.outage[0])),
+                                                 *p("outage_length_s", float(scenario.outage[1]))]
     return [
-        Child("pneu_recorder", py + ["pneu_msgs_py.recorder", "--ros-args", *defaults, "-p", f"output:={bag}",
-                                     "-p", f"scenario_file:={scenario_file}", "-p", "start:=stdin",
-                                     "-p", f"rt_priority:={prio['pneu_recorder']}"]),
+        Child("pneu_recorder", py + ["pneu_msgs_py.recorder", "--ros-args", *defaults, *p("output", str(bag)),
+                                     *p("scenario_file", str(scenario_file)), *p("start", "stdin"),
+                                     *p("rt_priority", prio["pneu_recorder"])]),
         Child("pneu_channel", py + ["pneu_channel.node", "--ros-args", *defaults,
-                                    "-p", f"delay_s:={scenario.delay_s!r}", "-p", f"jitter_s:={scenario.jitter_s!r}",
-                                    "-p", f"loss:={float(scenario.loss)!r}", "-p", f"order:={scenario.order}",
-                                    "-p", f"seed:={scenario.seed}", "-p", "start:=stdin", *outage,
-                                    "-p", f"rt_priority:={prio['pneu_channel']}"]),
+                                    *p("delay_s", float(scenario.delay_s)), *p("jitter_s", float(scenario.jitter_s)),
+                                    *p("loss", float(scenario.loss)), *p("order", scenario.order),
+                                    *p("seed", int(scenario.seed)), *p("start", "stdin"), *outage,
+                                    *p("rt_priority", prio["pneu_channel"])]),
         Child("pneu_slave", py + ["pneu_slave.node", "--ros-args", *common,
-                                  "-p", f"environment:={scenario.environment}",
-                                  "-p", f"driver:={(drivers or {}).get('slave', 'sim')}"]),
+                                  *p("environment", scenario.environment),
+                                  *p("driver", (drivers or {}).get("slave", "sim"))]),
         Child("pneu_master", py + ["pneu_master.node", "--ros-args", *common,
-                                   "-p", f"driver:={(drivers or {}).get('master', 'sim')}"]),
+                                   *p("driver", (drivers or {}).get("master", "sim"))]),
     ]
 
 
