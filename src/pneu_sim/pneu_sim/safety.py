@@ -332,6 +332,24 @@ class Supervisor:
             return False  # the sample in use is too old, whatever the arrival times say
         return now_ns - last <= self._timeout_ns
 
+
+    def _master_fade(self, now_ns: int, fresh: bool) -> float:
+        """The master's coupling weight in [0, 1]: it fades out over ``fade_s`` while the slave's samples are
+        missing (``remote_lost``) and back in when they return (``resuming``, then ``running``)."""
+        rate = 1.0 / (self.limits.fade_s * NS_PER_S)
+        dt = 0 if self._alpha_t_ns is None else max(0, now_ns - self._alpha_t_ns)
+        self._alpha_t_ns = now_ns
+        if fresh:
+            self._alpha = min(1.0, self._alpha + rate * dt)
+            if self.mode == "remote_lost":
+                self._enter("resuming", now_ns, "samples back")
+            if self.mode == "resuming" and self._alpha >= 1.0:
+                self._enter("running", now_ns, "resumed")
+        else:
+            self._alpha = max(0.0, self._alpha - rate * dt)
+            self._enter("remote_lost", now_ns, "timeout")
+        return self._alpha
+
     def command(self, now_ns: int, position_m: float, force_N: float, remote_position_m: float,
                 remote_force_N: float, velocity_m_per_s: float = 0.0, remote_energy_in_J: float = 0.0) -> float:
         """Valve input (V, saturated) in the current mode, after the watchdog's check at ``now_ns``.
@@ -368,19 +386,7 @@ class Supervisor:
         # master: fade the coupling out while the slave is silent, back in when it returns
         if self.mode == "safe_hold":  # its own driver failed
             return 0.0
-        rate = 1.0 / (self.limits.fade_s * NS_PER_S)
-        dt = 0 if self._alpha_t_ns is None else max(0, now_ns - self._alpha_t_ns)
-        self._alpha_t_ns = now_ns
-        if fresh:
-            self._alpha = min(1.0, self._alpha + rate * dt)
-            if self.mode == "remote_lost":
-                self._enter("resuming", now_ns, "samples back")
-            if self.mode == "resuming" and self._alpha >= 1.0:
-                self._enter("running", now_ns, "resumed")
-        else:
-            self._alpha = max(0.0, self._alpha - rate * dt)
-            self._enter("remote_lost", now_ns, "timeout")
-        a = self._alpha
+        a = self._master_fade(now_ns, fresh)
         if a >= 1.0:
             return master_command(g, position_m, force_N, remote_position_m, remote_force_N)
         return master_command(g, position_m, force_N, position_m + a * (remote_position_m - position_m),
@@ -433,19 +439,7 @@ class Supervisor:
         if self.mode == "safe_hold":  # its own driver failed
             port.step(0.0, v, e_r)
             return 0.0
-        rate = 1.0 / (self.limits.fade_s * NS_PER_S)
-        dt = 0 if self._alpha_t_ns is None else max(0, now_ns - self._alpha_t_ns)
-        self._alpha_t_ns = now_ns
-        if fresh:
-            self._alpha = min(1.0, self._alpha + rate * dt)
-            if self.mode == "remote_lost":
-                self._enter("resuming", now_ns, "samples back")
-            if self.mode == "resuming" and self._alpha >= 1.0:
-                self._enter("running", now_ns, "resumed")
-        else:
-            self._alpha = max(0.0, self._alpha - rate * dt)
-            self._enter("remote_lost", now_ns, "timeout")
-        a = self._alpha
+        a = self._master_fade(now_ns, fresh)
         y_s = y_r if a >= 1.0 else y + a * (y_r - y)
         force_ref = (g.cm * y + g.c4 * y_s) / cf + (f_r if a >= 1.0 else a * f_r)
         alpha = port.step(-(force_ref + f) * v, v, e_r)
