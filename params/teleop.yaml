@@ -52,3 +52,4 @@ pneu_recorder:
     scenario_file: ""
     start: auto
     rt_priority: 0
+    flush_every_s: 0.25     # close the MCAP chunk this often: a killed recorder loses at most about this much

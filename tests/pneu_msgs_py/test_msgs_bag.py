@@ -356,15 +356,90 @@ def test_custom_data(tmp_path: Path) -> None:
     assert info['message_count'] == 0
 
 
-def test_write_cost(tmp_path: Path) -> None:
-    """50,000 small messages; loose bound for CI (measured ~5 us/message here)."""
-    n = 50_000
-    data = cdr.serialize_joint_state(T0, 'master', 0.1, 0.2, 0.3)
-    with BagWriter(tmp_path / 'perf') as bag:
+def _write_time_s(bag_dir: Path, n: int, data: bytes, ours: bool) -> float:
+    """Seconds to write ``n`` messages through :class:`BagWriter` (``ours``) or straight to ``rosbags``."""
+    from rosbags.rosbag2 import StoragePlugin, Writer
+
+    from pneu_msgs_py.bag import jazzy_typestore
+
+    if ours:
+        with BagWriter(bag_dir, [tp.MASTER_SLAVE_STATE]) as bag:
+            write, topic = bag.write, tp.MASTER_SLAVE_STATE
+            t = time.perf_counter()
+            for k in range(n):
+                write(topic, T0 + k * DT, data)
+            return time.perf_counter() - t
+    writer = Writer(bag_dir, version=9, storage_plugin=StoragePlugin.MCAP)
+    writer.open()
+    try:
+        conn = writer.add_connection(tp.MASTER_SLAVE_STATE, 'sensor_msgs/msg/JointState', typestore=jazzy_typestore())
+        write = writer.write
         t = time.perf_counter()
         for k in range(n):
-            bag.write(tp.MASTER_SLAVE_STATE, T0 + k * DT, data)
-        per_msg = (time.perf_counter() - t) / n
-    print(f'BagWriter.write: {per_msg * 1e6:.2f} us/message')
-    assert per_msg < 50e-6
-    assert BagReader(tmp_path / 'perf').topics()[tp.MASTER_SLAVE_STATE].count == n
+            write(conn, T0 + k * DT, data)
+        return time.perf_counter() - t
+    finally:
+        writer.close()
+
+
+def test_write_cost(tmp_path: Path) -> None:
+    """BagWriter.write costs at most 1.5x rosbags' own ``Writer.write`` of the same bytes, measured in the same
+    run (the floor; best of 3 alternating trials of 20,000 messages each): the checks it adds are cheap.
+    Measured here: 1.09x (4.4 against 4.1 us a message)."""
+    n = 20_000
+    data = cdr.serialize_joint_state(T0, 'master', 0.1, 0.2, 0.3)
+    ours, floor = [], []
+    for trial in range(3):
+        floor.append(_write_time_s(tmp_path / f'floor{trial}', n, data, ours=False))
+        ours.append(_write_time_s(tmp_path / f'ours{trial}', n, data, ours=True))
+    ratio = min(ours) / min(floor)
+    print(f'BagWriter.write: {min(ours) / n * 1e6:.2f} us/message, rosbags Writer.write {min(floor) / n * 1e6:.2f}: '
+          f'{ratio:.2f}x')
+    assert ratio < 1.5
+    assert BagReader(tmp_path / 'ours0').topics()[tp.MASTER_SLAVE_STATE].count == n
+
+
+# ------------------------------------------------------------ flushing: a writer killed at any moment
+
+
+def test_flush_puts_every_message_so_far_in_complete_chunks(tmp_path: Path) -> None:
+    """After each flush, a copy of the file (what a SIGKILL would leave) recovers to every message written
+    before it; the finished bag is whole and reads the same with rosbags and mcap."""
+    import shutil
+
+    from mcap.reader import make_reader
+
+    from pneu_msgs_py.recover import recover
+
+    path = tmp_path / 'live'
+    snapshots = []
+    with BagWriter(path) as bag:
+        assert (path / 'live.mcap').stat().st_size > 0  # the header is in the file at once
+        for i, (topic, t, msg) in enumerate(MESSAGES):
+            bag.write(topic, t, msg)
+            if i % 300 == 299:
+                bag.flush()
+                bag.flush()  # a second flush with nothing new writes no empty chunk
+                snap = tmp_path / f'killed_{i}'
+                snap.mkdir()
+                shutil.copy(path / 'live.mcap', snap / f'killed_{i}.mcap')
+                snapshots.append((snap, i + 1))
+    for snap, written in snapshots:
+        r = recover(snap)
+        assert r.needed and sum(r.messages.values()) == written
+        got = [(n, t) for n, t, _ in BagReader(snap).messages()]
+        assert sorted(got) == sorted((n, t) for n, t, _ in MESSAGES[:written])
+    with Reader(path) as r:
+        assert r.message_count == len(MESSAGES)
+    with open(path / 'live.mcap', 'rb') as fh:
+        reader = make_reader(fh)
+        assert sum(1 for _ in reader.iter_messages()) == len(MESSAGES)
+        chunks = reader.get_summary().chunk_indexes
+        assert len(chunks) == len(MESSAGES) // 300 + 1 and all(c.message_start_time <= c.message_end_time
+                                                              for c in chunks)
+
+
+def test_flush_needs_an_open_bag(tmp_path: Path) -> None:
+    bag = BagWriter(tmp_path / 'closed')
+    with pytest.raises(RuntimeError, match='not open'):
+        bag.flush()

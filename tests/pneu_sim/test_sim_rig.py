@@ -1,7 +1,8 @@
-"""The rig model in the simulator (issue 11): bit for bit without it, hoses, friction, leakage, sensors, options.
+"""The rig model in the simulator: the paper plant unchanged without it, hoses, friction, leakage, sensors, options.
 
-References: the fingerprint of today's runs generated before the rig was wired
-in (``data/paper_fingerprint.json``, commit 38601f2), the travel time ``L / c``
+References: the runs of the code before the rig was wired in
+(``data/paper_fingerprint.json`` and ``data/paper_reference.npz``, see
+:mod:`paper_fingerprint`), the travel time ``L / c``
 of :mod:`pneu_sim.lines`, the closed-chamber drain of
 :func:`pneu_sim.leakage.closed_chamber_pressure` (exact Riccati solution),
 the static balance of Karnopp's stick model, and ``scipy.optimize.brentq``.
@@ -9,6 +10,7 @@ the static balance of Karnopp's stick model, and ``scipy.optimize.brentq``.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import json
 import math
 import os
@@ -29,20 +31,111 @@ from pneu_sim.sides import build_side
 from pneu_sim.sim_plant import SimulatedCylinder
 from pneu_sim.valve import ValvePolynomial
 
-from paper_fingerprint import CASES, FIXTURE, comparable, fingerprint
+from paper_fingerprint import CASES, Record, comparable_metrics, record, reference_digests, reference_fields, \
+    reference_metrics
 
 PERIOD_NS = 2_000_000
 
 
-@pytest.mark.parametrize("name", sorted(CASES))
-@pytest.mark.parametrize("explicit", [False, True])
-def test_paper_plant_and_zero_hoses_are_bit_for_bit(name: str, explicit: bool) -> None:
-    """Every message of the bag (all topics but /scenario, which lists the new options) and the metrics JSON."""
+# Across machines the paper plant's run is compared field by field within these tolerances (absolute, in
+# each field's unit).  Each is about 1000x the largest difference that a change of one parameter by one ulp
+# (mass, piston area, damping) leaves anywhere in the runs of CASES, measured here on
+# 2026-12-17: position 4.1e-12 m, velocity 2.1e-10 m/s, force 8.8e-9 N, pressure 5.6e-5 Pa, valve 5.6e-8 V.
+# A machine whose floats differ in their last bits (FMA, SIMD width, BLAS kernels, numba's target) moves the
+# run by that much, not more; a change of the model or the controller moves it by far more (a gain changed
+# by 1e-6 relative moves positions by ~1e-7 m).  The position tolerance stays 100x below the integrator's own
+# error (test_sim_kernel: <= 1e-6 m against Radau), so nothing it lets through is physics.
+FIELD_TOLERANCE = {"position": 1e-8, "velocity": 1e-6, "effort": 1e-5, "fluid_pressure": 0.1, "variance": 0.0,
+                   "data": 1e-4}
+"""m, m/s, N, Pa, Pa^2, V (``data``: the valve input)."""
+METRIC_RTOL = 1e-9
+"""Relative tolerance of the metrics' floats (a one-ulp parameter change moves them by < 1e-12)."""
+INTEGRATOR_ERROR_M = 1e-6
+"""The kernel's bound against Radau over 10 s (test_sim_kernel.test_integrator_against_radau)."""
+
+
+@functools.cache
+def _record(name: str, explicit: bool) -> Record:
     kwargs = dict(CASES[name])
     if explicit:
         kwargs.update(plant="paper", hose_m=0.0)
-    reference = json.loads(FIXTURE.read_text())[name]
-    assert comparable(fingerprint(kwargs), reference) == reference
+    return record(kwargs)
+
+
+def _field_tolerance(column: str) -> float:
+    return FIELD_TOLERANCE[column.split(":", 1)[1].split(".")[0]]
+
+
+def _assert_fields_match(fresh: dict, reference: dict, where: str) -> None:
+    """Same topics, columns, message counts and order; integers, strings and booleans identical; floats
+    within :data:`FIELD_TOLERANCE`."""
+    assert sorted(fresh) == sorted(reference), where
+    for topic, ref_cols in reference.items():
+        cols = fresh[topic]
+        assert sorted(cols) == sorted(ref_cols), f"{where} {topic}"
+        for col, ref in ref_cols.items():
+            got = cols[col]
+            assert got.shape == ref.shape, f"{where} {topic} {col}: {got.shape} messages, reference {ref.shape}"
+            if col.startswith("f:"):
+                np.testing.assert_allclose(got, ref, rtol=0, atol=_field_tolerance(col), err_msg=f"{where} {topic} {col}")
+            else:
+                assert np.array_equal(got, ref), f"{where} {topic} {col} differs"
+
+
+def _assert_metrics_match(fresh: object, reference: object, path: str = "metrics") -> None:
+    """Same keys, same non-float values; floats within :data:`METRIC_RTOL`."""
+    if isinstance(reference, dict):
+        assert isinstance(fresh, dict) and sorted(fresh) == sorted(reference), path
+        for key in reference:
+            _assert_metrics_match(fresh[key], reference[key], f"{path}.{key}")
+    elif isinstance(reference, float) and not isinstance(fresh, bool) and isinstance(fresh, (int, float)):
+        np.testing.assert_allclose(fresh, reference, rtol=METRIC_RTOL, atol=0, err_msg=path)
+    else:
+        assert fresh == reference and type(fresh) is type(reference), f"{path}: {fresh!r} != {reference!r}"
+
+
+@pytest.mark.parametrize("name", sorted(CASES))
+@pytest.mark.parametrize("explicit", [False, True])
+def test_paper_plant_and_zero_hoses_reproduce_the_old_code(name: str, explicit: bool) -> None:
+    """Every field of every message (all topics but /scenario, which lists the new options) and the metrics,
+    against the code before the rig model, within the tolerances of rounding (any machine)."""
+    rec = _record(name, explicit)
+    _assert_fields_match(rec.fields, reference_fields(name), name)
+    reference = reference_metrics(name)
+    _assert_metrics_match(comparable_metrics(rec.metrics, reference), reference)
+    assert {t: d["count"] for t, d in rec.digests.items()} == {t: d["count"] for t, d in reference_digests(name).items()}
+
+
+@pytest.mark.parametrize("name", sorted(CASES))
+def test_the_paper_plant_named_explicitly_is_bit_for_bit_the_default(name: str) -> None:
+    """On one machine: ``plant=paper, hose_m=0`` writes the same bytes and the same metrics as the default,
+    and a second run of the default the same bytes again."""
+    default, explicit = _record(name, False), _record(name, True)
+    assert explicit.digests == default.digests
+    assert json.dumps(explicit.metrics, sort_keys=True) == json.dumps(default.metrics, sort_keys=True)
+    assert record(CASES[name]).digests == default.digests
+
+
+def test_field_tolerances_lie_between_rounding_and_the_integrators_error(model) -> None:
+    """The tolerances above, checked: >= 100x what a one-ulp change of a parameter leaves after the run,
+    and the position's <= 1/100 of the integrator's error."""
+    name = "stiff_0.1"
+    base = _record(name, False)
+    spread: dict[str, float] = {}
+    for field in ("mass_kg", "piston_area_m2"):
+        v = getattr(model.cylinder, field)
+        nudged = dataclasses.replace(model, cylinder=dataclasses.replace(model.cylinder,
+                                                                         **{field: float(np.nextafter(v, 2 * v))}))
+        rec = record(CASES[name], nudged)
+        assert rec.digests != base.digests  # the nudge reached the run
+        for topic, cols in base.fields.items():
+            for col, ref in cols.items():
+                if col.startswith("f:"):
+                    key = col.split(":", 1)[1].split(".")[0]
+                    spread[key] = max(spread.get(key, 0.0), float(np.max(np.abs(rec.fields[topic][col] - ref))))
+    for key, tol in FIELD_TOLERANCE.items():
+        assert spread[key] == 0.0 if tol == 0.0 else spread[key] * 100 <= tol, (key, spread[key], tol)
+    assert spread["position"] > 0.0 and FIELD_TOLERANCE["position"] * 100 <= INTEGRATOR_ERROR_M
 
 
 def test_pure_python_kernel_matches_numba_with_the_rig() -> None:

@@ -11,7 +11,9 @@ from numpy.testing import assert_allclose
 
 from pneu_sim.params import load, params_dir
 from pneu_sim.plant import CylinderParams
-from pneu_sim.valve import ValveParams, ValvePolynomial, balance_pressure, fit_polynomial, physical_flow
+from pneu_sim.fit_valve import read_table
+from pneu_sim.valve import ValveParams, ValvePolynomial, balance_pressure, design_matrix, fit_polynomial, \
+    physical_flow
 
 
 @pytest.fixture(scope="module")
@@ -89,7 +91,19 @@ def test_fit_command_reproduces_the_shipped_fit(tmp_path: Path) -> None:
     assert "RMS error" in res.stdout and "max error" in res.stdout
     shipped = load(ValvePolynomial, params_dir() / "valve_fit.yaml", "valve_fit")
     mine = load(ValvePolynomial, out, "valve_fit")
-    assert_allclose(mine.coefficients, shipped.coefficients, rtol=1e-12, atol=1e-20)
+    # Rounding (another CPU, another BLAS kernel) moves a least-squares solution by about cond(A) eps max|c| per
+    # coefficient: the u^2 and u^3 coefficients, zero in exact arithmetic, are pure rounding (1e-16, 0.8 % apart
+    # between an Intel and an AMD machine).  Allow 100x that bound, on the coefficients and on the fitted map.
+    u, p, q = read_table(params_dir() / "valve_table.csv")
+    design = design_matrix(u, p, shipped.degree_u, shipped.degree_p, shipped.u_scale_V, shipped.p_center_Pa,
+                           shipped.p_halfwidth_Pa)
+    bound = 100 * np.linalg.cond(design) * np.finfo(float).eps
+    assert bound < 1e-11  # a well-conditioned fit: the bound is tight
+    assert mine.degree_u == shipped.degree_u and mine.degree_p == shipped.degree_p
+    assert (mine.u_scale_V, mine.p_center_Pa, mine.p_halfwidth_Pa) == \
+        (shipped.u_scale_V, shipped.p_center_Pa, shipped.p_halfwidth_Pa)
+    assert_allclose(mine.coefficients, shipped.coefficients, rtol=0, atol=bound * max(map(abs, shipped.coefficients)))
+    assert_allclose(mine(u, p), shipped(u, p), rtol=0, atol=bound * np.max(np.abs(q)))   # kg/s
     assert png.stat().st_size > 10_000 and png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 

@@ -102,6 +102,12 @@ def rosbags_qos(qos: QosSpec) -> Qos:
     )
 
 
+def _rosbags_version() -> str:
+    from importlib.metadata import version
+
+    return version('rosbags')
+
+
 def _exists_error(path: Path) -> FileExistsError:
     return FileExistsError(errno.EEXIST, f'{os.strerror(errno.EEXIST)}, not overwriting bag', str(path))
 
@@ -198,6 +204,13 @@ class BagWriter:
         except BaseException:
             writer.abort()
             raise
+        storage = writer.storage
+        if not (callable(getattr(storage, 'close_chunk', None)) and hasattr(storage, 'chunk')
+                and hasattr(storage, 'bio')):  # what flush() relies on
+            writer.abort()
+            raise RuntimeError(f'rosbags {_rosbags_version()}: its MCAP writer has no close_chunk/chunk/bio; '
+                               'BagWriter.flush needs them (tested with rosbags 0.11.9)')
+        storage.bio.flush()  # the MCAP header reaches the file at once
         self._writer = writer
 
     def write(self, topic: str, log_time_ns: int, data: bytes | bytearray | memoryview | Message) -> None:
@@ -239,6 +252,34 @@ class BagWriter:
         if writer is None:
             raise RuntimeError(f'bag {self.path} is not open')
         writer.write(conn, t, data)
+
+    def flush(self) -> None:
+        """Close the MCAP chunk being filled, if it holds a message, and hand the file's bytes to the OS.
+
+        ``rosbags`` keeps a chunk in memory until it reaches 1 MiB, and the
+        schemas and channels travel in the first chunk; a process killed
+        before a chunk closes loses all of it.  After :meth:`flush`, every
+        message written so far is in the file, in complete chunks, whatever
+        happens to the process next (a SIGKILL, a crash): the file opens with
+        :func:`pneu_msgs_py.recover.recover`.  The bytes are in the operating
+        system's cache, not necessarily on the disk (no ``fsync``: a power cut
+        can still lose what the disk had not written).  The recorder calls this
+        every :data:`pneu_msgs_py.recorder.FLUSH_EVERY_S`.
+
+        Raises
+        ------
+        RuntimeError
+            Bag not open.
+        """
+        writer = self._writer
+        if writer is None:
+            raise RuntimeError(f'bag {self.path} is not open')
+        storage = writer.storage
+        # rosbags' McapWriter: `chunk` is the pending chunk (its `msgs`: message offsets per channel),
+        # `close_chunk()` writes it out with its message indexes, `bio` is the buffered file.
+        if storage.chunk.msgs:
+            storage.close_chunk()
+        storage.bio.flush()
 
     def close(self) -> None:
         """Finalize the bag (MCAP summary, ``metadata.yaml``). Idempotent."""

@@ -1,6 +1,6 @@
 """Recorder node: every topic of the contract into a rosbag2 MCAP directory.
 
-``pneu_recorder --ros-args -p output:=DIR [-p scenario_file:=FILE] [-p start:=stdin]``
+``pneu_recorder --ros-args -p output:=DIR [-p scenario_file:=FILE] [-p start:=stdin] [-p flush_every_s:=0.25]``
 
 The equivalent of ``ros2 bag record -s mcap`` for the contract: each message
 is written as received (CDR bytes untouched) with log time = its reception
@@ -8,7 +8,11 @@ time, as the middleware stamped it on arrival (its receive thread, this
 host's clock).  The loop takes what arrived every :data:`POLL_S` and writes it;
 each subscription keeps :data:`HISTORY_DEPTH` samples, so a slow disk or a
 busy core delays the writing, never the nodes, and loses nothing unless the
-loop falls that far behind.  A writer's sequence numbers tell what was lost
+loop falls that far behind.  Every ``flush_every_s`` (0.25 s) it closes the
+MCAP chunk and hands the bytes to the operating system, so a recorder killed at
+any moment leaves a file that :mod:`pneu_msgs_py.recover` rebuilds, short of at
+most the last ``flush_every_s`` + :data:`POLL_S` of messages.  A writer's
+sequence numbers tell what was lost
 (``lost`` per topic in ``DONE``).  With ``scenario_file`` it also publishes that
 file's YAML once on ``/scenario`` (transient local), so the bag and late
 joiners get it.  SIGINT, SIGTERM or ``STOP`` on stdin finalize the bag
@@ -31,6 +35,10 @@ from .node_runtime import NodeArgumentError, Parameters, StdinCommands, node_mai
 
 POLL_S = 0.01
 """The recorder takes and writes what arrived every this many seconds."""
+FLUSH_EVERY_S = 0.25
+"""Default of ``flush_every_s``: the recorder closes its MCAP chunk and hands the bytes to the OS this often,
+s (:meth:`BagWriter.flush`); a recorder killed at any moment loses at most about this much plus
+:data:`POLL_S` of messages."""
 HISTORY_DEPTH = 1000
 """Reader history per topic, samples (2 s of a 500 Hz stream)."""
 STATUS_EVERY_S = 1.0
@@ -43,6 +51,9 @@ RECORDER_PARAMETERS: tuple[ParamSpec, ...] = (
               choices=("auto", "stdin")),
     ParamSpec("rt_priority", 0, "SCHED_FIFO priority of the middleware threads, which stamp arrivals (the loop "
               "that writes the bag stays on the normal scheduler; 0: normal scheduler)", low=0, high=98),
+    ParamSpec("flush_every_s", FLUSH_EVERY_S, "close the MCAP chunk and hand the bytes to the OS this often, s: "
+              "a recorder killed at any moment loses at most about this much (0: only when a chunk reaches "
+              "1 MiB, about 2 s of a run)", low=0.0, high=60.0),
 )
 
 
@@ -73,6 +84,7 @@ class RecorderNode:
             except OSError as exc:
                 raise NodeArgumentError(f"{name}: parameter scenario_file: cannot read {scen} ({exc.strerror})") from None
         self.start_mode = p.str("start", ("auto", "stdin"))
+        self.flush_every_s = p.float("flush_every_s", 0.0, 60.0)
         self.commands = StdinCommands()
         self.stop = threading.Event()
         self.counts = {t: 0 for t in T.TOPICS}
@@ -105,10 +117,13 @@ class RecorderNode:
                 self.pub_scenario.publish(cdr.serialize_string(self.scenario))
             if self.start_mode == "stdin":
                 threading.Thread(target=self._announce, daemon=True).start()
-            next_serve = next_status = time.monotonic()
+            next_serve = next_status = next_flush = time.monotonic()
             while not self.stop.is_set():
                 self.stop.wait(POLL_S)
                 self._drain(bag)
+                if self.flush_every_s > 0.0 and time.monotonic() >= next_flush:
+                    bag.flush()
+                    next_flush = time.monotonic() + self.flush_every_s
                 if time.monotonic() >= next_serve:
                     self.node.serve()
                     next_serve += 0.1

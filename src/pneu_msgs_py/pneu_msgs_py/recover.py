@@ -2,7 +2,8 @@
 
 ``python -m pneu_msgs_py.recover BAG [--json]``
 
-The recorder writes MCAP in chunks of about 1 MiB (``rosbags``' writer); a chunk
+The recorder writes MCAP in chunks (``rosbags``' writer), closing one at least
+every :data:`pneu_msgs_py.recorder.FLUSH_EVERY_S` (0.25 s; or at 1 MiB); a chunk
 reaches the file whole when it closes, and the schemas and channels travel in
 the first chunk.  After a SIGKILL the file holds the header and every closed
 chunk, then perhaps part of the next one.  This reads the file record by
@@ -10,7 +11,8 @@ record (``mcap``'s stream reader) up to the first incomplete or damaged record,
 keeps every message of the complete chunks, and writes a new, whole bag
 (:class:`pneu_msgs_py.bag.BagWriter`, same topics, log times and CDR bytes)
 in its place.  The damaged original is kept beside it as ``BAG.partial``.
-At most the chunk being written when the process died is lost.
+At most the chunk being filled when the process died is lost: for the
+recorder, the last 0.25 s or so.
 
 A bag that already opens is left alone, and so is one whose file a process
 still holds open (a live recorder).  Exit code 2 with one line for a path

@@ -9,7 +9,8 @@ Starts the recorder, the channel, the slave and the master as separate OS
 processes on one DDS domain (default: a free one, found by probing the
 domain's discovery ports on loopback), waits until every node has matched
 its peers (each prints ``READY``), starts them on the same instant
-(``START <t0_ns>`` on their stdin), shows progress, stops everything cleanly
+(``START <t0_ns>`` on their stdin; ``run starts at <t0_ns> ns`` on stderr,
+also with ``--json``), shows progress, stops everything cleanly
 and prints the metrics of :mod:`pneu_sim.metrics` computed from the bag,
 plus the bag path (``bags/<env>_<delay>_<UTC time>/`` by default).
 
@@ -344,6 +345,8 @@ class Orchestrator:
                 t0 = time.time_ns() + int(START_MARGIN_S * 1e9)
                 for c in self.children[1:]:
                     c.send(f"START {t0}")
+                # always, --json or not: what a watcher keys to (the run's t = 0 on the wall clock)
+                print(f"run starts at {t0} ns (wall clock)", file=sys.stderr, flush=True)
                 cpu0 = {c.name: c.cpu_s() for c in self.children}
                 self._follow(t0)
                 self._waiting = [c for c in self.children if c.name in ("pneu_master", "pneu_slave")]

@@ -228,6 +228,20 @@ class FitReport:
     n_samples: int
 
 
+def design_matrix(u: np.ndarray, pressure: np.ndarray, degree_u: int, degree_p: int, u_scale_V: float,
+                  p_center_Pa: float, p_halfwidth_Pa: float) -> np.ndarray:
+    """The least-squares matrix of Eq. (4) in the scaled variables of :class:`ValvePolynomial`.
+
+    One row per sample, one column per coefficient ``c_ij`` (row-major, ``i``
+    the power of ``u / u_scale_V``, ``j`` of ``(P - p_center_Pa) / p_halfwidth_Pa``).
+    Its condition number bounds how far rounding can move a fit: about
+    ``cond * eps * max |c|`` per coefficient.
+    """
+    uh = np.asarray(u, dtype=float).ravel() / u_scale_V
+    ph = (np.asarray(pressure, dtype=float).ravel() - p_center_Pa) / p_halfwidth_Pa
+    return np.stack([uh ** i * ph ** j for i in range(degree_u + 1) for j in range(degree_p + 1)], axis=1)
+
+
 def fit_polynomial(u: np.ndarray, pressure: np.ndarray, q: np.ndarray, *, degree_u: int = 3,
                    degree_p: int = 3, rated_input_V: float | None = None) -> FitReport:
     """Least-squares fit of Eq. (4) to samples ``(u_k, P_k, q_k)``.
@@ -267,9 +281,7 @@ def fit_polynomial(u: np.ndarray, pressure: np.ndarray, q: np.ndarray, *, degree
         raise ValueError("all inputs u are zero")
     p_lo, p_hi = float(pressure.min()), float(pressure.max())
     p_center, p_half = 0.5 * (p_lo + p_hi), 0.5 * (p_hi - p_lo)
-    uh, ph = u / u_scale, (pressure - p_center) / p_half
-    cols = [uh ** i * ph ** j for i in range(degree_u + 1) for j in range(degree_p + 1)]
-    design = np.stack(cols, axis=1)
+    design = design_matrix(u, pressure, degree_u, degree_p, u_scale, p_center, p_half)
     coef, *_ = np.linalg.lstsq(design, q, rcond=None)
     poly = ValvePolynomial(degree_u, degree_p, u_scale, p_center, p_half,
                            tuple(float(c) for c in coef),
