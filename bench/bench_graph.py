@@ -90,7 +90,7 @@ def run_graph(env: str, delay: str, rt: int, taskset: str | None, duration: floa
     s = out["nodes"]["pneu_slave"]
     req = float(delay) * 1e3
     fig["delay_error_slave"] = [s["delay_p50_ms"] - req, s["delay_p99_ms"] - req, s["delay_max_ms"] - req]
-    b = out["delay_ms"]["master_to_slave"]
+    b = out["recorded_delay_ms"]["master_to_slave"]
     fig["delay_error_bag"] = [b["p50"] - req, b["p99"] - req, b["max"] - req]
     fig["cpu"] = {k: out["nodes"][k].get("cpu_fraction", float("nan")) for k in NODES}
     pub = sum(c["published"] for c in out["counts"].values())

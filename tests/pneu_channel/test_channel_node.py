@@ -45,12 +45,25 @@ def test_delay_changes_while_running(channel) -> None:
     assert channel.params.delay_ns == 50_000_000 and channel.params.loss == 0.0
 
 
+class _Arrivals:
+    """Stands in for a subscription: hands out the samples given, one per take_one."""
+
+    def __init__(self, *samples: bytes) -> None:
+        self.samples = [(s, time.time_ns()) for s in samples]
+        self.calls = 0
+
+    def take_one(self):
+        self.calls += 1
+        return self.samples.pop(0) if self.samples else None
+
+
 def test_samples_are_scheduled_at_stamp_plus_delay(channel) -> None:
     sent = []
     channel.to_slave.publish = lambda data: sent.append(data)
     now = time.time_ns()
     data = cdr.serialize_joint_state(now, "master", 0.05, 0.0, 0.0)
-    channel._on_sample(channel.to_slave, data, now)
+    channel._inputs = ((_Arrivals(data), channel.to_slave),)
+    channel._relay_arrivals(now)
     assert not sent and channel.to_slave.line.next_release_ns() == now + 100_000_000
 
 
@@ -59,8 +72,25 @@ def test_a_sample_late_on_arrival_goes_out_at_once(channel) -> None:
     channel.to_master.publish = lambda data: sent.append(data)
     now = time.time_ns()
     late = cdr.serialize_joint_state(now - 200_000_000, "slave", 0.05, 0.0, 0.0)  # stamped 200 ms ago
-    channel._on_sample(channel.to_master, late, now)
+    channel._inputs = ((_Arrivals(late), channel.to_master),)
+    channel._relay_arrivals(now)
     assert sent == [late] and channel.to_master.on_arrival == 1 and len(channel.to_master.line) == 0
+
+
+def test_each_direction_is_relayed_after_one_take(channel) -> None:
+    """At zero delay the master's sample goes out before the slave's is taken, and both before the rest."""
+    channel.set_parameter("delay_s", 0.0)
+    order = []
+    channel.to_slave.publish = lambda data: order.append(("to_slave", data, slaves.calls))
+    channel.to_master.publish = lambda data: order.append(("to_master", data, slaves.calls))
+    now = time.time_ns()
+    m = [cdr.serialize_joint_state(now - k, "master", 0.05, 0.0, 0.0) for k in (2000, 1000)]
+    s = [cdr.serialize_joint_state(now - k, "slave", 0.05, 0.0, 0.0) for k in (2000, 1000)]
+    masters, slaves = _Arrivals(*m), _Arrivals(*s)
+    channel._inputs = ((masters, channel.to_slave), (slaves, channel.to_master))
+    channel._relay_arrivals(now)
+    assert order == [("to_slave", m[0], 0), ("to_master", s[0], 1), ("to_slave", m[1], 1), ("to_master", s[1], 2)]
+    assert channel.to_slave.on_arrival == channel.to_master.on_arrival == 2
 
 
 @pytest.mark.parametrize("args, needle", [

@@ -53,6 +53,22 @@ def test_experienced_delay_matches_request(graph_runs) -> None:
         assert d["p50"] >= float(delay) * 1e3
 
 
+@pytest.mark.parametrize("scenario", SCENARIOS, ids=["_".join(s) for s in SCENARIOS])
+def test_delay_figures_are_what_the_nodes_experienced(graph_runs, scenario) -> None:
+    """``delay_ms`` is each receiving node's own figure (from its last status in the bag), the same as the
+    node's report to the orchestrator; the recorder's comes apart, as ``recorded_delay_ms``, and is later."""
+    g = graph_runs[scenario]["graph"]
+    assert g["delay_source"] == "nodes"
+    for direction, node in (("master_to_slave", "pneu_slave"), ("slave_to_master", "pneu_master")):
+        mine, told, rec = g["delay_ms"][direction], g["nodes"][node], g["recorded_delay_ms"][direction]
+        for fig in ("p50", "p99", "max"):
+            assert mine[fig] == told[f"delay_{fig}_ms"], (direction, fig)
+        assert mine["count"] == told["delay_samples"] > 4900
+        assert abs(mine["mean"] - mine["p50"]) < 1.0 and mine["p99"] <= mine["max"]
+        # the recorder takes every sample too (nothing lost), a little later than the node did
+        assert rec["count"] >= mine["count"] - 5 and rec["p50"] >= mine["p50"] - 0.01, (direction, rec, mine)
+
+
 def test_nothing_lost_on_loopback(graph_runs) -> None:
     import warnings
 

@@ -20,7 +20,7 @@ and the decoded fields (to compare with the reference within tolerances).
 
 The ``/scenario`` message and the metrics' ``scenario`` and ``bag`` entries are
 left out: they list the run's choices, and the rig model added two (``plant``,
-``hose_m``).  :func:`comparable_metrics` also drops, from the metrics'
+``hose_m``); so are metrics added since (:data:`ADDED_SINCE`), once checked.  :func:`comparable_metrics` also drops, from the metrics'
 per-topic ``counts``, topics the reference does not know and that carried
 nothing (a topic added to the contract later, such as ``/recorder/status``,
 which an in-process run leaves empty): a new empty topic is not a change of
@@ -136,9 +136,17 @@ def record(kwargs: dict, model: Any = None) -> Record:
                   {t: decode_topic(messages[t]) for t in sorted(messages)}, metrics)
 
 
+ADDED_SINCE = {"recorded_delay_ms": None, "delay_source": "delay line"}
+"""Metrics added after the reference, with the value they have in process (checked, then left out)."""
+
+
 def comparable_metrics(fresh: dict, reference: dict) -> dict:
-    """``fresh`` without the ``counts`` entries of topics ``reference`` lacks and that carried nothing."""
+    """``fresh`` without the ``counts`` entries of topics ``reference`` lacks and that carried nothing, and
+    without the metrics of :data:`ADDED_SINCE` (which must hold their in-process value)."""
     metrics = json.loads(json.dumps(fresh))
+    for key, value in ADDED_SINCE.items():
+        if key not in reference:
+            assert metrics.pop(key) == value, f"{key}: {fresh[key]!r}, in process {value!r}"
     known = reference.get("counts", {})
     counts = metrics.get("counts", {})
     for topic in [t for t, c in counts.items() if t not in known and not any(c.values())]:

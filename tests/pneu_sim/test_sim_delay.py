@@ -81,3 +81,25 @@ def test_bad_params(kw: dict, field: str) -> None:
     with pytest.raises(InvalidField) as info:
         ChannelParams(**kw)
     assert info.value.field == field
+
+
+@pytest.mark.parametrize("kw", [dict(delay_ns=0), dict(delay_ns=3_000_000),
+                                dict(delay_ns=0, jitter_ns=2_000_000, order="latest"),
+                                dict(delay_ns=1_000_000, jitter_ns=3_000_000, loss=0.2),
+                                dict(delay_ns=0, jitter_ns=1_500_000, order="fifo", outage_start_ns=50 * P,
+                                     outage_length_ns=20 * P)])
+def test_offer_is_push_then_pop_due(kw: dict) -> None:
+    """The relay's one call gives what push + pop_due give (items, release times, counters), arrivals out of
+    order and late included."""
+    rng = np.random.default_rng(11)
+    a, b = _line(**kw), _line(**kw)
+    for k in range(3000):
+        send = k * P + int(rng.integers(-3, 4)) * P // 2   # some arrive out of order
+        now = k * P + int(rng.integers(0, 3)) * P           # and some late
+        release = a.push(send, k)
+        want = a.pop_due(now) if release is not None and release <= now else []
+        assert b.offer(send, k, now) == want, k
+        if k % 7 == 0:  # the node's timer releases what fell due meanwhile
+            assert b.pop_due(now + P) == a.pop_due(now + P)
+    assert b.stats == a.stats and len(b) == len(a)
+    assert b.pop_due(10**15) == a.pop_due(10**15)

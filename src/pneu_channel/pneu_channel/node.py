@@ -11,8 +11,11 @@ when it is taken (every sample at zero delay) goes out at once.  Statistics
 on ``/channel/status`` (10 Hz).
 
 One thread does everything: it blocks in the middleware's wait set until a
-sample arrives or the earliest release falls due, takes, schedules, releases,
-and every 0.1 s publishes its status and answers the parameter services.
+sample arrives or the earliest release falls due, takes one sample of each
+direction in turn and schedules it (one due on arrival, as every sample at zero
+delay, goes out at once, :meth:`pneu_sim.delay.DelayLine.offer`), releases
+what fell due, and every 0.1 s publishes its status and answers the parameter
+services.
 
 Parameters: ``delay_s``, ``jitter_s``, ``loss``, ``order`` (``fifo``/``latest``),
 ``seed``, ``duration_s`` (0: until stopped), ``start`` (``auto``/``stdin``),
@@ -37,8 +40,8 @@ import numpy as np
 
 from pneu_msgs_py import topics as T
 from pneu_msgs_py.middleware import ParamSpec, create_node, publish_report
-from pneu_msgs_py.node_runtime import SERVE_EVERY_S, DelayStats, NodeArgumentError, Parameters, StartGate, log, \
-    node_main, say, set_priorities, status_message
+from pneu_msgs_py.node_runtime import SERVE_EVERY_S, DelayStats, LatencyTrace, NodeArgumentError, Parameters, \
+    StartGate, log, node_main, say, set_priorities, status_message
 
 from pneu_sim.delay import ORDER_POLICIES, ChannelParams, DelayLine
 from pneu_sim.params import InvalidField
@@ -113,6 +116,8 @@ class ChannelNode:
         self._pubs = (pub_s, pub_m)
         self.sub_m = node.subscription(T.TOPICS[T.MASTER_STATE])
         self.sub_s = node.subscription(T.TOPICS[T.SLAVE_STATE])
+        self._inputs = ((self.sub_m, self.to_slave), (self.sub_s, self.to_master))
+        self.trace = LatencyTrace.from_env(self.name)
         self.start_mode = p.str("start", ("auto", "stdin"))
         self.gate = StartGate(self.start_mode, self._peers_ready, serve=node.serve)
         self.gate.commands.on_stop(self._stop)
@@ -135,13 +140,29 @@ class ChannelNode:
         return self.sub_m.matched() > 0 and self.sub_s.matched() > 0 and all(
             p.matched() >= need(p) for p in (*self._pubs, self.pub_status))
 
-    def _on_sample(self, direction: _Direction, data: bytes, now_ns: int) -> None:
-        """Schedule one sample; publish it at once if it is already due (zero delay, or late)."""
-        release = direction.line.push(stamp_ns(data), data)
-        if release is not None and release <= now_ns:
-            direction.on_arrival += 1
-            for _, item in direction.line.pop_due(now_ns):
-                direction.publish(item)
+    def _relay_arrivals(self, woke_ns: int) -> None:
+        """Take what arrived, one sample of each direction in turn (the master's first), and schedule each;
+        one already due (every sample at zero delay, or a late one) goes out at once, after a single take
+        call, not after every pending sample was taken."""
+        trace = self.trace
+        pending = True
+        while pending:
+            pending = False
+            for sub, d in self._inputs:
+                got = sub.take_one()
+                if got is None:
+                    continue
+                pending = True
+                data, received = got
+                now = time.time_ns()
+                due = d.line.offer(stamp_ns(data), data, now)
+                if due:
+                    d.on_arrival += 1
+                for _, item in due:
+                    t_pub = time.time_ns() if trace else 0
+                    d.publish(item)
+                    if trace:
+                        trace.mark(d.label, stamp_ns(item), received, woke_ns, now, t_pub, time.time_ns())
 
     def _release_due(self) -> None:
         for d in (self.to_slave, self.to_master):
@@ -213,7 +234,6 @@ class ChannelNode:
         status_ns, serve_ns = int(STATUS_PERIOD_S * 1e9), int(SERVE_EVERY_S * 1e9)
         next_status, next_serve = t0, t0 + serve_ns // 2
         subs = (self.sub_m, self.sub_s)
-        lines = ((self.sub_m, self.to_slave), (self.sub_s, self.to_master))
         wait, max_wait = self.node.wait, int(MAX_WAIT_S * 1e9)
         gc.collect()
         gc.freeze()
@@ -229,9 +249,7 @@ class ChannelNode:
             if deadline > now:
                 wait(subs, deadline - now)
             now = time.time_ns()
-            for sub, d in lines:
-                for data, _received in sub.take():
-                    self._on_sample(d, data, now)
+            self._relay_arrivals(now)
             self._release_due()
             if now >= next_status:
                 self._publish_status(now, "running")
@@ -240,6 +258,8 @@ class ChannelNode:
                 self.node.serve()
                 next_serve += serve_ns
         self.stop.set()
+        if self.trace:
+            self.trace.save()
         stats = self._publish_status(time.time_ns(), "stopped")
         say("DONE " + json.dumps({"node": self.name, **stats, **self.node.info}))
         return 0

@@ -216,21 +216,27 @@ class Subscription:
         self._last_seq: int | None = None
 
     def take(self) -> list[tuple[bytes, int]]:
+        """Everything that arrived, ``[(cdr_bytes, received_ns), ...]`` in arrival order."""
         out: list[tuple[bytes, int]] = []
-        take, cls = self._take, self._cls
-        while True:
-            got = take(cls, True)
-            if got is None:
-                break
-            data, info = got
-            seq = info["publication_sequence_number"]
-            last = self._last_seq
-            if last is not None and seq > last + 1:
-                self.lost += seq - last - 1
-            self._last_seq = seq
-            out.append((data, info["received_timestamp"]))
-        self.taken += len(out)
+        take_one = self.take_one
+        while (got := take_one()) is not None:
+            out.append(got)
         return out
+
+    def take_one(self) -> tuple[bytes, int] | None:
+        """The oldest sample that arrived, ``(cdr_bytes, received_ns)``, or None: one middleware call
+        (a relay forwards each sample as soon as it has it, not after the rest was taken)."""
+        got = self._take(self._cls, True)
+        if got is None:
+            return None
+        data, info = got
+        seq = info["publication_sequence_number"]
+        last = self._last_seq
+        if last is not None and seq > last + 1:
+            self.lost += seq - last - 1
+        self._last_seq = seq
+        self.taken += 1
+        return data, info["received_timestamp"]
 
     def matched(self) -> int:
         """Number of matched publishers."""

@@ -28,7 +28,7 @@ from . import cdr
 from .middleware import MiddlewareError, NodeArgumentError
 from .msg import DiagnosticArray, DiagnosticStatus, Header, KeyValue, Time
 
-__all__ = ["DelayStats", "LoopClock", "MiddlewareError", "NodeArgumentError", "Parameters", "StartGate",
+__all__ = ["DelayStats", "LatencyTrace", "LoopClock", "MiddlewareError", "NodeArgumentError", "Parameters", "StartGate",
            "Samples", "StdinCommands", "log", "node_main", "periodic_run", "say", "set_priorities", "status_message"]
 
 SWITCH_INTERVAL_S = 0.0002
@@ -259,6 +259,7 @@ class Samples:
         self._counts: dict[int, int] = {}
         self._recent: collections.deque[int] = collections.deque(maxlen=window)
         self.n = 0
+        self.sum_ns = 0
         self.max_ns: int | None = None
 
     def add(self, value_ns: int) -> None:
@@ -267,8 +268,13 @@ class Samples:
         c[us] = c.get(us, 0) + 1
         self._recent.append(value_ns)
         self.n += 1
+        self.sum_ns += value_ns
         if self.max_ns is None or value_ns > self.max_ns:
             self.max_ns = value_ns
+
+    def mean_ms(self) -> float | None:
+        """Exact mean of the whole run, ms, or None when empty."""
+        return self.sum_ns / self.n / 1e6 if self.n else None
 
     def __len__(self) -> int:
         return self.n
@@ -340,7 +346,15 @@ class LoopClock:
 
 
 class DelayStats:
-    """Experienced delays (receive time - stamp) of the samples a node consumed (:class:`Samples`)."""
+    """Experienced delays (the middleware's reception time - stamp) of the samples a node consumed.
+
+    The whole run's figures (:meth:`summary_ms`): ``delay_mean_ms`` exact,
+    ``delay_p50_ms`` and ``delay_p99_ms`` nearest-rank to the microsecond
+    (:class:`Samples`), ``delay_max_ms`` exact, ``delay_samples`` the count.
+    A side node puts them in its last status (``stopped``), so the bag
+    carries the delay each side experienced, not the recorder's; the
+    analysis reads them from there (:mod:`pneu_sim.bagdata`).
+    """
 
     def __init__(self) -> None:
         self._s = Samples()
@@ -349,11 +363,44 @@ class DelayStats:
         self._s.add(delay_ns)
 
     def summary_ms(self, recent: bool = False) -> dict[str, float]:
+        """The whole run's figures, or (``recent``) those of the last 500 samples (no mean)."""
         got = self._s.recent_ms() if recent else self._s.summary_ms()
         if got is None:
             return {}
-        return {'delay_p50_ms': got[0], 'delay_p99_ms': got[1], 'delay_max_ms': got[2],
+        mean = {} if recent else {'delay_mean_ms': self._s.mean_ms()}
+        return {**mean, 'delay_p50_ms': got[0], 'delay_p99_ms': got[1], 'delay_max_ms': got[2],
                 'delay_samples': self._s.n}
+
+
+LATENCY_TRACE_ENV = "PNEU_LATENCY_TRACE"
+"""Environment variable naming a directory: the nodes then record per-sample timestamps into it."""
+
+
+class LatencyTrace:
+    """Per-sample timestamps of a node's latency path, for ``bench/bench_latency_path.py``.
+
+    Off unless :data:`LATENCY_TRACE_ENV` names a directory (:meth:`from_env`
+    returns None, and the nodes' one ``if trace:`` per sample is all it
+    costs).  On, :meth:`mark` appends a row (a label and wall-clock ns values)
+    and :meth:`save` writes them, at the end of the run, to
+    ``DIR/<node>.json``.
+    """
+
+    def __init__(self, path: str) -> None:
+        self.path = path
+        self.rows: list[tuple[Any, ...]] = []
+
+    @classmethod
+    def from_env(cls, node: str) -> LatencyTrace | None:
+        directory = os.environ.get(LATENCY_TRACE_ENV, "")
+        return cls(os.path.join(directory, f"{node}.json")) if directory else None
+
+    def mark(self, *row: Any) -> None:
+        self.rows.append(row)
+
+    def save(self) -> None:
+        with open(self.path, "w") as fh:
+            json.dump(self.rows, fh)
 
 
 def status_message(stamp_ns: int, name: str, mode: str, values: dict[str, Any], level: int = 0) -> bytes:

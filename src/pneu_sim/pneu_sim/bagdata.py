@@ -51,22 +51,59 @@ STREAMS = {
 """Topics each side publishes once per control cycle."""
 
 
-def published_counts(path: str | Path, recorded: dict[str, int]) -> dict[str, int]:
+def final_reports(path: str | Path, recorded: dict[str, int]) -> tuple[dict[str, dict[str, str]], str | None]:
+    """The nodes' last status (mode ``stopped``) per status topic, and where the statuses came from:
+    ``graph`` (the nodes name their ``middleware``), ``in-process`` (the simulator's statuses, which do
+    not), None (no status in the bag)."""
+    from pneu_msgs_py.bag import BagReader
+
+    last: dict[str, dict[str, str]] = {}
+    origin = None
+    wanted = [t for t in (T.MASTER_STATUS, T.SLAVE_STATUS, T.CHANNEL_STATUS) if recorded.get(t)]
+    for topic, _t, msg in BagReader(path).messages(wanted):
+        for st in msg.status:
+            values = {kv.key: kv.value for kv in st.values}
+            if "middleware" in values:
+                origin = "graph"
+            elif origin is None:
+                origin = "in-process"
+            if values.get("mode") == "stopped":
+                last[topic] = values
+    return last, origin
+
+
+DELAY_KEYS = {"mean": "delay_mean_ms", "p50": "delay_p50_ms", "p99": "delay_p99_ms", "max": "delay_max_ms",
+              "count": "delay_samples"}
+"""Figure of :func:`pneu_sim.metrics.compute`'s ``delay_ms`` -> key of a side node's last status."""
+
+
+def reported_delays(last: dict[str, dict[str, str]]) -> dict[str, dict[str, float | int]] | None:
+    """The delay each side experienced, from its last status: ``master_to_slave`` (the slave's report),
+    ``slave_to_master`` (the master's); None unless both sides reported it."""
+    out = {}
+    for direction, topic in (("master_to_slave", T.SLAVE_STATUS), ("slave_to_master", T.MASTER_STATUS)):
+        values = last.get(topic, {})
+        if not all(k in values for k in DELAY_KEYS.values()):
+            return None
+        try:
+            out[direction] = {fig: (int(values[k]) if fig == "count" else float(values[k]))
+                              for fig, k in DELAY_KEYS.items()}
+        except ValueError:
+            return None
+    return out
+
+
+def published_counts(path: str | Path, recorded: dict[str, int],
+                     last: dict[str, dict[str, str]] | None = None) -> dict[str, int]:
     """Messages published per topic, from the nodes' last status (mode ``stopped``) in the bag.
 
     A node's final ``/…/status`` carries its ``cycles`` (one message of each
     of its streams per cycle) and the channel's its ``*_released`` counts.
     Topics without such a report count as published what was recorded.
+    ``last``: :func:`final_reports`' first value, if already read.
     """
-    from pneu_msgs_py.bag import BagReader
-
-    last: dict[str, dict[str, str]] = {}
-    wanted = [t for t in (T.MASTER_STATUS, T.SLAVE_STATUS, T.CHANNEL_STATUS) if recorded.get(t)]
-    for topic, _t, msg in BagReader(path).messages(wanted):
-        for st in msg.status:
-            values = {kv.key: kv.value for kv in st.values}
-            if values.get("mode") == "stopped":
-                last[topic] = values
+    if last is None:
+        last, _origin = final_reports(path, recorded)
     out = dict(recorded)
     for status, streams in STREAMS.items():
         if status in last and last[status].get("cycles", "").isdigit():
@@ -118,14 +155,19 @@ def run_data_from_bag(path: str | Path) -> RunData:
         return a.log_time_ns - a.stamp_ns
 
     recorded = {topic: ti.count for topic, ti in info.items()}
-    published = published_counts(path, recorded)
+    last, origin = final_reports(path, recorded)
+    published = published_counts(path, recorded, last)
     counts = {topic: {"published": published.get(topic, n), "recorded": n} for topic, n in recorded.items()}
+    reported = reported_delays(last) if origin == "graph" else None
+    source = {"graph": "recorder", "in-process": "delay line"}.get(origin or "", "log times")
     return RunData(
         master=side(T.MASTER_STATE), slave=side(T.SLAVE_STATE),
         contact_ns=contact_ns, contact=np.asarray(contact.value, dtype=bool),
         delay_to_slave_ns=delays(T.SLAVE_MASTER_STATE),
         delay_to_master_ns=delays(T.MASTER_SLAVE_STATE),
         counts=counts,
+        reported_delay_ms=reported,
+        delay_source="nodes" if reported is not None else source,
     )
 
 

@@ -147,8 +147,8 @@ class DelayLine(Generic[T]):
         self._i += 1
         return float(self._uniform[i]), float(self._normal[i])
 
-    def push(self, send_ns: int, item: T) -> int | None:
-        """Offer a sample sent at ``send_ns``; return its release time (ns) or None if lost."""
+    def _schedule(self, send_ns: int) -> int | None:
+        """The release time of a sample sent at ``send_ns`` (draws, counters, fifo), or None if lost."""
         p = self._params
         self.stats.pushed += 1
         uniform, normal = self._draw()
@@ -165,9 +165,39 @@ class DelayLine(Generic[T]):
         if p.order == "fifo":
             release = max(release, self._last_release_ns)
             self._last_release_ns = release
-        heapq.heappush(self._heap, _Entry(release, self._seq, send_ns, item))
-        self._seq += 1
         return release
+
+    def push(self, send_ns: int, item: T) -> int | None:
+        """Offer a sample sent at ``send_ns``; return its release time (ns) or None if lost."""
+        release = self._schedule(send_ns)
+        if release is not None:
+            heapq.heappush(self._heap, _Entry(release, self._seq, send_ns, item))
+            self._seq += 1
+        return release
+
+    def offer(self, send_ns: int, item: T, now_ns: int) -> list[tuple[int, T]]:
+        """:meth:`push`, then, if the sample is already due at ``now_ns``, :meth:`pop_due` ``(now_ns)``.
+
+        The same draws, counters and results as those two calls; a sample due
+        on arrival with nothing pending (every sample at zero delay) skips the
+        heap, which is what a relay does at once.
+        """
+        if self._heap:
+            release = self.push(send_ns, item)
+            return self.pop_due(now_ns) if release is not None and release <= now_ns else []
+        release = self._schedule(send_ns)
+        if release is None:
+            return []
+        self._seq += 1
+        if release > now_ns:
+            heapq.heappush(self._heap, _Entry(release, self._seq - 1, send_ns, item))
+            return []
+        if send_ns < self._newest_released_send_ns:
+            self.stats.stale += 1
+            return []
+        self._newest_released_send_ns = send_ns
+        self.stats.released += 1
+        return [(release, item)]
 
     def next_release_ns(self) -> int | None:
         """Release time of the next pending sample, ns, or None when empty."""

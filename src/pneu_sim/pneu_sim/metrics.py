@@ -17,11 +17,20 @@ Definitions
   (``f_h`` interpolated at the slave's stamps); ``contact_tracking_rms_mm``
   the same for ``y_m - y_s``; ``contact_force_peak_N`` peak ``f_e``.
 * ``operator_force_peak_N``: peak ``|f_h|`` over the whole run.
-* ``delay_ms``: per direction, receive time minus stamp of the samples that
-  crossed the channel: mean, p50, p99, max.  In the in-process simulator the
-  receive time is the channel's exact release time; the controller uses the
-  sample at its next tick, up to one period later.  In a graph bag it is the
-  recorder's receive time.
+* ``delay_ms``: per direction, the delay experienced: reception time minus
+  stamp of the samples that crossed the channel (mean, p50, p99, max, count).
+  In the in-process simulator the reception time is the channel's exact
+  release time (the controller uses the sample at its next tick, up to one
+  period later).  In a graph bag it is the receiving node's own figure,
+  reported in its last status: its middleware's reception time of every
+  sample it used (the slave's for ``master_to_slave``, the master's for
+  ``slave_to_master``; mean and max exact, p50 and p99 nearest-rank to the
+  microsecond).  ``delay_source`` says which (``delay line``, ``nodes``; or
+  ``recorder`` for a graph bag whose nodes did not report, ``log times`` for
+  a bag of unknown origin).
+* ``recorded_delay_ms``: in a graph bag, the same figures from the recorder's
+  reception times (log time minus stamp): the delay to the recorder, later
+  than the nodes' by the recorder's own lateness; None in process.
 * ``period_ms``: per side, differences of consecutive state stamps.
 * **Stability**: ``diverged`` if a value is not finite; else the oscillation
   in the last second (``STABILITY_WINDOW_S``): the amplitude of the
@@ -80,10 +89,21 @@ class RunData:
     contact_ns, contact : ndarray
         ``/slave/contact`` times (ns) and values.
     delay_to_slave_ns, delay_to_master_ns : ndarray
-        Receive time minus stamp of ``/slave/master_state`` and
-        ``/master/slave_state``, ns.
+        Log time minus stamp of ``/slave/master_state`` and
+        ``/master/slave_state``, ns: the delay line's release times in
+        process, the recorder's reception times in a graph bag.
     counts : dict
         Topic -> {"published": int, "recorded": int}.
+    reported_delay_ms : dict or None
+        The delay the receiving nodes experienced, as each reported it in its
+        last status (graph bags: ``master_to_slave`` from the slave,
+        ``slave_to_master`` from the master, each with ``mean``, ``p50``,
+        ``p99``, ``max`` in ms and ``count``); None when they did not.
+    delay_source : str
+        Where ``delay_ms`` comes from: ``delay line`` (in process: the exact
+        release times), ``nodes`` (the receiving nodes' reports), ``recorder``
+        (a graph bag without them: the recorder's reception times), ``log
+        times`` (a bag of unknown origin).
     """
 
     master: SideSeries
@@ -93,6 +113,8 @@ class RunData:
     delay_to_slave_ns: np.ndarray
     delay_to_master_ns: np.ndarray
     counts: dict[str, dict[str, int]] = field(default_factory=dict)
+    reported_delay_ms: dict[str, dict[str, float | int]] | None = None
+    delay_source: str = "delay line"
 
 
 def _stats_ms(values_ns: np.ndarray) -> dict[str, float | None]:
@@ -185,6 +207,7 @@ def compute(run: RunData) -> dict[str, Any]:
             if now > floor]  # the channels oscillating above the floor
     sustained = (not finite) or (bool(kept) and max(kept) >= DECAY_RATIO_LIMIT)
     osc_rms, osc_hz = _oscillation(ts, s.position_m) if finite else (math.inf, None)
+    logged = {"master_to_slave": _stats_ms(run.delay_to_slave_ns), "slave_to_master": _stats_ms(run.delay_to_master_ns)}
     return {
         "duration_s": float(max(ts[-1], tm[-1])),
         "first_contact_s": float(ts[first]) if first < ts.size else None,
@@ -197,8 +220,9 @@ def compute(run: RunData) -> dict[str, Any]:
         "contact_force_peak_N": float(s.force_N[in_contact].max()) if in_contact.any() else None,
         "contact_force_mean_N": float(s.force_N[in_contact].mean()) if in_contact.any() else None,
         "operator_force_peak_N": float(np.max(np.abs(m.force_N))),
-        "delay_ms": {"master_to_slave": _stats_ms(run.delay_to_slave_ns),
-                     "slave_to_master": _stats_ms(run.delay_to_master_ns)},
+        "delay_ms": run.reported_delay_ms if run.reported_delay_ms is not None else logged,
+        "recorded_delay_ms": logged if run.delay_source in ("nodes", "recorder") else None,
+        "delay_source": run.delay_source,
         "period_ms": {"master": _stats_ms(np.diff(m.stamp_ns)), "slave": _stats_ms(np.diff(s.stamp_ns))},
         "stability": {"verdict": verdict, "window_s": STABILITY_WINDOW_S,
                       "position_oscillation_mm": osc_pos, "force_oscillation_N": osc_force,
@@ -223,10 +247,19 @@ def summary(metrics: dict[str, Any]) -> str:
         f"peak f_e {_f(metrics['contact_force_peak_N'], '.2f')} N, mean {_f(metrics['contact_force_mean_N'], '.2f')} N",
         f"contact tracking         {_f(metrics['contact_tracking_rms_mm'], '.3f')} mm RMS",
     ]
+    source = {"nodes": "as the receiving node experienced it", "delay line": "the delay line's release times",
+              "recorder": "the recorder's reception: the nodes did not report theirs",
+              "log times": "the bag's log times"}.get(metrics.get("delay_source", "delay line"), "")
     for key, label in (("master_to_slave", "master->slave"), ("slave_to_master", "slave->master")):
         s = d[key]
         lines.append(f"{'delay ' + label:25s}mean {_f(s['mean'])} p50 {_f(s['p50'])} p99 {_f(s['p99'])} "
-                     f"max {_f(s['max'])} ms ({s['count']} samples)")
+                     f"max {_f(s['max'])} ms ({s['count']} samples; {source})")
+    rec = metrics.get("recorded_delay_ms")
+    if rec and metrics.get("delay_source") == "nodes":
+        for key, label in (("master_to_slave", "master->slave"), ("slave_to_master", "slave->master")):
+            s = rec[key]
+            lines.append(f"{'recorded ' + label:25s}mean {_f(s['mean'])} p50 {_f(s['p50'])} p99 {_f(s['p99'])} "
+                         f"max {_f(s['max'])} ms (the recorder's reception, not the node's)")
     for side in ("master", "slave"):
         p = metrics["period_ms"][side]
         lines.append(f"{side + ' period':25s}p50 {_f(p['p50'])} p99 {_f(p['p99'])} max {_f(p['max'])} ms")

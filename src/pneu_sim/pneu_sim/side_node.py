@@ -13,10 +13,11 @@ from __future__ import annotations
 
 import struct
 import threading
+import time
 
 from pneu_msgs_py import cdr, topics as T
 from pneu_msgs_py.middleware import ParamSpec, create_node, publish_report
-from pneu_msgs_py.node_runtime import DelayStats, LoopClock, NodeArgumentError, Parameters, StartGate, \
+from pneu_msgs_py.node_runtime import DelayStats, LatencyTrace, LoopClock, NodeArgumentError, Parameters, StartGate, \
     periodic_run, set_priorities, status_message
 
 from .control import ARCHITECTURES
@@ -106,6 +107,7 @@ class SideNode:
         self.publishers = [self.pub_state, self.pub_pp, self.pub_pn, self.pub_u, self.pub_status]
         """Every publisher of the node (a subclass adds its own)."""
         self.sub = node.subscription(T.TOPICS[names["remote"]])
+        self.trace = LatencyTrace.from_env(self.name)
         self._pending: list[tuple[bytes, int]] = []
         self._now = 0
         self.gate = StartGate(self.start_mode, self._peers_ready, serve=node.serve)
@@ -158,12 +160,18 @@ class SideNode:
                 keep.append(item)
             elif side.receive_bytes(data, received_ns, session):
                 delays.add(received_ns - side.remote.stamp_ns)
+                if self.trace:
+                    self.trace.mark("rx", side.remote.stamp_ns, received_ns)
         self._pending = keep
 
     def run(self) -> int:
         """Wait for the start, run the loop, publish a last status; return the exit code."""
-        return periodic_run(self.name, self.gate, self.stop, self.period_ns, self.duration_s, self._tick,
-                            self._status, self._report, mode=lambda: self.side.mode, serve=self.node.serve)
+        try:
+            return periodic_run(self.name, self.gate, self.stop, self.period_ns, self.duration_s, self._tick,
+                                self._status, self._report, mode=lambda: self.side.mode, serve=self.node.serve)
+        finally:
+            if self.trace:
+                self.trace.save()
 
     def _report(self) -> dict:
         return {"received": self.side.received, "lost": self.sub.lost, **self.delays.summary_ms(),
@@ -198,21 +206,33 @@ class SideNode:
         self.driver.advance(sim_t, sim_t + self.period_ns)
 
     def _after_read(self, s) -> None:
-        side = self.side
+        side, trace = self.side, self.trace
+        if trace:
+            trace.mark("read", self._now, time.time_ns())
         if side.energy:  # the energies as they are when the sample is taken (before this period's command)
             self.pub_state.publish(self._js(self._now, s.position_m, s.velocity_m_per_s, s.force_N,
                                             side.energy_in_J, side.energy_out_J))
         else:
             self.pub_state.publish(self._js(self._now, s.position_m, s.velocity_m_per_s, s.force_N))
+        if trace:
+            trace.mark("sent", self._now, time.time_ns())
         self._receive()
 
     def _status_extra(self) -> dict[str, str]:
         return {}
 
     def _status(self, now: int, clock: LoopClock, mode: str) -> None:
-        """``mode``: the supervisor's (``running``, ``safe_hold``, ...), or ``stopped`` at the end."""
+        """``mode``: the supervisor's (``running``, ``safe_hold``, ...), or ``stopped`` at the end.
+
+        The delay this side experienced (its middleware's reception time minus
+        the stamp of every sample from the other side it used): the last 500
+        samples' in a running status, the whole run's in the last one
+        (``stopped``), which is what the analysis of the bag reports.
+        """
+        delays = {k: repr(v) if isinstance(v, float) else str(v)
+                  for k, v in self.delays.summary_ms(recent=mode != "stopped").items()}
         self.pub_status.publish(status_message(now, self.name, mode, {
             **self.side.status_values(), "cycles": str(clock.k), "overruns": str(clock.overruns),
-            "lost": str(self.sub.lost), **self._status_extra(), **self.node.info,
+            "lost": str(self.sub.lost), **delays, **self._status_extra(), **self.node.info,
             "publish_max_ms": f"{max(p.max_ns for p in self.publishers) / 1e6:.3f}",
             **{k: f"{v:.3f}" for k, v in clock.stats_ms(recent=True).items()}}))
