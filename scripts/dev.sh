@@ -5,7 +5,7 @@
 # editable mode, then run what was asked:
 #
 #   bash scripts/dev.sh run ENV DELAY [options]   the main job
-#   bash scripts/dev.sh test [pytest args]        the whole test suite
+#   bash scripts/dev.sh test [pytest args]        the whole test suite (pytest-xdist: -n auto)
 #   bash scripts/dev.sh python ARGS...            python inside the venv
 #   bash scripts/dev.sh setup                     set up only
 #
@@ -72,7 +72,8 @@ case "$cmd" in
   test)
     setup
     cd "$root"
-    exec "$venv/bin/python" -m pytest -q "$@" ;;
+    # the graph tests in one group on one worker, the other files beside them (tests/conftest.py)
+    exec "$venv/bin/python" -m pytest -q -n auto --dist loadgroup "$@" ;;
   python)
     setup
     exec "$venv/bin/python" "$@" ;;

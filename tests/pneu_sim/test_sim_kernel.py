@@ -16,6 +16,7 @@ from pneu_sim.sim_plant import SimulatedCylinder
 from reference import integrator_error_m
 
 
+@pytest.mark.slow
 def test_integrator_against_radau() -> None:
     # 1 rad/s validation input, 10 s, Radau rtol 1e-10 reference
     assert integrator_error_m(10.0) <= 1e-6

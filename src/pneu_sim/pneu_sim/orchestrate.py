@@ -86,10 +86,36 @@ def _domain_in_use(domain: int) -> bool:
     return False
 
 
+DOMAIN_IDS_ENV = "PNEU_DOMAIN_IDS"
+"""Environment variable ``FIRST-LAST``: the domain ids :func:`free_domain` may choose from (default 1-230),
+e.g. to keep two users, or two test workers, of one host apart."""
+
+
+def domain_candidates(environ: dict[str, str] | None = None) -> list[int]:
+    """The domain ids a free domain is chosen from: :data:`DOMAIN_IDS_ENV`, else 1-230.
+
+    Raises
+    ------
+    ScenarioError
+        The variable is not ``FIRST-LAST`` with 0 <= FIRST <= LAST <= 232.
+    """
+    text = (os.environ if environ is None else environ).get(DOMAIN_IDS_ENV, "")
+    if not text:
+        return list(range(1, 231))
+    try:
+        first, last = (int(x) for x in text.split("-"))
+    except ValueError:
+        raise ScenarioError(DOMAIN_IDS_ENV, f"expected FIRST-LAST, got {text!r}") from None
+    if not 0 <= first <= last <= 232:
+        raise ScenarioError(DOMAIN_IDS_ENV, f"need 0 <= FIRST <= LAST <= 232, got {text!r}")
+    return list(range(first, last + 1))
+
+
 def free_domain(rng: random.Random | None = None) -> int:
-    """A DDS domain id in [1, 230] that no participant on this host uses."""
+    """A DDS domain id (in [1, 230], or the range of :data:`DOMAIN_IDS_ENV`) that no participant on this
+    host uses."""
     rng = rng or random.Random(os.getpid() ^ time.time_ns())
-    candidates = list(range(1, 231))
+    candidates = domain_candidates()
     rng.shuffle(candidates)
     for d in candidates:
         if not _domain_in_use(d):
