@@ -1,6 +1,6 @@
 """Benchmark of the node graph on rclpy (issue: real ROS 2, "Benchmark, side by side in one run").
 
-    bash scripts/dev.sh python bench/bench_graph.py [--duration S] [--repeat N] [--no-write]
+    bash scripts/dev.sh python bench/bench_graph.py [--duration S] [--repeat N] [--load] [--configs I,J] [--no-write]
 
 Runs, side by side in one invocation, on the nodes' middleware (rclpy, the
 RMW ``RMW_IMPLEMENTATION`` selects, Fast DDS by default):
@@ -12,6 +12,11 @@ RMW ``RMW_IMPLEMENTATION`` selects, Fast DDS by default):
   two hops master -> channel -> slave), ``stiff 0.01`` and ``stiff 0.1``, with
   the default priorities (``--rt-priority 20``) and with the normal scheduler
   (``--rt-priority 0``), on both cores and pinned to one core (``taskset -c 0``).
+
+First the two goals against the floor: in rounds, the bare pair, ``free 0``
+and ``stiff 0.1`` back to back (with ``--load``, quiet and under a CPU hog in
+alternate rounds): the zero-delay two-hop p99 at the slave and the delay
+error p99 at 0.1 s, each over the floor's one-hop p99 of its round.
 
 Per configuration, medians over ``--repeat`` runs of each run's figures:
 
@@ -104,6 +109,41 @@ def run_graph(env: str, delay: str, rt: int, taskset: str | None, duration: floa
     return fig
 
 
+def hog() -> list[subprocess.Popen]:
+    """A busy loop per core on the normal scheduler: a loaded machine (the graph's loops are real-time)."""
+    return [subprocess.Popen([sys.executable, "-c", "while True: pass"]) for _ in range(os.cpu_count() or 2)]
+
+
+def measure_ratios(duration: float, repeat: int, load: bool, run_pair) -> list[tuple[str, dict]]:
+    """The two goals against the floor, quiet (and, with ``load``, under a CPU hog), side by side.
+
+    Per round and condition: the bare pair, ``free 0`` and ``stiff 0.1`` (rt 20, both cores), back to back,
+    the conditions interleaved round by round.  Returns, per condition, the medians over the rounds of the
+    floor's one-hop p99, the zero-delay two-hop p99 at the slave and the delay error p99 at 0.1 s (ms).
+    """
+    rounds: dict[str, list[dict]] = {"quiet": [], "under load": []} if load else {"quiet": []}
+    with tempfile.TemporaryDirectory(prefix="bench_graph_ratio_") as tmp:
+        for i in range(repeat):
+            for cond in rounds:
+                print(f"ratios {cond} {i + 1}/{repeat} ...", file=sys.stderr)
+                hogs = hog() if cond == "under load" else []
+                try:
+                    floor = run_pair(duration, 20)["subscriber"]["latency_ms"]
+                    free = run_graph("free", "0", 20, None, duration, Path(tmp), f"{cond[0]}f{i}")
+                    stiff = run_graph("stiff", "0.1", 20, None, duration, Path(tmp), f"{cond[0]}s{i}")
+                finally:
+                    for h in hogs:
+                        h.kill()
+                        h.wait()
+                rounds[cond].append({"floor_p50": floor["p50"], "floor_p99": floor["p99"],
+                                     "free_p50": free["delay_error_slave"][0], "free_p99": free["delay_error_slave"][1],
+                                     "stiff_p99": stiff["delay_error_slave"][1],
+                                     "free_ratio": free["delay_error_slave"][1] / floor["p99"],
+                                     "stiff_ratio": stiff["delay_error_slave"][1] / floor["p99"],
+                                     "lost": free["lost"] + stiff["lost"]})
+    return [(cond, {k: statistics.median(r[k] for r in runs) for k in runs[0]}) for cond, runs in rounds.items()]
+
+
 def _median(runs: list[dict], key: str, i: int | None = None, sub: str | None = None) -> float:
     vals = []
     for r in runs:
@@ -138,10 +178,15 @@ def main() -> int:
                         help="also run free 0 and stiff 0.1 (rt 20) on the code of COMMIT, interleaved, e.g. "
                              "d8d0735: the direct Cyclone DDS backend this tree dropped (needs "
                              "pip install cyclonedds==11.0.1)")
+    parser.add_argument("--load", action="store_true",
+                        help="also measure the floor, free 0 and stiff 0.1 (rt 20, both cores) under a CPU hog "
+                             "(a busy loop per core on the normal scheduler), interleaved with the quiet runs")
     parser.add_argument("--no-write", action="store_true")
     args = parser.parse_args()
     sys.path.insert(0, str(Path(__file__).resolve().parent))
     from bare_pair import run_pair
+
+    ratios = measure_ratios(args.duration, args.repeat, args.load, run_pair)
 
     configs = CONFIGS if args.configs == "all" else [CONFIGS[int(i)] for i in args.configs.split(",")]
     floors = {}
@@ -207,6 +252,17 @@ def main() -> int:
             + f" | {med(runs, ('subscriber', 'lost')):.0f} | {med(runs, ('publisher', 'cpu_fraction')):.3f} | "
               f"{med(runs, ('subscriber', 'cpu_fraction')):.3f} | {med(runs, ('empty_loop', 'cpu_fraction')):.3f} |")
     floor_p99 = med(floors[None], ("subscriber", "latency_ms", "p99"))
+    lines += ["", "**The two goals against the floor**, each round the bare pair, `free 0` and `stiff 0.1` (rt 20, "
+              "both cores) back to back" + (", quiet and under a CPU hog (a busy loop per core on the normal "
+              "scheduler) in alternate rounds" if args.load else "") + f"; medians over {args.repeat} rounds of "
+              "each round's figures and ratios. Goal: both ratios <= 2.", "",
+              "| condition | floor one hop p50 / p99 (ms) | free 0: two hops at the slave p50 / p99 (ms) | "
+              "two-hop p99 / floor p99 | stiff 0.1: delay error p99 at the slave (ms) | delay error p99 / floor p99 "
+              "| lost |", "| --- | --- | --- | --- | --- | --- | --- |"]
+    for cond, r in ratios:
+        lines.append(f"| {cond} | {r['floor_p50']:.3f} / {r['floor_p99']:.3f} | {r['free_p50']:.3f} / "
+                     f"{r['free_p99']:.3f} | **{r['free_ratio']:.2f}** | {r['stiff_p99']:.3f} | "
+                     f"**{r['stiff_ratio']:.2f}** | {r['lost']:.0f} |")
     lines += ["", "**Timing** (ms):", "",
               "| run | rt | cpu | master period | slave period | rate (Hz) | master wake late | slave wake late "
               "| overruns |", "| --- | --- | --- | --- | --- | --- | --- | --- | --- |"]

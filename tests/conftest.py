@@ -45,6 +45,7 @@ FIRST = ("pneu_graph", "test_sim_report.py")
 """Started first (the longest units: the graph group, about 7 min; the report, about 4 min on 2 cores)."""
 
 
+@pytest.hookimpl(tryfirst=True)  # before xdist reads the groups
 def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
     """The graph tests in one group, every other file in a group of its own (its module fixtures are
     computed once), the longest units first."""
