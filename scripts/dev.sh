@@ -73,7 +73,7 @@ case "$cmd" in
     setup
     cd "$root"
     # the graph tests in one group on one worker, the other files beside them (tests/conftest.py)
-    exec "$venv/bin/python" -m pytest -q -n auto --dist loadgroup "$@" ;;
+    exec "$venv/bin/python" -m pytest -q -n auto --dist loadscope --no-loadscope-reorder "$@" ;;
   python)
     setup
     exec "$venv/bin/python" "$@" ;;

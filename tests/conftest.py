@@ -1,7 +1,8 @@
 """Session-wide test settings: ROS 2 discovery stays on this host (never multicast on eth0); the suite's two
 kinds of test, run side by side.
 
-``bash scripts/dev.sh test`` runs pytest with pytest-xdist (``-n auto --dist loadgroup``):
+``bash scripts/dev.sh test`` runs pytest with pytest-xdist (``-n auto --dist loadscope
+--no-loadscope-reorder``, the units of :func:`pytest_xdist_make_scheduler`):
 
 * every test of ``tests/pneu_graph`` (a node graph in real time, its loops at SCHED_FIFO priorities) is in
   one group, ``graph``, run one after another on one worker, so no two graphs ever share the cores;
@@ -38,27 +39,36 @@ GRAPH_DIR = Path(__file__).resolve().parent / "pneu_graph"
 
 def pytest_configure(config: pytest.Config) -> None:
     config.addinivalue_line("markers", "slow: takes 10 s or more (deselect with -m 'not slow')")
-    config.addinivalue_line("markers", "xdist_group(name): run with the other tests of the group, on one worker")
 
 
 FIRST = ("pneu_graph", "test_sim_report.py")
 """Started first (the longest units: the graph group, about 7 min; the report, about 4 min on 2 cores)."""
 
 
-@pytest.hookimpl(tryfirst=True)  # before xdist reads the groups
 def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
-    """The graph tests in one group, every other file in a group of its own (its module fixtures are
-    computed once), the longest units first."""
+    """The graph tests are slow; the longest units run first."""
     for item in items:
-        path = Path(str(item.fspath))
-        if GRAPH_DIR in path.parents:
-            item.add_marker(pytest.mark.xdist_group("graph"))
+        if GRAPH_DIR in Path(str(item.fspath)).parents:
             item.add_marker(pytest.mark.slow)
-        else:
-            item.add_marker(pytest.mark.xdist_group(path.relative_to(GRAPH_DIR.parent).as_posix()))
 
     def rank(item: pytest.Item) -> int:
         parts = Path(str(item.fspath)).parts
         return next((i for i, name in enumerate(FIRST) if name in parts), len(FIRST))
 
     items.sort(key=rank)  # stable: the order within each rank stays the collection order
+
+
+def pytest_xdist_make_scheduler(config: pytest.Config, log):
+    """xdist's scope scheduling with two kinds of unit: the whole of tests/pneu_graph, and each other file.
+
+    (``--dist loadgroup`` with ``xdist_group`` markers would say the same, but xdist 3.8 marks the group in
+    ``item._nodeid``, which pytest 9.2 no longer reads: the groups were silently ignored.)
+    """
+    from xdist.scheduler import LoadScopeScheduling
+
+    class GraphApart(LoadScopeScheduling):
+        def _split_scope(self, nodeid: str) -> str:
+            path = nodeid.split("::", 1)[0]
+            return "tests/pneu_graph" if path.startswith("tests/pneu_graph/") else path
+
+    return GraphApart(config, log)
