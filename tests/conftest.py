@@ -6,8 +6,9 @@ kinds of test, run side by side.
 
 * every test of ``tests/pneu_graph`` (a node graph in real time, its loops at SCHED_FIFO priorities) is in
   one group, ``graph``, run one after another on one worker, so no two graphs ever share the cores;
-* the rest (CPU-bound, on the normal scheduler, which the graph's real-time loops always preempt) runs on
-  the other workers meanwhile, each file as one unit (its module fixtures are computed once).
+* the rest (CPU-bound) runs on the other workers meanwhile, each file as one unit (its module fixtures are
+  computed once), on SCHED_IDLE: it takes only the CPU the graph leaves, so the graph runs as on a quiet
+  machine.
 
 Each worker chooses its DDS domains from its own range (``PNEU_DOMAIN_IDS``), so two workers never meet on
 one domain.  ``slow`` marks the tests that take 10 s or more (``-m "not slow"`` leaves them out).
@@ -48,7 +49,7 @@ FIRST = ("pneu_graph", "test_sim_report.py")
 def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
     """The graph tests are slow; the longest units run first."""
     for item in items:
-        if GRAPH_DIR in Path(str(item.fspath)).parents:
+        if _is_graph(item):
             item.add_marker(pytest.mark.slow)
 
     def rank(item: pytest.Item) -> int:
@@ -56,6 +57,24 @@ def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item
         return next((i for i, name in enumerate(FIRST) if name in parts), len(FIRST))
 
     items.sort(key=rank)  # stable: the order within each rank stays the collection order
+
+
+def _is_graph(item: pytest.Item) -> bool:
+    return GRAPH_DIR in Path(str(item.fspath)).parents
+
+
+@pytest.hookimpl(tryfirst=True)
+def pytest_runtest_setup(item: pytest.Item) -> None:
+    """Beside the graph (under xdist), every other test runs on SCHED_IDLE, its subprocesses too: it gets only
+    the CPU the graph leaves (its loops are real-time, but its recorder's writer and the orchestrator are on
+    the normal scheduler, and a CPU-bound test beside them showed in their timing: a 105 ms status publish)."""
+    if _WORKER and hasattr(os, "SCHED_IDLE"):
+        policy = os.SCHED_OTHER if _is_graph(item) else os.SCHED_IDLE
+        try:
+            if os.sched_getscheduler(0) != policy:
+                os.sched_setscheduler(0, policy, os.sched_param(0))
+        except OSError:  # not allowed here: run as it is
+            pass
 
 
 def pytest_xdist_make_scheduler(config: pytest.Config, log):
