@@ -20,10 +20,19 @@ def test_replay_republishes_the_bag(tmp_path: Path, monkeypatch: pytest.MonkeyPa
     node = create_node("test_listener")
     got: list[tuple[int, int]] = []
     sub = node.subscription(T.TOPICS[T.MASTER_STATE], depth=2000)
+    other = node.subscription(T.TOPICS[T.SLAVE_STATE], depth=2000)  # a reader of each topic played
     try:
         proc = subprocess.Popen([sys.executable, "-m", "pneu_sim.replay", str(tmp_path / "b"), "--rate", "2",
-                                 "--topics", "/master/state", "/slave/state", "--domain-id", str(domain)],
-                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=dict(os.environ))
+                                 "--topics", "/master/state", "/slave/state", "--domain-id", str(domain),
+                                 "--start", "stdin"], stdin=subprocess.PIPE, stdout=subprocess.PIPE,
+                                stderr=subprocess.PIPE, text=True, env=dict(os.environ))
+        # both ends matched (a best-effort reader drops what comes before it has matched the writer), then go
+        assert proc.stdout.readline().strip() == "READY", proc.stderr.read()
+        end = time.monotonic() + 60
+        while (sub.matched() < 1 or other.matched() < 1) and time.monotonic() < end:
+            node.wait([sub], 20_000_000)
+        proc.stdin.write("START\n")
+        proc.stdin.flush()
         end = time.monotonic() + 60
         while proc.poll() is None and time.monotonic() < end:
             node.wait([sub], 50_000_000)
@@ -31,8 +40,10 @@ def test_replay_republishes_the_bag(tmp_path: Path, monkeypatch: pytest.MonkeyPa
         out, err = proc.communicate(timeout=30)
         assert proc.returncode == 0, err
         assert "replayed 1002 messages on 2 topics" in out
-        time.sleep(0.3)
-        got += [(cdr.deserialize(d, "sensor_msgs/msg/JointState").header.stamp.to_ns(), rx) for d, rx in sub.take()]
+        end = time.monotonic() + 10  # the last samples in flight (the replay lingers MATCH_SETTLE_S for them)
+        while len(got) < 501 and time.monotonic() < end:
+            node.wait([sub], 20_000_000)
+            got += [(cdr.deserialize(d, "sensor_msgs/msg/JointState").header.stamp.to_ns(), rx) for d, rx in sub.take()]
     finally:
         node.close()
     stamps = [s for s, _ in got]

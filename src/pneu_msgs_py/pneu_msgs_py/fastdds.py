@@ -40,6 +40,15 @@ the graph's 5 500 datagrams/s a 4 MiB receive buffer rides out a stall of its re
 more; the default one about 50 ms."""
 
 
+INITIAL_ANNOUNCEMENTS = (40, 100_000_000)
+"""Participant announcements at start-up: this many, this far apart (ns), instead of Fast DDS's 5 at 100 ms.
+
+A participant answers a new one only at its next periodic announcement (every 3 s): a node that comes up
+after its peers' five initial announcements are over (four Python processes starting on two cores, 1-2 s
+apart) used to wait up to 3 s to be discovered; 4 s of initial announcements cover the skew (about 5 KB/s
+per participant for those 4 s, on loopback)."""
+
+
 class ProfileError(ValueError):
     """An interface or peer that is not an IPv4 address (exit code 2, one line)."""
 
@@ -91,6 +100,12 @@ def profile_xml(interface: str = LOOPBACK, peers: list[str] | None = None) -> st
       <userTransports><transport_id>pneu_udp</transport_id></userTransports>
       <useBuiltinTransports>false</useBuiltinTransports>
       <builtin>
+        <discovery_config>
+          <initialAnnouncements>
+            <count>{INITIAL_ANNOUNCEMENTS[0]}</count>
+            <period><sec>0</sec><nanosec>{INITIAL_ANNOUNCEMENTS[1]}</nanosec></period>
+          </initialAnnouncements>
+        </discovery_config>
         <metatrafficUnicastLocatorList>
           <locator><udpv4><address>{escape(iface)}</address></udpv4></locator>
         </metatrafficUnicastLocatorList>
