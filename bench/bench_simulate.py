@@ -7,7 +7,7 @@ scenario (median of N runs after one warm-up that pays imports and JIT
 compilation): without a bag, with the full bag, and with the pure-Python
 kernel (``PNEU_NO_JIT=1``, in a subprocess); profiles the bag run to show
 where the time goes; checks the accuracy of the integrator against a tight
-Radau reference at the same time.  Writes the figures into ``BENCHMARKS.md``
+LSODA reference (tests/pneu_sim/reference.py) at the same time.  Writes the figures into ``BENCHMARKS.md``
 between the markers of its section.
 """
 from __future__ import annotations
@@ -225,7 +225,7 @@ def main() -> int:
         "and loading the compiled kernel from numba's cache; the simulation itself is the "
         f"{m0:.2f} s (no bag) and {m1:.2f} s (bag) of the first rows.",
         "",
-        f"Accuracy at these settings: the integrator's position error against `solve_ivp` (Radau, rtol 1e-10) "
+        f"Accuracy at these settings: the integrator's position error against LSODA (rtol 1e-10, tests/pneu_sim/reference.py) "
         f"on the 1 rad/s validation input over 10 s is {err:.2e} m (requirement 1e-6 m).",
         "",
         "Where the time of the bag run goes (cProfile, share of total self time):",

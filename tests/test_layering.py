@@ -58,6 +58,7 @@ LAYERS: list[tuple[str, list[str]]] = [
         "pneu_sim.cli",
         "pneu_sim.errors",
         "pneu_sim.jit",
+        "pneu_sim.parallel",
         "pneu_sim.roots",
     ]),
     ("model", [

@@ -80,7 +80,8 @@ def test_recorder_killed_at_any_moment_loses_at_most_half_a_second(tmp_path: Pat
     recovers the bag, the run goes on, and on every 500 Hz topic the last message kept is at most
     MAX_LOSS_S before the kill."""
     bag = tmp_path / "bag"
-    proc = subprocess.Popen([sys.executable, "-m", "pneu_sim.orchestrate", "stiff", "0.1", "--duration", "6",
+    duration = f"{kill_after_s + 1.5:g}"  # the run goes on 1.5 s after the kill
+    proc = subprocess.Popen([sys.executable, "-m", "pneu_sim.orchestrate", "stiff", "0.1", "--duration", duration,
                              "--allow-exit", "pneu_recorder", "--out", str(bag), "--json"],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
@@ -109,7 +110,7 @@ def test_recorder_killed_at_any_moment_loses_at_most_half_a_second(tmp_path: Pat
 
 def test_whole_run_killed(tmp_path: Path) -> None:
     bag = tmp_path / "bag"
-    proc = subprocess.Popen([sys.executable, "-m", "pneu_sim.orchestrate", "soft", "0", "--duration", "20",
+    proc = subprocess.Popen([sys.executable, "-m", "pneu_sim.orchestrate", "soft", "0", "--duration", "6",
                              "--out", str(bag)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
         wait_nodes(proc.pid, ("pneu_msgs_py.recorder",))

@@ -3,21 +3,26 @@
 Used by ``test_sim_kernel.py`` and ``bench/bench_simulate.py``: the Section
 I-D validation input ``u = U cos(t)`` (1 rad/s), held over each 2 ms control
 period as the controller's DAC does, integrated period by period with
-``scipy.integrate.solve_ivp`` (Radau, rtol 1e-10, analytic Jacobian), and
+ODEPACK's LSODA (``scipy.integrate.ode``, rtol 1e-10, analytic Jacobian), and
 compared with :func:`pneu_sim.linearize.simulate_nonlinear` (the RK4 kernel
 the simulator uses, 4 substeps per period).
+
+LSODA replaced ``solve_ivp``'s Radau (same tolerances) as the reference
+because ``solve_ivp`` costs its set-up in each of the 5000 periods: 47 s
+against 17 s here.  The two references agree to 1e-12 m over the 10 s, and
+the kernel is 1.1e-11 m from either.
 """
 from __future__ import annotations
 
 import numpy as np
-from scipy.integrate import solve_ivp
+from scipy.integrate import ode
 
 from pneu_sim.linearize import amplitude_for, linearize, simulate_nonlinear
 from pneu_sim.scenario import load_model
 
 
-def radau_positions(duration_s: float = 10.0, omega: float = 1.0) -> tuple[np.ndarray, np.ndarray, float]:
-    """Positions at the period ends from Radau and from the kernel, and the period."""
+def reference_positions(duration_s: float = 10.0, omega: float = 1.0) -> tuple[np.ndarray, np.ndarray, float]:
+    """Positions at the period ends from the LSODA reference and from the kernel, and the period."""
     model = load_model()
     cyl, valve = model.cylinder, model.valve
     y0 = 0.5 * cyl.stroke_m
@@ -50,16 +55,18 @@ def radau_positions(duration_s: float = 10.0, omega: float = 1.0) -> tuple[np.nd
     x = lin.point.state.astype(float)
     ref = np.empty(n + 1)
     ref[0] = x[3]
+    solver = ode(rhs, jac).set_integrator("lsoda", rtol=1e-10, atol=[1e-5, 1e-5, 1e-12, 1e-13], nsteps=100_000)
     for i in range(n):
-        sol = solve_ivp(rhs, (0.0, period), x, method="Radau", rtol=1e-10,
-                        atol=[1e-5, 1e-5, 1e-12, 1e-13], jac=jac, args=(float(u[i]),))
-        x = sol.y[:, -1]
+        solver.set_initial_value(x, 0.0).set_f_params(float(u[i])).set_jac_params(float(u[i]))
+        x = solver.integrate(period)
+        if not solver.successful():
+            raise RuntimeError(f"LSODA failed in period {i} (status {solver.get_return_code()})")
         ref[i + 1] = x[3]
     ours = simulate_nonlinear(cyl, valve, lin.point.state, u, period, model.substeps)
     return ref, ours, period
 
 
 def integrator_error_m(duration_s: float = 10.0) -> float:
-    """Maximum |y_kernel - y_Radau| over the run, m."""
-    ref, ours, _ = radau_positions(duration_s)
+    """Maximum |y_kernel - y_reference| over the run, m."""
+    ref, ours, _ = reference_positions(duration_s)
     return float(np.max(np.abs(ref - ours)))

@@ -17,8 +17,8 @@ from reference import integrator_error_m
 
 
 @pytest.mark.slow
-def test_integrator_against_radau() -> None:
-    # 1 rad/s validation input, 10 s, Radau rtol 1e-10 reference
+def test_integrator_against_a_tight_reference() -> None:
+    # 1 rad/s validation input, 10 s, LSODA rtol 1e-10 reference (tests/pneu_sim/reference.py)
     assert integrator_error_m(10.0) <= 1e-6
 
 

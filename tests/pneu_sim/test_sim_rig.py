@@ -44,14 +44,14 @@ PERIOD_NS = 2_000_000
 # A machine whose floats differ in their last bits (FMA, SIMD width, BLAS kernels, numba's target) moves the
 # run by that much, not more; a change of the model or the controller moves it by far more (a gain changed
 # by 1e-6 relative moves positions by ~1e-7 m).  The position tolerance stays 100x below the integrator's own
-# error (test_sim_kernel: <= 1e-6 m against Radau), so nothing it lets through is physics.
+# error (test_sim_kernel: <= 1e-6 m against a tight LSODA reference), so nothing it lets through is physics.
 FIELD_TOLERANCE = {"position": 1e-8, "velocity": 1e-6, "effort": 1e-5, "fluid_pressure": 0.1, "variance": 0.0,
                    "data": 1e-4}
 """m, m/s, N, Pa, Pa^2, V (``data``: the valve input)."""
 METRIC_RTOL = 1e-9
 """Relative tolerance of the metrics' floats (a one-ulp parameter change moves them by < 1e-12)."""
 INTEGRATOR_ERROR_M = 1e-6
-"""The kernel's bound against Radau over 10 s (test_sim_kernel.test_integrator_against_radau)."""
+"""The kernel's bound against a tight reference over 10 s (test_sim_kernel.test_integrator_against_a_tight_reference)."""
 
 
 @functools.cache

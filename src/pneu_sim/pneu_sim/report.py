@@ -140,28 +140,24 @@ def _stability(model, out: Path) -> dict:
     return res
 
 
-def _beyond(model, out: Path) -> dict:
-    """Section "Beyond the paper": :func:`pneu_sim.rig_study.study`, the hybrid matrices, and its figures."""
+def _beyond_figures(model, out: Path) -> dict:
+    """The figures of "Beyond the paper" that run their own scenarios (the fingertip pair, tdpa's energy and
+    run); returns the energies read from the bag."""
     import tempfile as _tempfile
 
     from . import rig_study as R
     from .bagdata import mode_timeline, passivity_observer
-    from .plots import plot_boundary, plot_contact_pair, plot_controllers, plot_energy, plot_run
+    from .plots import plot_contact_pair, plot_energy, plot_run
     from .scenario import Scenario
     from .simulate import Simulation, simulate
     from .stability import contact_run
 
-    res = R.study(model, _progress)
-    res["hybrid"] = R.hybrid_summary(R.hybrid(model, progress=_progress))
-    plot_boundary(res["boundary"], res["force_gain_boundary"], out / "beyond_boundary.png",
-                  title="Stability boundary of the rig model in persistent contact (4ch, experimental gains)")
+    res: dict = {}
     grip = R.with_grip(model)
     pair = [(f"{arch}, fingertip grip", contact_run(grip, "soft", "exp", 0.1, architecture=arch, plant="rig",
                                                      hose_m=R.ISSUE_HOSE_M)[0]) for arch in ("4ch", "tdpa")]
     plot_contact_pair(pair, out / "beyond_grip_soft_0.1.png",
                       title="Rig model, 5 m hoses, soft obstacle, 0.1 s, fingertip grip: held in contact")
-    plot_controllers(res["controllers"], out / "beyond_controllers.png",
-                     title="4ch (solid) and tdpa (dashed), rig model, experimental gains: the task's metrics")
     sc = Scenario("stiff", 0.1, gains="exp", architecture="tdpa", plant="rig", hose_m=R.ISSUE_HOSE_M)
     tmp = Path(_tempfile.mkdtemp(prefix="beyond_bag_"))
     try:
@@ -185,6 +181,21 @@ def _beyond(model, out: Path) -> dict:
     data = sim.run()
     plot_run(data, out / "beyond_tdpa_stiff_0.1.png", title="tdpa, stiff, 0.1 s, exp gains, rig model, 5 m hoses",
              valve_cmd=sim.valve_cmd)
+    return res
+
+
+def _beyond(study: dict, hybrid: list, energy: dict, out: Path) -> dict:
+    """Section "Beyond the paper": :func:`pneu_sim.rig_study.study`, the hybrid matrices, and its figures."""
+    from . import rig_study as R
+    from .plots import plot_boundary, plot_controllers
+
+    res = dict(study)
+    res["hybrid"] = R.hybrid_summary(hybrid)
+    plot_boundary(res["boundary"], res["force_gain_boundary"], out / "beyond_boundary.png",
+                  title="Stability boundary of the rig model in persistent contact (4ch, experimental gains)")
+    plot_controllers(res["controllers"], out / "beyond_controllers.png",
+                     title="4ch (solid) and tdpa (dashed), rig model, experimental gains: the task's metrics")
+    res.update(energy)
     return res
 
 
@@ -579,8 +590,12 @@ def _check_out(out: Path) -> None:
         raise ScenarioError("--out", f"directory {parent} does not exist")
 
 
-def make_report(out: Path, params_dir: str | None = None) -> dict:
+def make_report(out: Path, params_dir: str | None = None, jobs: int | None = None) -> dict:
     """Build the report into ``out``; returns the JSON summary.
+
+    ``jobs``: worker processes for its independent pieces (default one per
+    CPU, :func:`pneu_sim.parallel.executor`; 1: one after another). The
+    results are the same whatever the number.
 
     Written into a temporary sibling directory and swapped in at the end
     (:func:`write_replacing`); an existing ``out`` is replaced only if it is
@@ -593,11 +608,19 @@ def make_report(out: Path, params_dir: str | None = None) -> dict:
     model = load_model(params_dir)
 
     def build(tmp: Path) -> dict:
+        from . import rig_study as R
+        from .parallel import executor
+
         t0 = time.perf_counter()
-        rows = _scenarios(model, tmp)
-        cmps = _transparency(model, tmp)
-        stab = _stability(model, tmp)
-        beyond = _beyond(model, tmp)
+        with executor(jobs) as pool:  # independent pieces, the longest first; the same results on any count
+            study = R.submit_study(model, _progress, pool)
+            stab_f = pool.submit(_stability, model, tmp)
+            rows_f = pool.submit(_scenarios, model, tmp)
+            cmps_f = pool.submit(_transparency, model, tmp)
+            hybrid_f = pool.submit(R.hybrid, model, progress=_progress)
+            figures_f = pool.submit(_beyond_figures, model, tmp)
+            rows, cmps, stab = rows_f.result(), cmps_f.result(), stab_f.result()
+            beyond = _beyond(R.gather_study(study), hybrid_f.result(), figures_f.result(), tmp)
         claims = _claims(rows, cmps, stab, model, beyond)
         elapsed = time.perf_counter() - t0
         (tmp / "report.md").write_text(_markdown(rows, cmps, stab, claims, model, elapsed)
@@ -646,8 +669,12 @@ def command(argv: list[str] | None) -> int:
     parser = argparse.ArgumentParser(prog="python -m pneu_sim.report", description=__doc__.split("\n\n")[0])
     parser.add_argument("--out", default="report", help="output directory (default: ./report)")
     parser.add_argument("--params-dir", default=None)
+    parser.add_argument("--jobs", type=int, default=None, metavar="N",
+                        help="worker processes (default: one per CPU; 1: one after another, the same results)")
     args = parser.parse_args(argv)
-    summary = make_report(Path(args.out), args.params_dir)
+    if args.jobs is not None and args.jobs < 1:
+        raise ScenarioError("--jobs", f"must be >= 1, got {args.jobs}")
+    summary = make_report(Path(args.out), args.params_dir, args.jobs)
     held = {k: sum(1 for c in summary["claims"] if c["holds"] == k) for k in ("yes", "partly", "no")}
     print(f"report written to {Path(args.out) / 'report.md'} in {summary['elapsed_s']:.0f} s: "
           f"{len(summary['claims'])} claims, {held['yes']} hold, {held['partly']} partly, {held['no']} do not")

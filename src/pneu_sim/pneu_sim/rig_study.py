@@ -48,6 +48,7 @@ import numpy as np
 
 from . import metrics as M
 from .cli import run_command
+from .errors import ScenarioError
 
 ISSUE_HOSE_M = 5.0
 HOSES_M = (0.0, 5.0, 10.0)
@@ -412,19 +413,66 @@ def summary_cells(rows: list[dict], architecture: str) -> dict:
     return {"cells": len(mine), "stable": len(ok), "task_done": len(task)}
 
 
-def study(model, progress: Progress = _quiet) -> dict:
-    """Everything above (the report's section), as one JSON-serializable dict (hybrid matrices excluded)."""
-    t0 = time.perf_counter()
-    out = {"failure": failure_check(model, progress), "effects": effects(model, progress=progress),
-           "boundary": boundary(model, progress=progress),
-           "force_gain_boundary": force_gain_boundary(model, progress=progress),
-           "operator": operator_scan(model, progress=progress),
-           "grip": grip_check(model, progress=progress),
-           "controllers": controllers(model, progress=progress),
-           "robustness": robustness(model, progress=progress)}
+STUDY_PARTS = (  # (key, function, keyword arguments of one piece), longest first; a key's pieces concatenate
+    ("boundary", "boundary", {"environments": ("stiff",)}),
+    ("boundary", "boundary", {"environments": ("soft",)}),
+    ("controllers", "controllers", {"environments": ("stiff",)}),
+    ("controllers", "controllers", {"environments": ("soft",)}),
+    ("force_gain_boundary", "force_gain_boundary", {"hoses": (10.0,)}),
+    ("grip", "grip_check", {"environments": ("soft",)}),
+    ("grip", "grip_check", {"environments": ("stiff",)}),
+    ("effects", "effects", {}),
+    ("force_gain_boundary", "force_gain_boundary", {"hoses": (5.0,)}),
+    ("force_gain_boundary", "force_gain_boundary", {"hoses": (0.0,)}),
+    ("robustness", "robustness", {}),
+    ("failure", "failure_check", {}),
+    ("operator", "operator_scan", {}),
+)
+"""The study in independent pieces (:func:`submit_study`); concatenated in the order of their functions'
+default arguments, they are exactly what one call of each function gives."""
+_ORDER = {"boundary": ("stiff", "soft"), "controllers": ("stiff", "soft"), "grip": ("soft", "stiff"),
+          "force_gain_boundary": (0.0, 5.0, 10.0)}
+
+
+def submit_study(model, progress: Progress = _quiet, pool=None) -> dict:
+    """Submit the pieces of :func:`study` to ``pool`` (:func:`pneu_sim.parallel.executor`; default: run
+    them now, one after another); returns what :func:`gather_study` takes."""
+    from .parallel import Serial
+
+    pool = pool if pool is not None else Serial()
+    return {"t0": time.perf_counter(),
+            "pieces": [(key, kw, pool.submit(globals()[fn], model, progress=progress, **kw))
+                       for key, fn, kw in STUDY_PARTS]}
+
+
+def gather_study(submitted: dict) -> dict:
+    """The results of :func:`submit_study`'s pieces, as :func:`study` returns them."""
+    out: dict = {}
+    pieces: dict[str, list] = {}
+    for key, kw, fut in submitted["pieces"]:
+        pieces.setdefault(key, []).append((kw, fut.result()))
+    for key, got in pieces.items():
+        if key in _ORDER:
+            arg = "hoses" if key == "force_gain_boundary" else "environments"
+            rank = {v: i for i, v in enumerate(_ORDER[key])}
+            out[key] = [row for kw, rows in sorted(got, key=lambda g: rank[g[0][arg][0]]) for row in rows]
+        else:
+            (_, out[key]), = got
+    out = {k: out[k] for k in ("failure", "effects", "boundary", "force_gain_boundary", "operator", "grip",
+                               "controllers", "robustness")}
     out["summary"] = {arch: summary_cells(out["controllers"], arch) for arch in ("4ch", "tdpa")}
-    out["elapsed_s"] = time.perf_counter() - t0
+    out["elapsed_s"] = time.perf_counter() - submitted["t0"]
     return out
+
+
+def study(model, progress: Progress = _quiet, pool=None) -> dict:
+    """Everything above (the report's section), as one JSON-serializable dict (hybrid matrices excluded);
+    its pieces on ``pool`` (:func:`pneu_sim.parallel.executor`), or one after another."""
+    return gather_study(submit_study(model, progress, pool))
+
+
+def _show(msg: str) -> None:
+    print(f"[rig_study] {msg}", file=sys.stderr, flush=True)
 
 
 def command(argv: list[str] | None) -> int:
@@ -434,10 +482,16 @@ def command(argv: list[str] | None) -> int:
     parser = argparse.ArgumentParser(prog="python -m pneu_sim.rig_study", description=__doc__.split("\n\n")[0])
     parser.add_argument("--params-dir", default=None)
     parser.add_argument("--json", action="store_true", help="print the results as one JSON object")
+    parser.add_argument("--jobs", type=int, default=None, metavar="N",
+                        help="worker processes (default: one per CPU; 1: one after another, the same results)")
     args = parser.parse_args(argv)
+    if args.jobs is not None and args.jobs < 1:
+        raise ScenarioError("--jobs", f"must be >= 1, got {args.jobs}")
     model = load_model(args.params_dir)
-    show = (lambda msg: print(f"[rig_study] {msg}", file=sys.stderr, flush=True)) if not args.json else _quiet
-    res = study(model, show)
+    from .parallel import executor
+
+    with executor(args.jobs) as pool:
+        res = study(model, _show if not args.json else _quiet, pool)
     if args.json:
         print(json.dumps(json_safe(res), allow_nan=False))
     else:
