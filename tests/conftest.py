@@ -31,6 +31,9 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 _WORKER = os.environ.get("PYTEST_XDIST_WORKER", "")
 if _WORKER.startswith("gw"):
+    # beside the graph, one process per test: the report's and the rig study's pools of two CPU-bound workers,
+    # even on SCHED_IDLE, disturbed the graph's loops (watched runs' period p99 4.5-7.5 ms against 2.9 ms)
+    os.environ.setdefault("PNEU_JOBS", "1")
     _index, _count = int(_WORKER[2:]), max(1, int(os.environ.get("PYTEST_XDIST_WORKER_COUNT", "1")))
     _span = 230 // _count
     os.environ["PNEU_DOMAIN_IDS"] = f"{1 + _index * _span}-{(_index + 1) * _span}"

@@ -14,6 +14,8 @@ import os
 from concurrent.futures import Future, ProcessPoolExecutor
 from typing import Any, Callable
 
+from .errors import ScenarioError
+
 
 class Serial:
     """An executor that runs each submitted call at once, in the calling process."""
@@ -33,8 +35,23 @@ class Serial:
         return None
 
 
+JOBS_ENV = "PNEU_JOBS"
+"""Environment variable: the default number of worker processes (else one per CPU this process may use)."""
+
+
 def default_jobs() -> int:
-    """The CPUs this process may run on."""
+    """:data:`JOBS_ENV` if set (a positive integer), else the CPUs this process may run on.
+
+    Raises
+    ------
+    ScenarioError
+        :data:`JOBS_ENV` is set to something else than a positive integer.
+    """
+    text = os.environ.get(JOBS_ENV, "")
+    if text:
+        if not text.isdigit() or int(text) < 1:
+            raise ScenarioError(JOBS_ENV, f"must be a positive integer, got {text!r}")
+        return int(text)
     try:
         return max(1, len(os.sched_getaffinity(0)))
     except (AttributeError, OSError):
