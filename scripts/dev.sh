@@ -52,7 +52,9 @@ setup() {
   sum=$( (cat "$root/requirements.txt" "$root/requirements-ros.txt" "$root"/src/*/setup.py; echo "$ros_from") \
         | sha256sum | cut -d' ' -f1)
   if [ "$(cat "$stamp" 2>/dev/null)" != "$sum" ]; then
-    "$venv/bin/python" -m pip install -q --disable-pip-version-check -r "$root/requirements.txt" "${ros_reqs[@]}"
+    # byte-compiled afterwards on every core (pip does it file by file: 30 of its 68 s here)
+    "$venv/bin/python" -m pip install -q --no-compile --disable-pip-version-check -r "$root/requirements.txt" "${ros_reqs[@]}"
+    "$venv/bin/python" -m compileall -q -j 0 "$("$venv/bin/python" -c 'import sysconfig; print(sysconfig.get_paths()["purelib"])')" >/dev/null 2>&1 || true
     local args=()
     for p in "${packages[@]}"; do args+=(-e "$root/$p"); done
     "$venv/bin/python" -m pip install -q --disable-pip-version-check --no-deps --no-build-isolation "${args[@]}"
