@@ -115,6 +115,7 @@ LAYERS: list[tuple[str, list[str]]] = [
         "pneu_sim.bagdata",
         "pneu_sim.linearize",
         "pneu_sim.metrics",
+        "pneu_sim.oscillation",
         "pneu_sim.plots",
     ]),
     ("studies", [

@@ -1,0 +1,465 @@
+"""Stability verdicts: one classifier of a run's oscillations, phase by phase, on both sides.
+
+It is to be the one classifier behind every "stable" the tools print; today
+:func:`pneu_sim.metrics.compute` still gives the older verdict (the slave's
+last second against fixed limits), and this module is tested on its own
+(``tests/pneu_sim/test_sim_oscillation.py``).  A run is cut into phases (free motion,
+contact, the end: :func:`phases`), and each phase is judged on every signal
+it has: both sides' position, force, chamber pressures and valve command.
+
+Method, for one signal over one phase of length ``T``
+------------------------------------------------------
+1. **Windows.**  Analysis windows of ``W = min(WINDOW_S, T / 1.5)`` seconds,
+   ``W / 4`` apart, the last one ending at the phase's end.  A phase shorter
+   than ``MIN_PHASE_S`` is not judged.
+2. **Spectrum.**  In each window the signal minus its least-squares cubic
+   (the operator's slow motion: 0.2 Hz here) is weighted by a Hann window
+   and transformed with 8x zero padding.  The windows' power spectra are
+   averaged.
+3. **The dominant oscillation** is the highest *interior* local maximum of
+   that spectrum between ``f_min = 1.5 / W`` and the Nyquist frequency (a
+   maximum at the lower edge is the motion's trend, not an oscillation),
+   refined by parabolic interpolation.  Its frequency ``f`` is the phase's.
+4. **Noise floor, measured.**  Its prominence is the spectrum at ``f``
+   against the median of the spectrum from ``f / 2`` to ``2 f`` outside the
+   peak's main lobe: the floor that the sensor's noise, the ADC's
+   quantization and anything else broadband put around it.  A signal without
+   noise (the paper plant's ideal sensors) has a floor set by the numbers
+   themselves: ``NUMERICAL_FLOOR`` of the signal's scale, whichever is
+   larger.
+5. **Per window**, the oscillation is *present* when its own periodogram
+   near ``f`` stands ``SNR_MIN`` (amplitude ratio) above that window's local
+   floor, and its amplitude is the least-squares fit of a cubic plus a
+   sinusoid at ``f``.  White noise alone gives a prominence of about 2 (in
+   amplitude) at 500 samples; a step or a ramp, a smooth spectrum without
+   an interior peak.
+6. **Growth rate** ``sigma`` (1/s): the least-squares slope of the log
+   amplitude over the last run of consecutive windows where the oscillation
+   is present (``exp(sigma t)`` envelope; ``sigma = zeta omega`` of a linear
+   mode with a minus sign).
+
+Verdicts
+--------
+For a phase, on each signal:
+
+* ``diverged``: a value is not finite;
+* ``oscillating``: the oscillation is present in the phase's last
+  ``MIN_PRESENT`` windows and does not decay by more than
+  ``1 - DECAY_RATIO_LIMIT`` per second (``sigma >= ln DECAY_RATIO_LIMIT``):
+  sustained, a limit cycle, or growing;
+* ``settling``: present at the end, but decaying faster than that;
+* ``stable``: not present at the phase's end (never, or it died out into
+  the floor).
+
+The phase's verdict is its worst signal's (``stable < settling <
+oscillating < diverged``); the run's is its worst phase's.  ``sustained`` is
+``verdict in ('oscillating', 'diverged')``, so the two cannot disagree.
+
+Limits: an oscillation below ``f_min`` (1.5 Hz in a phase of 1.5 s or more;
+a delayed-loop mode near ``1 / (4 T_d)`` at a one-way delay above about
+170 ms) is not resolved; it shows in the tracking errors, or as a divergence.
+"""
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+WINDOW_S = 1.5
+MIN_PHASE_S = 0.6
+HOP_FRACTION = 0.25
+PAD_FACTOR = 8
+MIN_CYCLES = 2.5
+TREND_DEGREE = 5
+SNR_MIN = 5.0
+DOMINANCE_MIN = 1.0
+MIN_PRESENT = 2
+DECAY_RATIO_LIMIT = 0.9
+NUMERICAL_FLOOR = 1e-9
+END_S = 2.25
+VERDICTS = ("stable", "settling", "oscillating", "diverged")
+
+
+@dataclass(frozen=True)
+class Signal:
+    """One recorded signal.
+
+    Attributes
+    ----------
+    values : ndarray
+        Its values at the run's sample times.
+    unit : str
+        Their unit (m, N, Pa, V).
+    resolution : float
+        RMS noise of the instrument that would measure it (noise and
+        quantization), in ``unit``: the least floor the signal is judged
+        against, so that a signal without noise (ideal sensors) is not judged
+        on rings no sensor could see.  0: the measured floor only.
+    """
+
+    values: np.ndarray
+    unit: str
+    resolution: float = 0.0
+
+    def __post_init__(self) -> None:
+        if not (self.resolution >= 0.0 and math.isfinite(self.resolution)):
+            raise ValueError(f"resolution must be finite and >= 0, got {self.resolution!r}")
+
+
+@dataclass(frozen=True)
+class Oscillation:
+    """The dominant oscillation of one signal over one phase.
+
+    Attributes
+    ----------
+    signal : str
+        Which signal, e.g. ``slave.position``.
+    unit : str
+        Unit of ``amplitude`` and ``floor`` (m, N, Pa, V).
+    frequency_Hz : float or None
+        Frequency of the spectrum's dominant interior peak; None without one.
+    amplitude : float
+        Amplitude of the sinusoid at ``frequency_Hz`` in the last window where
+        it is present (0 when it never is).
+    floor : float
+        The measured floor around it in that window, as the amplitude of a
+        sinusoid that would just reach it.
+    snr : float
+        ``amplitude`` over ``floor`` in the phase's last window.
+    growth_per_s : float or None
+        Growth rate of its envelope over the last run of windows where it is
+        present, 1/s (negative: decaying); None when present in fewer than
+        ``MIN_PRESENT`` windows.
+    present_at_end : bool
+        Present in the phase's last ``MIN_PRESENT`` windows.
+    verdict : str
+        This signal's verdict over the phase.
+    """
+
+    signal: str
+    unit: str
+    frequency_Hz: float | None
+    amplitude: float
+    floor: float
+    snr: float
+    growth_per_s: float | None
+    present_at_end: bool
+    verdict: str
+
+    def as_dict(self) -> dict[str, Any]:
+        return {"signal": self.signal, "unit": self.unit, "frequency_Hz": self.frequency_Hz,
+                "amplitude": self.amplitude, "floor": self.floor, "snr": self.snr,
+                "growth_per_s": self.growth_per_s, "present_at_end": self.present_at_end,
+                "verdict": self.verdict}
+
+
+@dataclass(frozen=True)
+class PhaseVerdict:
+    """The verdict of one phase: its worst signal and the signals that carry it."""
+
+    phase: str
+    start_s: float
+    end_s: float
+    verdict: str | None
+    dominant: Oscillation | None
+    carriers: tuple[str, ...] = ()
+    signals: tuple[Oscillation, ...] = field(default=(), repr=False)
+    diverged_at_s: float | None = None
+    reason: str = ""
+
+    def as_dict(self) -> dict[str, Any]:
+        d = self.dominant
+        return {"phase": self.phase, "start_s": self.start_s, "end_s": self.end_s, "verdict": self.verdict,
+                "frequency_Hz": d.frequency_Hz if d else None,
+                "amplitude": d.amplitude if d else None, "unit": d.unit if d else None,
+                "growth_per_s": d.growth_per_s if d else None, "signal": d.signal if d else None,
+                "carriers": list(self.carriers), "diverged_at_s": self.diverged_at_s, "reason": self.reason}
+
+
+@dataclass(frozen=True)
+class Instruments:
+    """The two channels ``rig.yaml``'s sensors do not model (``params/stability.yaml``).
+
+    Attributes
+    ----------
+    pressure_noise_Pa : float
+        RMS noise of a chamber pressure reading, Pa.
+    valve_dac_bits : int
+        Resolution of the DAC driving the valve, bits.
+    valve_full_scale_V : float
+        Half-range of that DAC, V.
+    """
+
+    pressure_noise_Pa: float
+    valve_dac_bits: int
+    valve_full_scale_V: float
+
+    def __post_init__(self) -> None:
+        from .params import non_negative, positive
+
+        non_negative(self, "pressure_noise_Pa")
+        positive(self, "valve_dac_bits", "valve_full_scale_V")
+
+
+@dataclass(frozen=True)
+class Resolution:
+    """The least floor of each kind of signal: RMS noise of the rig's instrument, in its unit."""
+
+    position_m: float
+    force_N: float
+    pressure_Pa: float
+    valve_V: float
+
+    @classmethod
+    def of_rig(cls, params_dir: str | None = None) -> "Resolution":
+        """From ``rig.yaml`` (position, force: noise and quantization) and ``stability.yaml``."""
+        from pathlib import Path
+
+        from .params import load, params_dir as default_dir
+        from .rig import load_rig
+
+        d = Path(params_dir) if params_dir is not None else default_dir()
+        s = load_rig(d / "rig.yaml").sensors
+        ins = load(Instruments, d / "stability.yaml", "instruments")
+
+        def adc(noise: float, half_range: float, bits: int) -> float:
+            q = 2.0 * half_range / 2 ** bits if bits > 0 else 0.0
+            return math.sqrt(noise ** 2 + q ** 2 / 12.0)
+
+        return cls(adc(s.position_noise_m, s.position_full_scale_m, s.position_adc_bits),
+                   adc(s.force_noise_N, s.force_full_scale_N, s.force_adc_bits),
+                   ins.pressure_noise_Pa, adc(0.0, ins.valve_full_scale_V, ins.valve_dac_bits))
+
+
+_RIG_RESOLUTION: Resolution | None = None
+
+
+def rig_resolution() -> Resolution:
+    """:meth:`Resolution.of_rig` of the shipped parameters, read once."""
+    global _RIG_RESOLUTION
+    if _RIG_RESOLUTION is None:
+        _RIG_RESOLUTION = Resolution.of_rig()
+    return _RIG_RESOLUTION
+
+
+def _worst(verdicts: list[str]) -> str:
+    return max(verdicts, key=VERDICTS.index) if verdicts else "stable"
+
+
+def _windows(n: int, dt: float, t_phase: float) -> tuple[int, list[int]]:
+    """Window length in samples and the start indices (the last window ends at the phase's end)."""
+    w = max(8, int(round(min(WINDOW_S, t_phase / 1.5) / dt)))
+    if w > n:
+        return n, [0]
+    hop = max(1, int(round(w * HOP_FRACTION)))
+    starts = list(range(n - w, -1, -hop))[::-1]
+    return w, starts
+
+
+def _cubic_residual(x: np.ndarray, basis: np.ndarray, pinv: np.ndarray) -> np.ndarray:
+    return x - basis @ (pinv @ x)
+
+
+def _interior_peak(spec: np.ndarray, lo: int) -> int | None:
+    """Index of the highest local maximum of ``spec[lo:]`` that is not at its lower edge."""
+    s = spec[lo:]
+    if s.size < 3:
+        return None
+    inner = (s[1:-1] > s[:-2]) & (s[1:-1] >= s[2:])
+    idx = np.flatnonzero(inner) + 1
+    if idx.size == 0:
+        return None
+    return lo + int(idx[np.argmax(s[idx])])
+
+
+def _local_floor(spec: np.ndarray, freq: np.ndarray, f: float, lobe_Hz: float, lo_Hz: float) -> float:
+    band = (freq >= max(f / 2.0, lo_Hz)) & (freq <= 2.0 * f) & (np.abs(freq - f) > lobe_Hz)
+    if not band.any():
+        band = np.abs(freq - f) > lobe_Hz
+    return float(np.median(spec[band]))
+
+
+def analyse(name: str, t_s: np.ndarray, signal: Signal) -> Oscillation:
+    """The dominant oscillation of one signal over one phase (see the module's method).
+
+    Parameters
+    ----------
+    name : str
+        The signal's name, for the report.
+    t_s : ndarray
+        Sample times of the phase, s (uniform: the controller's period).
+    signal : Signal
+        Its values at ``t_s`` and their unit; finite.
+    """
+    x = np.asarray(signal.values, dtype=float)
+    n = x.size
+    dt = float(np.median(np.diff(t_s)))
+    t_phase = float(t_s[-1] - t_s[0]) + dt
+    w, starts = _windows(n, dt, t_phase)
+    tw = (np.arange(w) - (w - 1) / 2.0) * dt
+    basis = np.vander(tw / (w * dt), TREND_DEGREE + 1, increasing=True)
+    pinv = np.linalg.pinv(basis)
+    hann = np.hanning(w)
+    nfft = PAD_FACTOR * w
+    freq = np.fft.rfftfreq(nfft, dt)
+    f_min = MIN_CYCLES / (w * dt)
+    lo = int(np.searchsorted(freq, f_min))
+    scale = float(np.max(np.abs(x))) if n else 0.0
+    # what white noise of the instrument's RMS would put in one bin, as a sinusoid's amplitude
+    # (median of an exponential: ln 2 x its mean, sigma^2 sum(hann^2))
+    num_floor = max(NUMERICAL_FLOOR * scale,
+                    signal.resolution * math.sqrt(math.log(2.0) * float(np.sum(hann ** 2))) / (float(np.sum(hann)) / 2.0))
+    specs = np.empty((len(starts), freq.size))
+    for i, s0 in enumerate(starts):
+        r = _cubic_residual(x[s0:s0 + w], basis, pinv)
+        specs[i] = np.abs(np.fft.rfft(r * hann, nfft)) ** 2
+    mean_spec = specs.mean(axis=0)
+    peak = _interior_peak(mean_spec, lo)
+    none = Oscillation(name, signal.unit, None, 0.0, 0.0, 0.0, None, False, "stable")
+    if peak is None or peak + 1 >= freq.size:
+        return none
+    a, b, c = mean_spec[peak - 1], mean_spec[peak], mean_spec[peak + 1]
+    den = a - 2 * b + c
+    shift = 0.5 * (a - c) / den if den != 0 else 0.0
+    f = float(freq[peak] + shift * (freq[1] - freq[0]))
+    lobe = 2.0 / (w * dt)  # Hann's main lobe, half-width
+    near = np.abs(freq - f) <= 0.5 / (w * dt)
+    # amplitude of a unit sinusoid through the same analysis: |sum(hann)|/2 per unit amplitude
+    gain = (np.sum(hann) / 2.0) ** 2
+    design = np.column_stack([basis, np.sin(2 * np.pi * f * tw), np.cos(2 * np.pi * f * tw)])
+    dpinv = np.linalg.pinv(design)
+    amps, floors, present = [], [], []
+    for i, s0 in enumerate(starts):
+        xw = x[s0:s0 + w]
+        coef = dpinv @ xw
+        amp = float(math.hypot(coef[-2], coef[-1]))
+        rest = float(np.sqrt(np.mean((xw - design @ coef) ** 2)))
+        fl = math.sqrt(_local_floor(specs[i], freq, f, lobe, f_min) / gain)
+        fl = max(fl, num_floor)
+        pk = math.sqrt(float(np.max(specs[i][near])) / gain) if near.any() else 0.0
+        amps.append(amp)
+        floors.append(fl)
+        present.append(fl > 0 and pk >= SNR_MIN * fl and amp > num_floor
+                       and amp / math.sqrt(2.0) >= DOMINANCE_MIN * rest)
+    present_arr = np.asarray(present)
+    k_end = len(starts)
+    run_start = k_end
+    while run_start > 0 and present_arr[run_start - 1]:
+        run_start -= 1
+    at_end = k_end - run_start >= MIN_PRESENT
+    if at_end:
+        idx = np.arange(run_start, k_end)
+    else:  # the last run of consecutive windows where it was present, if any
+        hits = np.flatnonzero(present_arr)
+        if hits.size == 0:
+            return Oscillation(name, signal.unit, f, amps[-1], floors[-1], amps[-1] / floors[-1] if floors[-1] else 0.0,
+                               None, False, "stable")
+        last = int(hits[-1])
+        first = last
+        while first > 0 and present_arr[first - 1]:
+            first -= 1
+        idx = np.arange(first, last + 1)
+    growth = None
+    if idx.size >= MIN_PRESENT:
+        centres = (np.asarray(starts)[idx] + w / 2.0) * dt
+        growth = float(np.polyfit(centres, np.log(np.asarray(amps)[idx]), 1)[0])
+    k = int(idx[-1])
+    snr = amps[k] / floors[k] if floors[k] > 0 else math.inf
+    if not at_end:
+        verdict = "stable"
+    elif growth is not None and growth >= math.log(DECAY_RATIO_LIMIT):
+        verdict = "oscillating"
+    else:
+        verdict = "settling"
+    return Oscillation(name, signal.unit, f, amps[k], floors[k], snr, growth, bool(at_end), verdict)
+
+
+def judge_phase(phase: str, t_s: np.ndarray, signals: Mapping[str, Signal], start_s: float,
+                end_s: float) -> PhaseVerdict:
+    """The verdict of the samples ``start_s <= t_s <= end_s`` of every signal (see the module)."""
+    sel = (t_s >= start_s) & (t_s <= end_s)
+    ts = t_s[sel]
+    if ts.size < 2 or (ts[-1] - ts[0]) < MIN_PHASE_S:
+        return PhaseVerdict(phase, start_s, end_s, None, None,
+                            reason=f"shorter than {MIN_PHASE_S:g} s: not judged")
+    bad = [(name, int(np.argmax(~np.isfinite(s.values[sel])))) for name, s in signals.items()
+           if not np.all(np.isfinite(s.values[sel]))]
+    if bad:
+        name, i = min(bad, key=lambda b: b[1])
+        return PhaseVerdict(phase, start_s, end_s, "diverged", None, (name,), diverged_at_s=float(ts[i]),
+                            reason=f"{name} not finite from {ts[i]:.3f} s")
+    results = tuple(analyse(name, ts, Signal(np.asarray(s.values, dtype=float)[sel], s.unit, s.resolution))
+                    for name, s in signals.items())
+    verdict = _worst([r.verdict for r in results])
+    worst = [r for r in results if r.verdict == verdict and r.frequency_Hz is not None]
+    if verdict == "stable":
+        dominant = max(worst, key=lambda r: r.snr) if worst else None
+        if dominant is not None and not any(r.present_at_end for r in results) and dominant.snr < SNR_MIN:
+            dominant = None
+    else:
+        dominant = max(worst, key=lambda r: r.snr)
+    carriers: tuple[str, ...] = ()
+    if dominant is not None and verdict != "stable":
+        carriers = tuple(r.signal for r in results if r.present_at_end and r.frequency_Hz is not None
+                         and abs(r.frequency_Hz - dominant.frequency_Hz) <= 0.1 * dominant.frequency_Hz)
+    reason = ""
+    if dominant is not None and verdict != "stable":
+        g = "n/a" if dominant.growth_per_s is None else f"{dominant.growth_per_s:+.2f}/s"
+        reason = (f"{dominant.signal} at {dominant.frequency_Hz:.1f} Hz, {dominant.amplitude:.3g} {dominant.unit} "
+                  f"({dominant.snr:.0f}x its floor), growth {g}")
+    return PhaseVerdict(phase, start_s, end_s, verdict, dominant, carriers, results, reason=reason)
+
+
+def phases(t_s: np.ndarray, in_contact: np.ndarray) -> list[tuple[str, float, float]]:
+    """The phases a run is judged in: ``free`` (before the first contact), ``contact`` (first to last
+    contact sample: the scenario's contact interval, or the whole of a held-contact run) and ``end``
+    (the last ``END_S``)."""
+    out: list[tuple[str, float, float]] = []
+    t0, t1 = float(t_s[0]), float(t_s[-1])
+    if in_contact.any():
+        i0 = int(np.argmax(in_contact))
+        i1 = int(in_contact.size - 1 - np.argmax(in_contact[::-1]))
+        if i0 > 0:
+            out.append(("free", t0, float(t_s[i0 - 1])))
+        out.append(("contact", float(t_s[i0]), float(t_s[i1])))
+    else:
+        out.append(("free", t0, t1))
+    out.append(("end", max(t0, t1 - END_S), t1))
+    return out
+
+
+def classify(t_s: np.ndarray, signals: Mapping[str, Signal], in_contact: np.ndarray) -> dict[str, Any]:
+    """The stability verdict of a run: each phase's and the worst (JSON-serializable).
+
+    Parameters
+    ----------
+    t_s : ndarray
+        Sample times, s (the slave's state stamps).
+    signals : mapping
+        Name -> :class:`Signal` at ``t_s`` (both sides' position, force, pressures, valve command).
+    in_contact : ndarray of bool
+        The slave in contact at each ``t_s``.
+
+    Returns
+    -------
+    dict
+        ``verdict``, ``sustained``, ``phase`` (the worst phase's name), the
+        worst phase's ``frequency_Hz``, ``amplitude``, ``unit``,
+        ``growth_per_s``, ``signal``, ``carriers``, ``reason``, and
+        ``phases``: every phase's verdict.
+    """
+    judged = [judge_phase(name, t_s, signals, a, b) for name, a, b in phases(t_s, in_contact)]
+    rated = [p for p in judged if p.verdict is not None]
+    if not rated:
+        raise ValueError(f"run of {t_s[-1] - t_s[0]:.3f} s: no phase of {MIN_PHASE_S:g} s or more to judge")
+    worst = max(rated, key=lambda p: (VERDICTS.index(p.verdict),
+                                      p.dominant.snr if p.dominant is not None else 0.0))
+    out = worst.as_dict()
+    out.pop("start_s")
+    out.pop("end_s")
+    return {"verdict": worst.verdict, "sustained": worst.verdict in ("oscillating", "diverged"),
+            **{k: v for k, v in out.items() if k != "verdict"},
+            "phases": {p.phase: p.as_dict() for p in judged}}
