@@ -12,12 +12,13 @@ Method, for one signal over one phase of length ``T``
 1. **Windows.**  Analysis windows of ``W = min(WINDOW_S, T / 1.5)`` seconds,
    ``W / 4`` apart, the last one ending at the phase's end.  A phase shorter
    than ``MIN_PHASE_S`` is not judged.
-2. **Spectrum.**  In each window the signal minus its least-squares cubic
-   (the operator's slow motion: 0.2 Hz here) is weighted by a Hann window
+2. **Spectrum.**  In each window the signal minus its least-squares
+   polynomial of degree ``TREND_DEGREE`` (5: the operator's slow motion,
+   0.2 Hz here, leaves under 0.1 um over 1.5 s) is weighted by a Hann window
    and transformed with 8x zero padding.  The windows' power spectra are
    averaged.
 3. **The dominant oscillation** is the highest *interior* local maximum of
-   that spectrum between ``f_min = 1.5 / W`` and the Nyquist frequency (a
+   that spectrum between ``f_min = MIN_CYCLES / W`` (2.5 cycles) and the Nyquist frequency (a
    maximum at the lower edge is the motion's trend, not an oscillation),
    refined by parabolic interpolation.  Its frequency ``f`` is the phase's.
 4. **Noise floor, measured.**  Its prominence is the spectrum at ``f``
@@ -25,12 +26,15 @@ Method, for one signal over one phase of length ``T``
    peak's main lobe: the floor that the sensor's noise, the ADC's
    quantization and anything else broadband put around it.  A signal without
    noise (the paper plant's ideal sensors) has a floor set by the numbers
-   themselves: ``NUMERICAL_FLOOR`` of the signal's scale, whichever is
-   larger.
+   themselves: the floor white noise of the instrument's RMS
+   (:attr:`Signal.resolution`) would give, or ``NUMERICAL_FLOOR`` of the
+   signal's scale, whichever is larger.
 5. **Per window**, the oscillation is *present* when its own periodogram
    near ``f`` stands ``SNR_MIN`` (amplitude ratio) above that window's local
-   floor, and its amplitude is the least-squares fit of a cubic plus a
-   sinusoid at ``f``.  White noise alone gives a prominence of about 2 (in
+   floor, its amplitude (from the least-squares fit of the trend
+   polynomial plus a sinusoid at ``f``) is above that floor, and the
+   sinusoid's RMS is at least ``DOMINANCE_MIN`` times what the fit leaves
+   (it is the window's dominant content).  White noise alone gives a prominence of about 2 (in
    amplitude) at 500 samples; a step or a ramp, a smooth spectrum without
    an interior peak.
 6. **Growth rate** ``sigma`` (1/s): the least-squares slope of the log
@@ -55,14 +59,15 @@ The phase's verdict is its worst signal's (``stable < settling <
 oscillating < diverged``); the run's is its worst phase's.  ``sustained`` is
 ``verdict in ('oscillating', 'diverged')``, so the two cannot disagree.
 
-Limits: an oscillation below ``f_min`` (1.5 Hz in a phase of 1.5 s or more;
+Limits: an oscillation below ``f_min`` (1.67 Hz in a phase of 2.25 s or more;
 a delayed-loop mode near ``1 / (4 T_d)`` at a one-way delay above about
-170 ms) is not resolved; it shows in the tracking errors, or as a divergence.
+150 ms) is not resolved; it shows in the tracking errors, or as a divergence.
 """
 from __future__ import annotations
 
 import math
 from collections.abc import Mapping
+import dataclasses
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -150,10 +155,7 @@ class Oscillation:
     verdict: str
 
     def as_dict(self) -> dict[str, Any]:
-        return {"signal": self.signal, "unit": self.unit, "frequency_Hz": self.frequency_Hz,
-                "amplitude": self.amplitude, "floor": self.floor, "snr": self.snr,
-                "growth_per_s": self.growth_per_s, "present_at_end": self.present_at_end,
-                "verdict": self.verdict}
+        return dataclasses.asdict(self)
 
 
 @dataclass(frozen=True)
@@ -259,7 +261,7 @@ def _windows(n: int, dt: float, t_phase: float) -> tuple[int, list[int]]:
     return w, starts
 
 
-def _cubic_residual(x: np.ndarray, basis: np.ndarray, pinv: np.ndarray) -> np.ndarray:
+def _trend_residual(x: np.ndarray, basis: np.ndarray, pinv: np.ndarray) -> np.ndarray:
     return x - basis @ (pinv @ x)
 
 
@@ -314,13 +316,12 @@ def analyse(name: str, t_s: np.ndarray, signal: Signal) -> Oscillation:
                     signal.resolution * math.sqrt(math.log(2.0) * float(np.sum(hann ** 2))) / (float(np.sum(hann)) / 2.0))
     specs = np.empty((len(starts), freq.size))
     for i, s0 in enumerate(starts):
-        r = _cubic_residual(x[s0:s0 + w], basis, pinv)
+        r = _trend_residual(x[s0:s0 + w], basis, pinv)
         specs[i] = np.abs(np.fft.rfft(r * hann, nfft)) ** 2
     mean_spec = specs.mean(axis=0)
     peak = _interior_peak(mean_spec, lo)
-    none = Oscillation(name, signal.unit, None, 0.0, 0.0, 0.0, None, False, "stable")
     if peak is None or peak + 1 >= freq.size:
-        return none
+        return Oscillation(name, signal.unit, None, 0.0, 0.0, 0.0, None, False, "stable")
     a, b, c = mean_spec[peak - 1], mean_spec[peak], mean_spec[peak + 1]
     den = a - 2 * b + c
     shift = 0.5 * (a - c) / den if den != 0 else 0.0
