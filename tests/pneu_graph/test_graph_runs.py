@@ -61,10 +61,14 @@ def test_delay_figures_are_what_the_nodes_experienced(graph_runs, scenario) -> N
     assert g["delay_source"] == "nodes"
     for direction, node in (("master_to_slave", "pneu_slave"), ("slave_to_master", "pneu_master")):
         mine, told, rec = g["delay_ms"][direction], g["nodes"][node], g["recorded_delay_ms"][direction]
-        for fig in ("p50", "p99", "max"):
+        for fig in ("mean", "p50", "p99", "max"):
             assert mine[fig] == told[f"delay_{fig}_ms"], (direction, fig)
         assert mine["count"] == told["delay_samples"] > 4900
-        assert abs(mine["mean"] - mine["p50"]) < 1.0 and mine["p99"] <= mine["max"]
+        # bounds that hold for any host's noise: the channel releases nothing before its delay, and at most
+        # 1 % of the samples lie above the p99 (binned to the microsecond), none above the max
+        delay_ms = float(scenario[1]) * 1e3
+        assert delay_ms <= mine["p50"] <= mine["p99"] <= mine["max"], (direction, mine)
+        assert delay_ms <= mine["mean"] <= mine["p99"] + 0.001 + 0.01 * (mine["max"] - mine["p99"]), (direction, mine)
         # the recorder takes every sample too (nothing lost), a little later than the node did
         assert rec["count"] >= mine["count"] - 5 and rec["p50"] >= mine["p50"] - 0.01, (direction, rec, mine)
 

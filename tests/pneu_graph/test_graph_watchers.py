@@ -13,7 +13,11 @@ on two cores that shows in the tails, not in the figures the controller produces
 * the longest publish call of every node stays under ``PUBLISH_MAX_MS``: far above this machine's noise
   (5 ms seen unobserved) and far below what a writer held by a reader shows (2000 ms with shared memory,
   ``max_blocking_time`` 100 ms with reliable history);
-* period p99 within ``PERIOD_P99_MS`` of the unobserved run, delay error p99 within ``DELAY_P99_MS``;
+* the period's jitter (p99 less the 2 ms period) and the delay error p99 within ``TAIL_RATIO`` times the
+  unobserved run's plus ``PERIOD_P99_MS`` / ``DELAY_P99_MS``: a tail's p99 scatters from run to run in
+  proportion to the host's noise (a noisy CI host: unobserved jitter 3.06 ms and delay error 8.51 ms, a run
+  watched from another host 5.08 and 12.04 ms, 1.66x and 1.41x, while its longest publish call stayed at
+  21 ms); on a quiet host (jitter about 0.3 ms) the absolute terms dominate;
 * first contact within 30 ms, free-motion tracking within 0.05 mm + 25 %, mean contact force within
   1 N + 25 % (the graph-vs-simulator tolerances of test_graph_runs);
 * nothing lost: every published message in the bag, no sequence gap at the recorder.
@@ -36,6 +40,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 PUBLISH_MAX_MS = 50.0
 PERIOD_P99_MS = 2.0
 DELAY_P99_MS = 3.0
+TAIL_RATIO = 2.0
+PERIOD_MS = 2.0
 ARGS = ("stiff", "0.1", "--duration", "8")
 
 
@@ -99,8 +105,9 @@ def unobserved(tmp_path_factory) -> dict:
 def _check(watched: dict, base: dict) -> None:
     w, b = _figures(watched), _figures(base)
     assert w["publish_max_ms"] < PUBLISH_MAX_MS, (w, b)
-    assert w["period_p99_ms"] <= b["period_p99_ms"] + PERIOD_P99_MS, (w, b)
-    assert w["delay_error_p99_ms"] <= b["delay_error_p99_ms"] + DELAY_P99_MS, (w, b)
+    jitter_w, jitter_b = w["period_p99_ms"] - PERIOD_MS, max(b["period_p99_ms"] - PERIOD_MS, 0.0)
+    assert jitter_w <= TAIL_RATIO * jitter_b + PERIOD_P99_MS, (w, b)
+    assert w["delay_error_p99_ms"] <= TAIL_RATIO * max(b["delay_error_p99_ms"], 0.0) + DELAY_P99_MS, (w, b)
     assert w["lost"] == 0, w
     assert abs(watched["first_contact_s"] - base["first_contact_s"]) <= 0.03
     for key, (atol, rtol) in {"free_tracking_rms_mm": (0.05, 0.25), "contact_force_mean_N": (1.0, 0.25)}.items():
