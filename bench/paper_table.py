@@ -13,6 +13,8 @@ import sys
 
 
 def main() -> int:
+    from pneu_sim.metrics import observation, oscillation_text
+
     parser = argparse.ArgumentParser()
     parser.add_argument("--params-dir", default=None)
     parser.add_argument("--arch", default="4ch")
@@ -20,7 +22,7 @@ def main() -> int:
     parser.add_argument("--delays", default="0,0.01,0.1")
     args = parser.parse_args()
     print("| env | delay (s) | verdict | free tracking RMS (mm) | free-motion peak f_h (N) | contact f_h - f_e RMS (N) "
-          "| peak f_e (N) | contact tracking RMS (mm) | last-1 s oscillation (mm) | HF content y_s RMS (mm) | HF peak (Hz) |")
+          "| peak f_e (N) | contact tracking RMS (mm) | worst phase: oscillation | HF content y_s RMS (mm) | HF peak (Hz) |")
     print("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |")
     for env in ("stiff", "soft"):
         for delay in args.delays.split(","):
@@ -32,7 +34,7 @@ def main() -> int:
             st = r["stability"]
             print(f"| {env} | {delay} | {st['verdict']} | {r['free_tracking_rms_mm']:.3f} | "
                   f"{r['free_force_peak_N']:.2f} | {r['contact_force_rms_N']:.2f} | {r['contact_force_peak_N']:.1f} | "
-                  f"{r['contact_tracking_rms_mm']:.2f} | {st['position_oscillation_mm']:.3f} | "
+                  f"{r['contact_tracking_rms_mm']:.2f} | {st['phase']}: {oscillation_text(observation(st))} | "
                   f"{st['hf_position_rms_mm']:.3f} | "
                   f"{st['hf_peak_Hz']:.1f} |")
     return 0

@@ -20,7 +20,8 @@ and the decoded fields (to compare with the reference within tolerances).
 
 The ``/scenario`` message and the metrics' ``scenario`` and ``bag`` entries are
 left out: they list the run's choices, and the rig model added two (``plant``,
-``hose_m``); so are metrics added since (:data:`ADDED_SINCE`), once checked.  :func:`comparable_metrics` also drops, from the metrics'
+``hose_m``); so are metrics added since (:data:`ADDED_SINCE`), once checked, and the redefined parts of
+the stability verdict (:data:`REDEFINED`).  :func:`comparable_metrics` also drops, from the metrics'
 per-topic ``counts``, topics the reference does not know and that carried
 nothing (a topic added to the contract later, such as ``/recorder/status``,
 which an in-process run leaves empty): a new empty topic is not a change of
@@ -140,13 +141,23 @@ ADDED_SINCE = {"recorded_delay_ms": None, "delay_source": "delay line"}
 """Metrics added after the reference, with the value they have in process (checked, then left out)."""
 
 
+REDEFINED = {"stability": ("hf_position_rms_mm", "hf_peak_Hz")}
+"""Metrics whose definition changed since the reference, with the keys whose definition did not: the
+stability verdict is now the phase-by-phase classifier's (a function of the messages, which are compared
+field by field), so only the high-frequency description is compared as a figure."""
+
+
 def comparable_metrics(fresh: dict, reference: dict) -> dict:
-    """``fresh`` without the ``counts`` entries of topics ``reference`` lacks and that carried nothing, and
-    without the metrics of :data:`ADDED_SINCE` (which must hold their in-process value)."""
+    """``fresh`` without the ``counts`` entries of topics ``reference`` lacks and that carried nothing,
+    without the metrics of :data:`ADDED_SINCE` (which must hold their in-process value), and with only the
+    unchanged keys of :data:`REDEFINED` (``reference`` is cut down to them too)."""
     metrics = json.loads(json.dumps(fresh))
     for key, value in ADDED_SINCE.items():
         if key not in reference:
             assert metrics.pop(key) == value, f"{key}: {fresh[key]!r}, in process {value!r}"
+    for key, kept in REDEFINED.items():
+        metrics[key] = {k: metrics[key][k] for k in kept}
+        reference[key] = {k: reference[key][k] for k in kept}
     known = reference.get("counts", {})
     counts = metrics.get("counts", {})
     for topic in [t for t, c in counts.items() if t not in known and not any(c.values())]:

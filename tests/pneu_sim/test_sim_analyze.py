@@ -53,3 +53,40 @@ def test_analyze_names_missing_topics(tmp_path: Path) -> None:
         bag.write(T.SLAVE_CONTACT, 0, cdr.serialize_bool(False))
     res = _analyze(str(tmp_path / "partial"))
     assert res.returncode == 2 and "lacks topics /slave/state" in res.stderr
+
+
+def test_a_ring_only_in_contact_is_not_stable(tmp_path: Path) -> None:
+    """A bag whose slave carries a sustained 0.1 mm, 28 Hz ring only while in contact (3-6 s of 9 s), with
+    the rig's position noise and 16-bit quantization on both sides: ``analyze`` calls the run oscillating,
+    its contact phase at 28 Hz, and free motion and the end stable."""
+    import numpy as np
+
+    from pneu_msgs_py import cdr, topics as T
+    from pneu_msgs_py.bag import BagWriter
+
+    rng = np.random.default_rng(7)
+    t = np.arange(0.0, 9.0, 0.002)
+    contact = (t >= 3.0) & (t < 6.0)
+    motion = 0.05 + 0.015 * (1.0 - np.cos(2 * np.pi * 0.15 * t))
+    q = 0.1 / 2 ** 16
+
+    def sensed(x: np.ndarray) -> np.ndarray:
+        return np.round((x + rng.normal(0.0, 2.5e-6, x.size)) / q) * q
+
+    y_s = sensed(motion + np.where(contact, 1e-4 * np.sin(2 * np.pi * 28.0 * t), 0.0))
+    y_m = sensed(motion)
+    f = np.where(contact, 5.0, 0.0)
+    with BagWriter(tmp_path / "ring", [T.MASTER_STATE, T.SLAVE_STATE, T.SLAVE_CONTACT]) as bag:
+        for i, ti in enumerate(t):
+            ns = int(round(ti * 1e9))
+            bag.write(T.MASTER_STATE, ns, cdr.serialize_joint_state(ns, "master", float(y_m[i]), 0.0, float(f[i])))
+            bag.write(T.SLAVE_STATE, ns, cdr.serialize_joint_state(ns, "slave", float(y_s[i]), 0.0, float(f[i])))
+            bag.write(T.SLAVE_CONTACT, ns, cdr.serialize_bool(bool(contact[i])))
+    res = _analyze(str(tmp_path / "ring"), "--json")
+    assert res.returncode == 0, res.stderr
+    st = json.loads(res.stdout)["stability"]
+    assert st["verdict"] == "oscillating" and st["sustained"] is True and st["phase"] == "contact", st
+    c = st["phases"]["contact"]
+    assert c["signal"] == "slave.position" and abs(c["frequency_Hz"] - 28.0) < 0.1
+    assert abs(c["amplitude"] - 1e-4) < 5e-6
+    assert st["phases"]["free"]["verdict"] == "stable" and st["phases"]["end"]["verdict"] == "stable", st

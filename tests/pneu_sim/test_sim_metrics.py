@@ -38,17 +38,22 @@ def test_sustained_oscillation_is_found_with_its_frequency() -> None:
     y = 0.05 + 0.002 * np.sin(2 * np.pi * 10.0 * t)  # 2 mm at 10 Hz, sustained
     r = M.compute(_run(y, y, 0 * t, 0 * t, np.zeros(t.size, bool), t))
     st = r["stability"]
-    assert st["verdict"] == "oscillating"
-    assert st["position_oscillation_mm"] == pytest.approx(2.0, rel=0.05)
+    assert st["verdict"] == "oscillating" and st["sustained"] is True
+    assert st["unit"] == "m" and st["signal"].endswith(".position")
+    assert st["amplitude"] == pytest.approx(0.002, rel=0.05)
+    assert st["frequency_Hz"] == pytest.approx(10.0, abs=0.1)
     assert st["hf_peak_Hz"] == pytest.approx(10.0, abs=0.2)
+    assert M.observation(st)["observed"] == "unstable"
+    assert M.oscillation_text(M.observation(st)).startswith("10.0 Hz, 2 mm")
 
 
 def test_decaying_oscillation_is_settling() -> None:
     t = np.arange(0, 10, 0.002)
     y = 0.05 + 0.02 * np.exp(-0.3 * t) * np.sin(2 * np.pi * 3.0 * t)
     r = M.compute(_run(y, y, 0 * t, 0 * t, np.zeros(t.size, bool), t))
-    assert r["stability"]["verdict"] == "settling"
-    assert r["stability"]["decay_ratio"] == pytest.approx(np.exp(-0.3), rel=0.05)
+    assert r["stability"]["verdict"] == "settling" and r["stability"]["sustained"] is False
+    assert r["stability"]["growth_per_s"] == pytest.approx(-0.3, abs=0.03)
+    assert M.observation(r["stability"])["observed"] == "stable"
 
 
 def test_non_finite_is_diverged() -> None:
@@ -67,10 +72,10 @@ def test_savgol_residual_matches_scipy() -> None:
 
 
 @pytest.mark.parametrize("amp_N, rate, sustained", [
-    (0.3, 0.0, True),     # a small limit cycle: below the verdict's 2 N, above the 0.05 N floor
+    (0.3, 0.0, True),     # a small limit cycle, 30x the force sensor's 0.01 N RMS
     (0.3, -0.1, True),    # growing
     (3.0, 0.3, False),    # decaying (x0.74 per second, below the 0.9 ratio), still above the floor
-    (0.01, 0.0, False),   # below the numerical floor
+    (0.002, 0.0, False),  # a fifth of the force sensor's noise RMS: under the floor it would leave
 ])
 def test_sustained_flag(amp_N, rate, sustained) -> None:
     t = np.arange(0, 10, 0.002)

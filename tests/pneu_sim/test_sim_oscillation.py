@@ -74,6 +74,23 @@ def test_a_limit_cycle_is_oscillating() -> None:
     assert_allclose(r["amplitude"], 4e-3 / np.pi, rtol=0.02)  # a square wave's fundamental
 
 
+@pytest.mark.parametrize("growth_per_s", [0.0, 0.5])
+def test_a_period_2_chatter_at_the_nyquist_frequency_is_oscillating(growth_per_s: float) -> None:
+    """The 500 Hz loop's chatter: the valve alternating sign every period (a sampled loop's eigenvalue
+    near -1), a spectral peak at the upper edge, 250 Hz."""
+    t = _t()
+    n = np.arange(t.size)
+    x = 0.1 + 9.9 * np.exp(growth_per_s * (t - t[-1])) * (-1.0) ** n
+    r = O.classify(t, {"slave.valve": O.Signal(x, "V", 1e-4)}, np.zeros(t.size, bool))
+    assert r["verdict"] == "oscillating" and r["signal"] == "slave.valve"
+    assert_allclose(r["frequency_Hz"], FS_HZ / 2, atol=0.01)
+    # the last window's least-squares amplitude: the envelope's mean over that window (W = 1.5 s)
+    g, w = growth_per_s, 1.5
+    mean_envelope = 1.0 if g == 0 else np.exp(-g * w) * np.expm1(g * w) / (g * w)
+    assert_allclose(r["amplitude"], 9.9 * mean_envelope, rtol=1e-3)
+    assert_allclose(r["growth_per_s"], growth_per_s, atol=0.01)
+
+
 def test_a_decaying_ring_is_settling_while_above_the_floor_and_stable_once_in_it() -> None:
     t = _t()
     slow = _judge(_noisy(_motion(t) + 1e-3 * np.exp(-1.0 * t) * np.sin(2 * np.pi * 10.0 * t)), t)
@@ -148,9 +165,25 @@ def test_sustained_never_disagrees_with_the_verdict() -> None:
 
 
 def test_a_phase_too_short_is_not_judged() -> None:
-    t = _t(0.4)
-    with pytest.raises(ValueError, match="no phase"):
-        _judge(_motion(t), t)
+    """Under MIN_PHASE_S (1 s) a phase has no verdict, and a run without any judged phase says so: no verdict,
+    never a guess."""
+    t = _t(0.8)
+    r = _judge(_motion(t) + 1e-3 * np.sin(2 * np.pi * 28.0 * t), t)
+    assert r["verdict"] is None and r["sustained"] is None and "no phase of 1 s" in r["reason"]
+    assert all(p["verdict"] is None for p in r["phases"].values())
+
+
+def test_irregular_motion_is_oscillating_and_a_kink_is_not() -> None:
+    """Broadband motion well above the sensor's noise (a bounce: random 0.2 mm impacts) that does not
+    decay is ``oscillating`` with no frequency; the start of a motion from rest (a kink a polynomial
+    cannot fit) and the sensor's noise alone are not."""
+    t = _t()
+    rng = np.random.default_rng(3)
+    bounce = np.convolve(rng.normal(0.0, 2e-4, t.size), np.exp(-np.arange(20) / 4.0), mode="same")
+    r = _judge(_noisy(_motion(t) + bounce), t)
+    assert r["verdict"] == "oscillating" and r["kind"] == "irregular" and r["frequency_Hz"] is None, r
+    start = 0.05 + 0.02 * np.clip(t - 3.0, 0.0, None) ** 2  # at rest, then accelerating from 3 s
+    assert _judge(_noisy(start), t)["verdict"] == "stable"
 
 
 def test_the_rig_resolution_comes_from_the_parameter_files() -> None:

@@ -131,7 +131,10 @@ def test_delay_sweep_stiff_sim_gains_agrees_with_the_simulator(model) -> None:
     assert sw["predicted_boundary_s"] == 0.0 and sw["observed_boundary_s"] == 0.0
     for r in sw["rows"]:
         assert r["mode_Hz"] == pytest.approx(250.0)
-        assert r["peak_Hz"] == pytest.approx(250.0, abs=45.0)  # the limit cycle has the mode's frequency
+        # the limit cycle has the mode's frequency, on some signal (at 0.1 s the positions carry a second,
+        # slow mode besides: one round trip per period)
+        found = [o["frequency_Hz"] for o in r["oscillations"].values() if o["verdict"] == "oscillating"]
+        assert any(f == pytest.approx(250.0, abs=45.0) for f in found), r["oscillations"]
 
 
 def test_exp_gains_observed_stable_in_persistent_contact(model) -> None:
@@ -212,7 +215,7 @@ def test_hoses_ring_the_local_force_loop_as_predicted(model) -> None:
     pred = dominant_mode(model, "stiff", "exp", "4ch", 0.0, hose_m=5.0)
     obs = observe(model, "stiff", "exp", 0.0, hose_m=5.0)
     assert pred["predicted"] == "unstable" and obs["observed"] == "unstable"
-    assert obs["peak_Hz"] == pytest.approx(pred["mode_Hz"], rel=0.15)
+    assert obs["frequency_Hz"] == pytest.approx(pred["mode_Hz"], rel=0.15)
     # the rig's friction holds it (the linear model cannot: friction is not in it)
     assert observe(model, "stiff", "exp", 0.0, plant="rig", hose_m=5.0)["observed"] == "stable"
 

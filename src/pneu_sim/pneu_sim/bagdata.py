@@ -116,6 +116,10 @@ def published_counts(path: str | Path, recorded: dict[str, int],
     return out
 
 
+SIDE_EXTRA = {"master": (T.MASTER_PRESSURE_P, T.MASTER_PRESSURE_N, T.MASTER_VALVE_CMD),
+              "slave": (T.SLAVE_PRESSURE_P, T.SLAVE_PRESSURE_N, T.SLAVE_VALVE_CMD)}
+
+
 def run_data_from_bag(path: str | Path) -> RunData:
     """Read the series the metrics need; raise :class:`BagError` naming what is missing."""
     from pneu_msgs_py.bag import BagReader, read_arrays
@@ -139,10 +143,30 @@ def run_data_from_bag(path: str | Path) -> RunData:
             raise BagError(f"{path}: {exc}") from None
         arrays = {**read_arrays(path, [T.SLAVE_CONTACT]), **{t: energy_arrays(path, t).device for t in joints}}
 
+    extra_topics = [t for t in (*SIDE_EXTRA["master"], *SIDE_EXTRA["slave"]) if t in info and info[t].count > 0]
+    try:
+        extras = read_arrays(path, extra_topics)
+    except ValueError:  # another type under a contract name: judged without it
+        extras = {}
+
+    def at_stamps(topic: str, state: str, stamps: np.ndarray) -> np.ndarray | None:
+        """A pressure or valve topic at the side's state stamps (by its stamp, or by log time for a
+        headerless Float64), None when the bag lacks it."""
+        a = extras.get(topic)
+        if a is None or a.value.size < 2:
+            return None
+        st = a.stamp_ns if a.stamp_ns is not None else _contact_stamps(
+            arrays[state].log_time_ns, arrays[state].stamp_ns, a.log_time_ns)
+        order = np.argsort(st, kind="stable")
+        return np.interp(stamps, st[order], np.asarray(a.value, dtype=float)[order])
+
     def side(topic: str) -> SideSeries:
         a = arrays[topic]
         order = np.argsort(a.stamp_ns, kind="stable")
-        return SideSeries(a.stamp_ns[order], a.position[order], a.velocity[order], a.effort[order])
+        stamps = a.stamp_ns[order]
+        role = "master" if topic == T.MASTER_STATE else "slave"
+        p_p, p_n, valve = (at_stamps(x, topic, stamps) for x in SIDE_EXTRA[role])
+        return SideSeries(stamps, a.position[order], a.velocity[order], a.effort[order], p_p, p_n, valve)
 
     contact = arrays[T.SLAVE_CONTACT]
     contact_ns = _contact_stamps(arrays[T.SLAVE_STATE].log_time_ns, arrays[T.SLAVE_STATE].stamp_ns,

@@ -32,19 +32,17 @@ Definitions
   reception times (log time minus stamp): the delay to the recorder, later
   than the nodes' by the recorder's own lateness; None in process.
 * ``period_ms``: per side, differences of consecutive state stamps.
-* **Stability**: ``diverged`` if a value is not finite; else the oscillation
-  in the last second (``STABILITY_WINDOW_S``): the amplitude of the
-  equivalent sinusoid (sqrt(2) x RMS) of the residual of ``y_s`` and of
-  ``f_e`` about a cubic fit.  ``stable`` when both
-  are below ``OSC_POSITION_LIMIT_MM`` and ``OSC_FORCE_LIMIT_N``; else
-  ``settling`` when both oscillations of the last second are less than
-  ``DECAY_RATIO_LIMIT`` times those of the second before (a transient dying
-  out), else ``oscillating`` (sustained or growing).  Besides, ``sustained``
-  (what the stability sweeps use: a growing linear mode saturates into a
-  limit cycle of any size) is true when an oscillation above the numerical
-  floor ``OSC_FLOOR_MM`` / ``OSC_FLOOR_N`` does not decay (ratio at least
-  ``DECAY_RATIO_LIMIT``), whatever its amplitude, or when the run diverged.
-* ``oscillation``: the high-frequency content of ``y_s`` over the whole run
+* ``stability``: the verdict of :func:`pneu_sim.oscillation.classify`, the
+  one classifier every tool uses: each phase (free motion, contact, the end)
+  judged on both sides' position, force, chamber pressures and valve
+  command, against each signal's measured noise floor; ``verdict``
+  (``stable``, ``settling``, ``oscillating``, ``diverged``) is the worst
+  phase's, ``sustained`` is ``verdict in (oscillating, diverged)``, and the
+  worst phase's dominant oscillation (``frequency_Hz``, ``amplitude`` in
+  ``unit``, ``growth_per_s``, ``signal``, ``carriers``) comes with every
+  phase's own verdict under ``phases``.
+* ``stability.hf_position_rms_mm``, ``hf_peak_Hz``: a description, not a
+  verdict: the high-frequency content of ``y_s`` over the whole run
   (residual about a 0.2 s Savitzky-Golay smoothing): RMS in mm and the
   frequency of its spectral peak above 2 Hz.
 """
@@ -56,26 +54,30 @@ from typing import Any
 
 import numpy as np
 
+from . import oscillation as O
+
 NS_PER_S = 1_000_000_000
-STABILITY_WINDOW_S = 1.0
 START_WINDOW_S = 1.0
-OSC_POSITION_LIMIT_MM = 0.5
-OSC_FORCE_LIMIT_N = 2.0
-DECAY_RATIO_LIMIT = 0.9
-OSC_FLOOR_MM = 5e-2
-OSC_FLOOR_N = 5e-2
 SMOOTHING_WINDOW_S = 0.2
 OSC_MIN_FREQUENCY_HZ = 2.0
 
 
 @dataclass(frozen=True)
 class SideSeries:
-    """State samples of one side: stamps (ns), position (m), velocity (m/s), force (N)."""
+    """State samples of one side: stamps (ns), position (m), velocity (m/s), force (N).
+
+    ``pressure_p_Pa``, ``pressure_n_Pa`` (the chambers, Pa) and ``valve_V`` (the valve command, V),
+    at the same stamps, when the run has them (None otherwise); the stability classifier judges them
+    too.
+    """
 
     stamp_ns: np.ndarray
     position_m: np.ndarray
     velocity_m_per_s: np.ndarray
     force_N: np.ndarray
+    pressure_p_Pa: np.ndarray | None = None
+    pressure_n_Pa: np.ndarray | None = None
+    valve_V: np.ndarray | None = None
 
 
 @dataclass(frozen=True)
@@ -129,15 +131,6 @@ def _rms(x: np.ndarray) -> float | None:
     return float(np.sqrt(np.mean(x ** 2))) if x.size else None
 
 
-def _residual_amplitude(t_s: np.ndarray, x: np.ndarray) -> float:
-    if x.size < 8:
-        return 0.0
-    tc = t_s - t_s.mean()
-    coef = np.polyfit(tc, x, 3)
-    r = x - np.polyval(coef, tc)
-    return float(np.sqrt(2.0 * np.mean(r ** 2)))
-
-
 def _savgol_residual(y: np.ndarray, window: int, order: int = 3) -> np.ndarray:
     """``y`` minus its Savitzky-Golay smoothing, on the interior points (valid part)."""
     half = window // 2
@@ -163,6 +156,30 @@ def _oscillation(t_s: np.ndarray, y: np.ndarray) -> tuple[float, float | None]:
     return float(np.sqrt(np.mean(resid ** 2))) * 1e3, peak
 
 
+def run_signals(run: RunData, resolution: O.Resolution | None = None) -> dict[str, O.Signal]:
+    """The signals the stability classifier judges, at the slave's stamps: each side's position (m),
+    force (N), chamber pressures (Pa) and valve command (V) where the run has them."""
+    res = resolution if resolution is not None else O.rig_resolution()
+    ts = run.slave.stamp_ns
+    out: dict[str, O.Signal] = {}
+    for role, side in (("master", run.master), ("slave", run.slave)):
+        def at(x: np.ndarray) -> np.ndarray:
+            return x if side is run.slave else np.interp(ts, side.stamp_ns, x)
+        out[f"{role}.position"] = O.Signal(at(side.position_m), "m", res.position_m)
+        out[f"{role}.force"] = O.Signal(at(side.force_N), "N", res.force_N)
+        for name, x, unit, r in (("pressure_p", side.pressure_p_Pa, "Pa", res.pressure_Pa),
+                                 ("pressure_n", side.pressure_n_Pa, "Pa", res.pressure_Pa),
+                                 ("valve", side.valve_V, "V", res.valve_V)):
+            if x is not None:  # driven by the loop from noisy readings: judged by their spectral peaks only
+                out[f"{role}.{name}"] = O.Signal(at(x), unit, r, sensed=False)
+    return out
+
+
+def classify_run(run: RunData, ts: np.ndarray, in_contact: np.ndarray) -> dict[str, Any]:
+    """:func:`pneu_sim.oscillation.classify` of a run's signals, phase by phase."""
+    return O.classify(ts, run_signals(run), in_contact)
+
+
 def compute(run: RunData) -> dict[str, Any]:
     """All metrics of a run as a JSON-serializable dict (units in the key names)."""
     m, s = run.master, run.slave
@@ -185,28 +202,9 @@ def compute(run: RunData) -> dict[str, Any]:
     ferr = fh_at_s - s.force_N
     fh_free = np.abs(m.force_N[tm < (ts[first] if first < ts.size else math.inf)])
 
-    finite = all(np.all(np.isfinite(a)) for a in (m.position_m, s.position_m, m.force_N, s.force_N))
-    window = ts >= ts[-1] - STABILITY_WINDOW_S
-    before = (ts >= ts[-1] - 2 * STABILITY_WINDOW_S) & ~window
-    osc_pos = _residual_amplitude(ts[window], s.position_m[window]) * 1e3 if finite else math.inf
-    osc_force = _residual_amplitude(ts[window], s.force_N[window]) if finite else math.inf
-    osc_before = _residual_amplitude(ts[before], s.position_m[before]) * 1e3 if finite else math.inf
-    force_before = _residual_amplitude(ts[before], s.force_N[before]) if finite else math.inf
-    ratios = [now / then for now, then in ((osc_pos, osc_before), (osc_force, force_before)) if then > 0]
-    decay = max(ratios) if finite and ratios else None
-    if not finite:
-        verdict = "diverged"
-    elif osc_pos < OSC_POSITION_LIMIT_MM and osc_force < OSC_FORCE_LIMIT_N:
-        verdict = "stable"
-    elif decay is not None and decay < DECAY_RATIO_LIMIT:
-        verdict = "settling"
-    else:
-        verdict = "oscillating"
-    kept = [now / then if then > 0 else math.inf
-            for now, then, floor in ((osc_pos, osc_before, OSC_FLOOR_MM), (osc_force, force_before, OSC_FLOOR_N))
-            if now > floor]  # the channels oscillating above the floor
-    sustained = (not finite) or (bool(kept) and max(kept) >= DECAY_RATIO_LIMIT)
-    osc_rms, osc_hz = _oscillation(ts, s.position_m) if finite else (math.inf, None)
+    stability = {**classify_run(run, ts, in_contact), "hf_position_rms_mm": None, "hf_peak_Hz": None}
+    if np.all(np.isfinite(s.position_m)):
+        stability["hf_position_rms_mm"], stability["hf_peak_Hz"] = _oscillation(ts, s.position_m)
     logged = {"master_to_slave": _stats_ms(run.delay_to_slave_ns), "slave_to_master": _stats_ms(run.delay_to_master_ns)}
     return {
         "duration_s": float(max(ts[-1], tm[-1])),
@@ -224,16 +222,57 @@ def compute(run: RunData) -> dict[str, Any]:
         "recorded_delay_ms": logged if run.delay_source in ("nodes", "recorder") else None,
         "delay_source": run.delay_source,
         "period_ms": {"master": _stats_ms(np.diff(m.stamp_ns)), "slave": _stats_ms(np.diff(s.stamp_ns))},
-        "stability": {"verdict": verdict, "window_s": STABILITY_WINDOW_S,
-                      "position_oscillation_mm": osc_pos, "force_oscillation_N": osc_force,
-                      "decay_ratio": decay, "sustained": bool(sustained),
-                      "hf_position_rms_mm": osc_rms, "hf_peak_Hz": osc_hz},
+        "stability": stability,
         "counts": run.counts,
     }
 
 
 def _f(x: float | None, fmt: str = ".3f") -> str:
     return "n/a" if x is None else format(x, fmt)
+
+
+def observation(st: dict[str, Any]) -> dict[str, Any]:
+    """A run's ``stability`` reduced to what the sweeps and tables show.
+
+    ``observed`` is ``unstable`` when the oscillation is ``sustained`` (or the
+    run diverged), else ``stable`` (a ``settling`` run is stable: its
+    oscillation decays); the worst phase's name, and its dominant
+    oscillation: ``frequency_Hz``, ``amplitude`` in ``unit``, ``signal``,
+    ``growth_per_s`` (None where there is none above its floor; ``observed``
+    None for a run too short to judge), and
+    ``oscillations``: every signal of that phase that is not stable, with
+    its own frequency, amplitude and growth.
+    """
+    observed = None if st["verdict"] is None else ("unstable" if st["sustained"] else "stable")
+    return {"verdict": st["verdict"], "observed": observed,
+            "phase": st["phase"], "signal": st.get("signal"), "kind": st.get("kind"),
+            "frequency_Hz": st.get("frequency_Hz"),
+            "amplitude": st.get("amplitude"), "unit": st.get("unit"), "growth_per_s": st.get("growth_per_s"),
+            "oscillations": st.get("oscillations", {})}
+
+
+_DISPLAY = {"m": (1e3, "mm"), "Pa": (1e-3, "kPa")}
+
+
+def oscillation_text(obs: dict[str, Any]) -> str:
+    """``"4.9 Hz, 0.25 mm (master.position)"``, ``"irregular, 1.2 N (slave.force)"`` (broadband, as the
+    equivalent sinusoid's amplitude), or ``"none"`` when nothing stands above its floor."""
+    if obs.get("amplitude") is None or (obs.get("frequency_Hz") is None and obs.get("kind") != "irregular"):
+        return "none"
+    scale, unit = _DISPLAY.get(obs["unit"], (1.0, obs["unit"]))
+    at = "irregular" if obs.get("kind") == "irregular" else f"{obs['frequency_Hz']:.1f} Hz"
+    return f"{at}, {obs['amplitude'] * scale:.3g} {unit} ({obs['signal']})"
+
+
+def stability_line(st: dict[str, Any]) -> str:
+    """One line of a run's stability: the verdict, why, and each phase's verdict."""
+    phases = ", ".join(f"{name} {p['verdict'] or 'not judged'}" for name, p in st["phases"].items())
+    if st["verdict"] is None:
+        return f"not judged ({st['reason']}); phases: {phases}"
+    why = f" ({st['phase']}: {st['reason']})" if st.get("reason") else ""
+    hf = (f"; HF content {_f(st.get('hf_position_rms_mm'), '.4f')} mm RMS, peak {_f(st.get('hf_peak_Hz'), '.1f')} Hz"
+          if st.get("hf_position_rms_mm") is not None else "")
+    return f"{st['verdict']}{why}; phases: {phases}{hf}"
 
 
 def summary(metrics: dict[str, Any]) -> str:
@@ -263,10 +302,7 @@ def summary(metrics: dict[str, Any]) -> str:
     for side in ("master", "slave"):
         p = metrics["period_ms"][side]
         lines.append(f"{side + ' period':25s}p50 {_f(p['p50'])} p99 {_f(p['p99'])} max {_f(p['max'])} ms")
-    lines.append(f"stability                {st['verdict']}: last {st['window_s']:g} s oscillation "
-                 f"{_f(st['position_oscillation_mm'], '.3f')} mm, {_f(st['force_oscillation_N'], '.3f')} N "
-                 f"(x{_f(st['decay_ratio'], '.2f')} per s); "
-                 f"HF content {_f(st['hf_position_rms_mm'], '.4f')} mm RMS, peak {_f(st['hf_peak_Hz'], '.1f')} Hz")
+    lines.append(f"stability                {stability_line(st)}")
     if metrics.get("counts"):
         pub = sum(c.get("published", 0) for c in metrics["counts"].values())
         rec = sum(c.get("recorded", 0) for c in metrics["counts"].values())

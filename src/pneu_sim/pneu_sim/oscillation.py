@@ -1,9 +1,8 @@
 """Stability verdicts: one classifier of a run's oscillations, phase by phase, on both sides.
 
-It is to be the one classifier behind every "stable" the tools print; today
-:func:`pneu_sim.metrics.compute` still gives the older verdict (the slave's
-last second against fixed limits), and this module is tested on its own
-(``tests/pneu_sim/test_sim_oscillation.py``).  A run is cut into phases (free motion,
+It is the one classifier behind every "stable" the tools print (by way of
+:func:`pneu_sim.metrics.compute`: ``simulate``, ``orchestrate``, ``analyze``,
+the report, the stability sweeps and the rig study).  A run is cut into phases (free motion,
 contact, the end: :func:`phases`), and each phase is judged on every signal
 it has: both sides' position, force, chamber pressures and valve command.
 
@@ -11,16 +10,23 @@ Method, for one signal over one phase of length ``T``
 ------------------------------------------------------
 1. **Windows.**  Analysis windows of ``W = min(WINDOW_S, T / 1.5)`` seconds,
    ``W / 4`` apart, the last one ending at the phase's end.  A phase shorter
-   than ``MIN_PHASE_S`` is not judged.
+   than ``MIN_PHASE_S`` (1 s) is not judged: its windows would resolve only
+   modes above 3.75 Hz, and too few of them to tell an onset from a growth.
 2. **Spectrum.**  In each window the signal minus its least-squares
    polynomial of degree ``TREND_DEGREE`` (5: the operator's slow motion,
    0.2 Hz here, leaves under 0.1 um over 1.5 s) is weighted by a Hann window
    and transformed with 8x zero padding.  The windows' power spectra are
    averaged.
-3. **The dominant oscillation** is the highest *interior* local maximum of
-   that spectrum between ``f_min = MIN_CYCLES / W`` (2.5 cycles) and the Nyquist frequency (a
-   maximum at the lower edge is the motion's trend, not an oscillation),
-   refined by parabolic interpolation.  Its frequency ``f`` is the phase's.
+3. **Candidate modes** are the ``MAX_MODES`` highest local maxima of that
+   spectrum between ``f_min = MIN_CYCLES / W`` (2.5 cycles) and the Nyquist
+   frequency, each more than ``4 / W`` from a higher one; not at the lower
+   edge (a maximum there is the motion's trend, not an oscillation) but
+   possibly at the Nyquist frequency itself (a period-2 chatter, the sampled
+   loop's eigenvalue near -1); each refined by parabolic interpolation.  A
+   loop can carry two modes at once (a delayed loop's slow one on the
+   positions, a force loop's chatter on the valve), and a growing mode can
+   sit under a larger decaying one: each candidate is judged (steps 4-6),
+   and the signal's oscillation is its worst.
 4. **Noise floor, measured.**  Its prominence is the spectrum at ``f``
    against the median of the spectrum from ``f / 2`` to ``2 f`` outside the
    peak's main lobe: the floor that the sensor's noise, the ADC's
@@ -32,9 +38,9 @@ Method, for one signal over one phase of length ``T``
 5. **Per window**, the oscillation is *present* when its own periodogram
    near ``f`` stands ``SNR_MIN`` (amplitude ratio) above that window's local
    floor, its amplitude (from the least-squares fit of the trend
-   polynomial plus a sinusoid at ``f``) is above that floor, and the
-   sinusoid's RMS is at least ``DOMINANCE_MIN`` times what the fit leaves
-   (it is the window's dominant content).  White noise alone gives a prominence of about 2 (in
+   polynomial plus a sinusoid at every candidate's frequency, together) is
+   above that floor, and the sinusoid's RMS is at least ``DOMINANCE_MIN``
+   times what the fit leaves (it stands above the window's unexplained content).  White noise alone gives a prominence of about 2 (in
    amplitude) at 500 samples; a step or a ramp, a smooth spectrum without
    an interior peak.
 6. **Growth rate** ``sigma`` (1/s): the least-squares slope of the log
@@ -74,13 +80,17 @@ from typing import Any
 import numpy as np
 
 WINDOW_S = 1.5
-MIN_PHASE_S = 0.6
+MIN_PHASE_S = 1.0
 HOP_FRACTION = 0.25
 PAD_FACTOR = 8
 MIN_CYCLES = 2.5
 TREND_DEGREE = 5
 SNR_MIN = 5.0
 DOMINANCE_MIN = 1.0
+MAX_MODES = 3
+IRREGULAR_MIN = 10.0
+IRREGULAR_BAND_HZ = 20.0
+IRREGULAR_WINDOWS = 3
 MIN_PRESENT = 2
 DECAY_RATIO_LIMIT = 0.9
 NUMERICAL_FLOOR = 1e-9
@@ -103,11 +113,19 @@ class Signal:
         quantization), in ``unit``: the least floor the signal is judged
         against, so that a signal without noise (ideal sensors) is not judged
         on rings no sensor could see.  0: the measured floor only.
+    sensed : bool
+        The signal is a sensor's reading, so ``resolution`` is its whole
+        noise, and broadband motion well above it is motion (judged as
+        ``irregular``).  False for a signal the loop computes or drives from
+        noisy readings (the valve command, the chamber pressures): the
+        sensors' noise reaches it amplified, and only its spectral peaks,
+        against their measured floor, are judged.
     """
 
     values: np.ndarray
     unit: str
     resolution: float = 0.0
+    sensed: bool = True
 
     def __post_init__(self) -> None:
         if not (self.resolution >= 0.0 and math.isfinite(self.resolution)):
@@ -142,6 +160,10 @@ class Oscillation:
         Present in the phase's last ``MIN_PRESENT`` windows.
     verdict : str
         This signal's verdict over the phase.
+    kind : str
+        ``periodic`` (a spectral peak) or ``irregular`` (broadband motion
+        without a dominant frequency: ``frequency_Hz`` None, ``amplitude``
+        the equivalent sinusoid's, sqrt(2) x RMS).
     """
 
     signal: str
@@ -153,6 +175,7 @@ class Oscillation:
     growth_per_s: float | None
     present_at_end: bool
     verdict: str
+    kind: str = "periodic"
 
     def as_dict(self) -> dict[str, Any]:
         return dataclasses.asdict(self)
@@ -160,7 +183,11 @@ class Oscillation:
 
 @dataclass(frozen=True)
 class PhaseVerdict:
-    """The verdict of one phase: its worst signal and the signals that carry it."""
+    """The verdict of one phase: its worst signal and the signals that carry it.
+
+    In :meth:`as_dict`, ``oscillations`` gives every signal whose own verdict is not ``stable`` (a
+    phase may carry two modes: a delayed loop's on the positions and a force loop's chatter).
+    """
 
     phase: str
     start_s: float
@@ -175,10 +202,14 @@ class PhaseVerdict:
     def as_dict(self) -> dict[str, Any]:
         d = self.dominant
         return {"phase": self.phase, "start_s": self.start_s, "end_s": self.end_s, "verdict": self.verdict,
-                "frequency_Hz": d.frequency_Hz if d else None,
+                "frequency_Hz": d.frequency_Hz if d else None, "kind": d.kind if d else None,
                 "amplitude": d.amplitude if d else None, "unit": d.unit if d else None,
                 "growth_per_s": d.growth_per_s if d else None, "signal": d.signal if d else None,
-                "carriers": list(self.carriers), "diverged_at_s": self.diverged_at_s, "reason": self.reason}
+                "carriers": list(self.carriers), "diverged_at_s": self.diverged_at_s, "reason": self.reason,
+                "oscillations": {r.signal: {"verdict": r.verdict, "kind": r.kind, "frequency_Hz": r.frequency_Hz,
+                                            "amplitude": r.amplitude, "unit": r.unit, "snr": r.snr,
+                                            "growth_per_s": r.growth_per_s}
+                                 for r in self.signals if r.verdict != "stable"}}
 
 
 @dataclass(frozen=True)
@@ -265,16 +296,27 @@ def _trend_residual(x: np.ndarray, basis: np.ndarray, pinv: np.ndarray) -> np.nd
     return x - basis @ (pinv @ x)
 
 
-def _interior_peak(spec: np.ndarray, lo: int) -> int | None:
-    """Index of the highest local maximum of ``spec[lo:]`` that is not at its lower edge."""
+def _peaks(spec: np.ndarray, lo: int, k: int, sep: int) -> list[int]:
+    """Indices of the ``k`` highest local maxima of ``spec[lo:]``, highest first, not at its lower edge,
+    each more than ``sep`` bins from a higher one (outside its main lobe and first side lobes).
+
+    The upper edge, the Nyquist frequency, counts: the spectrum is symmetric about it, so a maximum there
+    is a true peak (a period-2 chatter, ``(-1)^n``: a sampled loop's eigenvalue near -1).
+    """
     s = spec[lo:]
     if s.size < 3:
-        return None
+        return []
     inner = (s[1:-1] > s[:-2]) & (s[1:-1] >= s[2:])
     idx = np.flatnonzero(inner) + 1
-    if idx.size == 0:
-        return None
-    return lo + int(idx[np.argmax(s[idx])])
+    if s[-1] > s[-2]:
+        idx = np.append(idx, s.size - 1)
+    out: list[int] = []
+    for i in idx[np.argsort(s[idx])[::-1]]:
+        if all(abs(int(i) - j) > sep for j in out):
+            out.append(int(i))
+            if len(out) == k:
+                break
+    return [lo + i for i in out]
 
 
 def _local_floor(spec: np.ndarray, freq: np.ndarray, f: float, lobe_Hz: float, lo_Hz: float) -> float:
@@ -319,32 +361,82 @@ def analyse(name: str, t_s: np.ndarray, signal: Signal) -> Oscillation:
         r = _trend_residual(x[s0:s0 + w], basis, pinv)
         specs[i] = np.abs(np.fft.rfft(r * hann, nfft)) ** 2
     mean_spec = specs.mean(axis=0)
-    peak = _interior_peak(mean_spec, lo)
-    if peak is None or peak + 1 >= freq.size:
-        return Oscillation(name, signal.unit, None, 0.0, 0.0, 0.0, None, False, "stable")
-    a, b, c = mean_spec[peak - 1], mean_spec[peak], mean_spec[peak + 1]
-    den = a - 2 * b + c
-    shift = 0.5 * (a - c) / den if den != 0 else 0.0
-    f = float(freq[peak] + shift * (freq[1] - freq[0]))
-    lobe = 2.0 / (w * dt)  # Hann's main lobe, half-width
-    near = np.abs(freq - f) <= 0.5 / (w * dt)
-    # amplitude of a unit sinusoid through the same analysis: |sum(hann)|/2 per unit amplitude
-    gain = (np.sum(hann) / 2.0) ** 2
-    design = np.column_stack([basis, np.sin(2 * np.pi * f * tw), np.cos(2 * np.pi * f * tw)])
+    peaks = _peaks(mean_spec, lo, MAX_MODES, 4 * PAD_FACTOR)  # 4 / W: twice Hann's main lobe half-width
+    rms_floor = max(signal.resolution, NUMERICAL_FLOOR * scale)
+    if not peaks:
+        return (_irregular(name, signal.unit, x, np.asarray(starts), w, dt, rms_floor) if signal.sensed else None) or \
+            Oscillation(name, signal.unit, None, 0.0, 0.0, 0.0, None, False, "stable")
+    nyquist = float(freq[-1])
+    fs = []
+    for peak in peaks:
+        a, b = mean_spec[peak - 1], mean_spec[peak]
+        c = mean_spec[peak + 1] if peak + 1 < freq.size else a  # at Nyquist: its mirror image
+        den = a - 2 * b + c
+        shift = 0.5 * (a - c) / den if den != 0 else 0.0
+        f = float(min(freq[peak] + shift * (freq[1] - freq[0]), nyquist))
+        fs.append(nyquist if f >= nyquist * (1.0 - 1e-9) else f)
+    # the trend and every candidate's sinusoid fitted together (at Nyquist the sine vanishes at every
+    # sample: the cosine alone)
+    cols = [basis]
+    for f in fs:
+        cols.append(np.column_stack([np.zeros(w), (-1.0) ** np.arange(w)]) if f == nyquist else
+                    np.column_stack([np.sin(2 * np.pi * f * tw), np.cos(2 * np.pi * f * tw)]))
+    design = np.column_stack(cols)
     dpinv = np.linalg.pinv(design)
-    amps, floors, present = [], [], []
-    for i, s0 in enumerate(starts):
+    lobe = 2.0 / (w * dt)  # Hann's main lobe, half-width
+    gain = (np.sum(hann) / 2.0) ** 2  # a unit sinusoid's peak power through the same analysis
+    fits = [dpinv @ x[s0:s0 + w] for s0 in starts]
+    rests = [float(np.sqrt(np.mean((x[s0:s0 + w] - design @ coef) ** 2))) for s0, coef in zip(starts, fits)]
+    results = []
+    for j, f in enumerate(fs):
+        near = np.abs(freq - f) <= 0.5 / (w * dt)
+        col = basis.shape[1] + 2 * j
+        amps, floors, present = [], [], []
+        for i, coef in enumerate(fits):
+            amp = float(math.hypot(coef[col], coef[col + 1]))
+            fl = max(math.sqrt(_local_floor(specs[i], freq, f, lobe, f_min) / gain), num_floor)
+            pk = math.sqrt(float(np.max(specs[i][near])) / gain) if near.any() else 0.0
+            amps.append(amp)
+            floors.append(fl)
+            present.append(fl > 0 and pk >= SNR_MIN * fl and amp > num_floor
+                           and amp / math.sqrt(2.0) >= DOMINANCE_MIN * rests[i])
+        results.append(_judge_mode(name, signal.unit, f, np.asarray(starts), w, dt, amps, floors, present))
+    irregular = _irregular(name, signal.unit, x, np.asarray(starts), w, dt, rms_floor) if signal.sensed else None
+    if irregular is not None:
+        results.append(irregular)
+    return max(results, key=lambda r: (VERDICTS.index(r.verdict), r.kind == "periodic", r.snr))
+
+
+def _irregular(name: str, unit: str, x: np.ndarray, starts: np.ndarray, w: int, dt: float,
+               rms_floor: float) -> Oscillation | None:
+    """Broadband motion above ``IRREGULAR_BAND_HZ`` (the signal less its moving average over
+    ``1 / IRREGULAR_BAND_HZ``, whose first null is there: the operator's motion, a contact's onset or a
+    release leave little above it), in each of the phase's last ``IRREGULAR_WINDOWS`` windows
+    ``IRREGULAR_MIN`` times the instrument's RMS or more: ``oscillating`` when it does not decay
+    (``DECAY_RATIO_LIMIT``), else ``settling``; None when it is not there.  White noise keeps
+    sqrt(1 - 1/m) of its RMS through that filter of ``m`` samples: about the instrument's RMS."""
+    m = max(2, int(round(1.0 / (IRREGULAR_BAND_HZ * dt))))
+    if len(starts) < IRREGULAR_WINDOWS or rms_floor <= 0 or w <= 2 * m:
+        return None
+    kernel = np.full(m, 1.0 / m)
+    rests = []
+    for s0 in starts[-IRREGULAR_WINDOWS:]:
         xw = x[s0:s0 + w]
-        coef = dpinv @ xw
-        amp = float(math.hypot(coef[-2], coef[-1]))
-        rest = float(np.sqrt(np.mean((xw - design @ coef) ** 2)))
-        fl = math.sqrt(_local_floor(specs[i], freq, f, lobe, f_min) / gain)
-        fl = max(fl, num_floor)
-        pk = math.sqrt(float(np.max(specs[i][near])) / gain) if near.any() else 0.0
-        amps.append(amp)
-        floors.append(fl)
-        present.append(fl > 0 and pk >= SNR_MIN * fl and amp > num_floor
-                       and amp / math.sqrt(2.0) >= DOMINANCE_MIN * rest)
+        hf = xw[m // 2: m // 2 + w - m + 1] - np.convolve(xw, kernel, mode="valid")
+        rests.append(float(np.sqrt(np.mean(hf ** 2))))
+    last = np.asarray(rests)
+    if not np.all(last >= IRREGULAR_MIN * rms_floor):
+        return None
+    centres = (starts[-IRREGULAR_WINDOWS:] + w / 2.0) * dt
+    growth = float(np.polyfit(centres, np.log(last), 1)[0])
+    verdict = "oscillating" if growth >= math.log(DECAY_RATIO_LIMIT) else "settling"
+    return Oscillation(name, unit, None, math.sqrt(2.0) * float(last[-1]), math.sqrt(2.0) * rms_floor,
+                       float(last[-1]) / rms_floor, growth, True, verdict, kind="irregular")
+
+
+def _judge_mode(name: str, unit: str, f: float, starts: np.ndarray, w: int, dt: float, amps: list[float],
+                floors: list[float], present: list[bool]) -> Oscillation:
+    """One candidate mode's verdict from its per-window amplitude, floor and presence."""
     present_arr = np.asarray(present)
     k_end = len(starts)
     run_start = k_end
@@ -356,7 +448,7 @@ def analyse(name: str, t_s: np.ndarray, signal: Signal) -> Oscillation:
     else:  # the last run of consecutive windows where it was present, if any
         hits = np.flatnonzero(present_arr)
         if hits.size == 0:
-            return Oscillation(name, signal.unit, f, amps[-1], floors[-1], amps[-1] / floors[-1] if floors[-1] else 0.0,
+            return Oscillation(name, unit, f, amps[-1], floors[-1], amps[-1] / floors[-1] if floors[-1] else 0.0,
                                None, False, "stable")
         last = int(hits[-1])
         first = last
@@ -365,7 +457,7 @@ def analyse(name: str, t_s: np.ndarray, signal: Signal) -> Oscillation:
         idx = np.arange(first, last + 1)
     growth = None
     if idx.size >= MIN_PRESENT:
-        centres = (np.asarray(starts)[idx] + w / 2.0) * dt
+        centres = (starts[idx] + w / 2.0) * dt
         growth = float(np.polyfit(centres, np.log(np.asarray(amps)[idx]), 1)[0])
     k = int(idx[-1])
     snr = amps[k] / floors[k] if floors[k] > 0 else math.inf
@@ -375,7 +467,7 @@ def analyse(name: str, t_s: np.ndarray, signal: Signal) -> Oscillation:
         verdict = "oscillating"
     else:
         verdict = "settling"
-    return Oscillation(name, signal.unit, f, amps[k], floors[k], snr, growth, bool(at_end), verdict)
+    return Oscillation(name, unit, f, amps[k], floors[k], snr, growth, bool(at_end), verdict)
 
 
 def judge_phase(phase: str, t_s: np.ndarray, signals: Mapping[str, Signal], start_s: float,
@@ -392,24 +484,26 @@ def judge_phase(phase: str, t_s: np.ndarray, signals: Mapping[str, Signal], star
         name, i = min(bad, key=lambda b: b[1])
         return PhaseVerdict(phase, start_s, end_s, "diverged", None, (name,), diverged_at_s=float(ts[i]),
                             reason=f"{name} not finite from {ts[i]:.3f} s")
-    results = tuple(analyse(name, ts, Signal(np.asarray(s.values, dtype=float)[sel], s.unit, s.resolution))
+    results = tuple(analyse(name, ts, Signal(np.asarray(s.values, dtype=float)[sel], s.unit, s.resolution, s.sensed))
                     for name, s in signals.items())
     verdict = _worst([r.verdict for r in results])
-    worst = [r for r in results if r.verdict == verdict and r.frequency_Hz is not None]
+    worst = [r for r in results if r.verdict == verdict and (r.frequency_Hz is not None or r.kind == "irregular")]
     if verdict == "stable":
         dominant = max(worst, key=lambda r: r.snr) if worst else None
         if dominant is not None and not any(r.present_at_end for r in results) and dominant.snr < SNR_MIN:
             dominant = None
-    else:
-        dominant = max(worst, key=lambda r: r.snr)
+    else:  # a named frequency says more than broadband content: a periodic mode first
+        dominant = max(worst, key=lambda r: (r.kind == "periodic", r.snr))
     carriers: tuple[str, ...] = ()
     if dominant is not None and verdict != "stable":
-        carriers = tuple(r.signal for r in results if r.present_at_end and r.frequency_Hz is not None
-                         and abs(r.frequency_Hz - dominant.frequency_Hz) <= 0.1 * dominant.frequency_Hz)
+        carriers = tuple(r.signal for r in results if r.present_at_end and (
+            (r.kind == dominant.kind == "irregular") or (r.frequency_Hz is not None and dominant.frequency_Hz is not None
+                         and abs(r.frequency_Hz - dominant.frequency_Hz) <= 0.1 * dominant.frequency_Hz)))
     reason = ""
     if dominant is not None and verdict != "stable":
         g = "n/a" if dominant.growth_per_s is None else f"{dominant.growth_per_s:+.2f}/s"
-        reason = (f"{dominant.signal} at {dominant.frequency_Hz:.1f} Hz, {dominant.amplitude:.3g} {dominant.unit} "
+        at = "irregular (no dominant frequency)" if dominant.kind == "irregular" else f"at {dominant.frequency_Hz:.1f} Hz"
+        reason = (f"{dominant.signal} {at}, {dominant.amplitude:.3g} {dominant.unit} "
                   f"({dominant.snr:.0f}x its floor), growth {g}")
     return PhaseVerdict(phase, start_s, end_s, verdict, dominant, carriers, results, reason=reason)
 
@@ -450,12 +544,20 @@ def classify(t_s: np.ndarray, signals: Mapping[str, Signal], in_contact: np.ndar
         ``verdict``, ``sustained``, ``phase`` (the worst phase's name), the
         worst phase's ``frequency_Hz``, ``amplitude``, ``unit``,
         ``growth_per_s``, ``signal``, ``carriers``, ``reason``, and
-        ``phases``: every phase's verdict.
+        ``phases``: every phase's verdict.  A run with no phase long enough
+        to judge has ``verdict`` and ``sustained`` None, and says why in
+        ``reason``.
     """
     judged = [judge_phase(name, t_s, signals, a, b) for name, a, b in phases(t_s, in_contact)]
     rated = [p for p in judged if p.verdict is not None]
-    if not rated:
-        raise ValueError(f"run of {t_s[-1] - t_s[0]:.3f} s: no phase of {MIN_PHASE_S:g} s or more to judge")
+    if not rated:  # no verdict: said so, never guessed
+        empty = PhaseVerdict("run", float(t_s[0]), float(t_s[-1]), None, None,
+                             reason=f"run of {t_s[-1] - t_s[0]:.3f} s: no phase of {MIN_PHASE_S:g} s or more to judge")
+        out = empty.as_dict()
+        for k in ("start_s", "end_s", "verdict", "phase"):
+            out.pop(k)
+        return {"verdict": None, "sustained": None, "phase": None, **out,
+                "phases": {p.phase: p.as_dict() for p in judged}}
     worst = max(rated, key=lambda p: (VERDICTS.index(p.verdict),
                                       p.dominant.snr if p.dominant is not None else 0.0))
     out = worst.as_dict()

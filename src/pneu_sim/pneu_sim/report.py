@@ -210,14 +210,15 @@ def _beyond_markdown(bz: dict, model) -> list[str]:
              "and the sensors the controller reads (LVDT noise and 16-bit quantization, velocity by filtered "
              "differentiation, force noise and offset). `--plant rig` switches the last three on, `--hose L_M` "
              "sets both hoses. A run is *unstable* in persistent contact (slave held on the obstacle, "
-             "`stability.contact_run`) when its oscillation is sustained.\n")
+             "`stability.contact_run`) when the stability classifier (`pneu_sim.oscillation`) finds a sustained "
+             "oscillation on any of both sides' signals (position, force, chamber pressures, valve command).\n")
     L.append("### The paper's rig failure\n")
     L.append("`simulate ENV DELAY --gains exp --plant rig --hose 5` (4ch), and the same settings held in contact:\n")
-    L.append("| env | delay (s) | verdict of the scenario (its last second) | held in contact | mean f_e (N) |")
+    L.append("| env | delay (s) | verdict of the scenario (worst phase) | held in contact | mean f_e (N) |")
     L.append("| --- | --- | --- | --- | --- |")
     for r in bz["failure"]["rows"]:
-        L.append(f"| {r['environment']} | {r['delay_s']:g} | {r['scenario']['verdict']} | "
-                 f"{r['contact']['observed']} ({r['contact']['force_oscillation_N']:.3f} N) | "
+        L.append(f"| {r['environment']} | {r['delay_s']:g} | {_scenario_verdict(r['scenario'])} | "
+                 f"{r['contact']['observed']} ({M.oscillation_text(r['contact'])}) | "
                  f"{_fmt(r['scenario']['contact_force_mean_N'], '.1f')} |")
     L.append(f"\nReproduced with the rig's plausible values and the paper's hand: **"
              f"{'yes' if bz['failure']['reproduced'] else 'no'}**. Which effect does what, held in contact "
@@ -226,13 +227,10 @@ def _beyond_markdown(bz: dict, model) -> list[str]:
     L.append("| env | plant | 0 s | 0.1 s |")
     L.append("| --- | --- | --- | --- |")
     for r in bz["effects"]:
-        cells = [f"{c['observed']} ({c['force_oscillation_N']:.2f} N; radius {c['spectral_radius']:.4f}"
+        cells = [f"{c['observed']} ({M.oscillation_text(c)}; radius {c['spectral_radius']:.4f}"
                  f"{'' if r['linear_model_covers'] else ', not modelled'})" for c in r["cells"]]
         L.append(f"| {r['environment']} | {r['effect']} | " + " | ".join(cells) + " |")
-    L.append("\nThe hoses alone make the contact oscillate at 0 s as much as at 0.1 s: the local force loop "
-             "(C_5 f_e) rings with the hose at 28-30 Hz (5 m; 15 Hz with 10 m), a mode the linear model puts just "
-             "outside the unit circle, and the rig's friction holds it. None of the effects makes the delay "
-             "matter.\n")
+    L.append("\n" + _effects_prose(bz["effects"]) + "\n")
     L.append("### The stability boundary\n")
     L.append("| env | hose (m) | friction (x rig.yaml) | held in contact at " +
              ", ".join(f"{d:g}" for d in bz["boundary"][0]["delays_s"]) + " s | largest stable delay: simulator | linear model |")
@@ -240,23 +238,25 @@ def _beyond_markdown(bz: dict, model) -> list[str]:
     for r in bz["boundary"]:
         L.append(f"| {r['environment']} | {r['hose_m']:g} | {r['friction']:g} | {', '.join(r['observed'])} | "
                  f"{_fmt(r['largest_stable_s'], 'g')} | {_fmt(r['largest_stable_linear_s'], 'g')} |")
-    L.append("\n(None: unstable already at 0 s; the grid's largest delay means stable over the whole grid.)  The "
-             "boundary does not move with the delay; where the hoses move it, they move it in C_f:\n")
+    L.append("\n(n/a: unstable already at 0 s; the grid's largest delay means stable over the whole grid.)  "
+             + _boundary_prose(bz["boundary"]) + " In C_f:\n")
     L.append("| hose (m) | largest stable C_f, linear model (V/N) | simulator, largest stable of the grid (V/N) |")
     L.append("| --- | --- | --- |")
     for r in bz["force_gain_boundary"]:
         lin = ", ".join(f"{_fmt(v, '.2f')} at {k} s" for k, v in r["critical_linear_V_per_N"].items())
         obs = ", ".join(f"{_fmt(v, 'g')} at {k} s" for k, v in r["largest_stable_observed_V_per_N"].items())
         L.append(f"| {r['hose_m']:g} | {lin} | {obs} |")
-    L.append("\nWithout hoses C_f may go up to about 3 V/N (the 250 Hz chatter of the stability section); with 5-10 m "
-             "of hose the linear model allows about 0.4-0.5 V/N and the simulator, with the rig's friction, "
-             "0.5-0.75 V/N, whatever the delay. That is the paper's other remark on its rig: it had to lower C_f "
-             "to 0.5 V/N (and C_y to 500 V/m) because the simulation gains made the rig unstable.\n")
+    L.append("\nThe linear model's critical C_f falls from about 3 V/N without hose (the 250 Hz chatter of the "
+             "stability section) to 0.4-0.5 V/N with 5-10 m of hose, whatever the delay: the paper's other remark on "
+             "its rig, which had to lower C_f to 0.5 V/N (and C_y to 500 V/m) because the simulation gains made it "
+             "unstable. The simulator's column is the largest C_f of the grid (0.5, 0.75, 1 V/N) held in contact "
+             "without a sustained oscillation (n/a: none of them).\n")
     L.append("![beyond_boundary.png](beyond_boundary.png)\n")
     L.append("### What it would take\n")
     op = bz["operator"]
-    L.append("The delayed 4ch loop of this model loses damping as the delay grows (spectral radius towards 1 from "
-             "below) but does not cross 1 for any friction, leakage, hose or sensor value tried. The one parameter "
+    L.append("In the linear model the delayed 4ch loop loses damping as the delay grows (spectral radius towards 1 "
+             "from below), and the delay alone takes it over 1 for no friction, leakage, hose or sensor value tried "
+             "(the hoses put it over at 0 s already). The one parameter "
              "found that moves it over the edge while 0 s stays stable is the operator's grip (Eq. 17's B_h, K_h; "
              "linear model, rig leakage, no hose):\n")
     L.append("| env | B_h (N s/m) | K_h (N/m) | radius at " + " / ".join(f"{d:g}" for d in op["delays_s"])
@@ -269,14 +269,14 @@ def _beyond_markdown(bz: dict, model) -> list[str]:
     g = R.FINGERTIP
     L.append(f"\nWith a light fingertip grip ({g['stiffness_N_per_m']:g} N/m, {g['damping_Ns_per_m']:g} N s/m, "
              f"{1e3 * g['mass_kg']:g} g: the order of the fingertip impedance measured by Hajian and Howe, "
-             "J. Biomech. Eng. 1997) instead of the paper's hand (2000 N/m, 50 N s/m, 0.7 kg), the rig model "
-             "fails as the paper's rig did, and tdpa does not (held in contact):\n")
+             "J. Biomech. Eng. 1997) instead of the paper's hand (2000 N/m, 50 N s/m, 0.7 kg), held in contact; "
+             + _grip_prose(bz["grip"]) + "\n")
     L.append("| env | hose (m) | delay (s) | linear radius (4ch) | 4ch | tdpa |")
     L.append("| --- | --- | --- | --- | --- | --- |")
     for r in bz["grip"]:
         L.append(f"| {r['environment']} | {r['hose_m']:g} | {r['delay_s']:g} | {r['spectral_radius']:.4f} | "
-                 f"{r['4ch']['observed']} ({r['4ch']['force_oscillation_N']:.2f} N) | "
-                 f"{r['tdpa']['observed']} ({r['tdpa']['force_oscillation_N']:.2f} N) |")
+                 f"{r['4ch']['observed']} ({M.oscillation_text(r['4ch'])}) | "
+                 f"{r['tdpa']['observed']} ({M.oscillation_text(r['tdpa'])}) |")
     L.append("\n![beyond_grip_soft_0.1.png](beyond_grip_soft_0.1.png)\n")
     L.append("### A delay-robust controller: time-domain passivity (`--arch tdpa`)\n")
     L.append("Passivity observer and controller at each side (Hannaford and Ryu 2002; Ryu, Kwon and Hannaford "
@@ -296,7 +296,7 @@ def _beyond_markdown(bz: dict, model) -> list[str]:
         sc = r["scenario"]
         dis = sc["dissipated_J"]
         d_txt = "" if dis["master"] is None else f"{dis['master']:.3f} / {dis['slave']:.3f}"
-        L.append(f"| {r['environment']} | {r['hose_m']:g} | {r['delay_s']:g} | {r['architecture']} | {sc['verdict']} | "
+        L.append(f"| {r['environment']} | {r['hose_m']:g} | {r['delay_s']:g} | {r['architecture']} | {_scenario_verdict(sc)} | "
                  f"{r['contact']['observed']} | {_fmt(sc['free_tracking_rms_mm'], '.3f')} | "
                  f"{_fmt(sc['free_force_peak_N'], '.2f')} | {_fmt(sc['contact_force_rms_N'], '.2f')} | "
                  f"{_fmt(sc['contact_force_mean_N'], '.1f')} | {_fmt(sc['contact_tracking_rms_mm'], '.2f')} | "
@@ -310,7 +310,7 @@ def _beyond_markdown(bz: dict, model) -> list[str]:
     L.append("| --- | --- | --- | --- | --- | --- | --- | --- |")
     for r in bz["robustness"]:
         L.append(f"| {r['environment']} | {r['architecture']} | {r['delay_s']:g} | {r['hose_m']:g} | "
-                 f"{r['scenario']['verdict']} | {r['contact']['observed']} | "
+                 f"{_scenario_verdict(r['scenario'])} | {r['contact']['observed']} | "
                  f"{_fmt(r['scenario']['contact_force_mean_N'], '.1f')} | {_fmt(r['scenario']['contact_force_rms_N'], '.2f')} |")
     L.append("\nWhat it costs, the hybrid matrix (paper plant, experimental gains; median |h_ij| over the lines up "
              "to 2 Hz, identified on the simulator as in the transparency section):\n")
@@ -337,14 +337,102 @@ def _fmt(x, f=".3g") -> str:
     return "n/a" if x is None else format(x, f)
 
 
+def _scenario_verdict(sc: dict) -> str:
+    """``oscillating (end: 2.0 Hz, 0.164 kPa (slave.pressure_n))``, or just the verdict when stable."""
+    return sc["verdict"] if sc["verdict"] == "stable" else f"{sc['verdict']} ({sc['phase']}: {sc['oscillation']})"
+
+
+def _cell_list(items: list[str]) -> str:
+    return "; ".join(items) if items else "none"
+
+
+def _effects_prose(effects: list[dict]) -> str:
+    """What the effects table shows, from its cells: which effects are unstable at 0 s already, which only
+    with the delay, each with its oscillation."""
+    at0, delay_only = [], []
+    for r in effects:
+        c0, c1 = r["cells"][0], r["cells"][-1]
+        if c0["observed"] == "unstable":
+            at0.append(f"{r['effect']}, {r['environment']} ({M.oscillation_text(c0)})")
+        elif c1["observed"] == "unstable":
+            delay_only.append(f"{r['effect']}, {r['environment']} ({M.oscillation_text(c1)})")
+    return (f"Unstable at 0 s already: {_cell_list(at0)}. Unstable with the delay ({effects[0]['cells'][-1]['delay_s']:g} s) "
+            f"and not without: {_cell_list(delay_only)}. Each verdict comes with its oscillation's size, "
+            "to weigh against the signal's range (a chamber at 300-400 kPa, a valve at +-10 V).")
+
+
+def _boundary_prose(boundary: list[dict]) -> str:
+    """Where the simulator's verdict is not monotone in the delay, and how far it is from the linear model."""
+    odd = [r for r in boundary
+           if any(a == "unstable" and b == "stable" for a, b in zip(r["observed"], r["observed"][1:]))]
+    differ = [r for r in boundary if r["largest_stable_s"] != r["largest_stable_linear_s"]]
+    txt = (f"The simulator and the linear model (hoses and leakage, no friction) give the same largest stable delay "
+           f"in {len(boundary) - len(differ)} of {len(boundary)} rows.")
+    if odd:
+        cells = [f"{r['environment']}, {r['hose_m']:g} m, friction x{r['friction']:g}: "
+                 + ", ".join(o for o, v in zip(r["oscillation"], r["observed"]) if v == "unstable")
+                 for r in odd]
+        txt += (f" In {len(odd)} rows the verdict is not monotone in the delay (unstable at one delay, stable at a "
+                f"larger one), so it is no boundary in the delay: {_cell_list(cells)}.")
+    return txt
+
+
+def _grip_prose(grip: list[dict]) -> str:
+    """Where 4ch fails with the delay and not without it, and what tdpa does there."""
+    zero = {(r["environment"], r["hose_m"]): r["4ch"]["observed"] for r in grip if r["delay_s"] == 0.0}
+    fails = [r for r in grip if r["delay_s"] > 0 and r["4ch"]["observed"] == "unstable"
+             and zero.get((r["environment"], r["hose_m"])) == "stable"]
+    cells = [f"{r['environment']}, {r['hose_m']:g} m, {r['delay_s']:g} s: 4ch {M.oscillation_text(r['4ch'])}, "
+             f"tdpa {r['tdpa']['observed']}" for r in fails]
+    return (f"4ch fails with the delay where it is stable without it in {len(fails)} cells ({_cell_list(cells)}):")
+
+
+def _phases_text(st: dict) -> str:
+    """``free stable, contact oscillating (250.0 Hz, 8.08 V (master.valve)), end stable``."""
+    out = []
+    for name, p in st["phases"].items():
+        v = p["verdict"] or "not judged"
+        out.append(f"{name} {v}" + (f" ({M.oscillation_text(p)})" if v in ("settling", "oscillating") else ""))
+    return ", ".join(out)
+
+
+def _holds_by_phase(sts) -> str:
+    """``yes`` when no phase of any run is sustained; ``partly`` when only contact is; else ``no``."""
+    bad = {name for st in sts for name, p in st["phases"].items() if p["verdict"] in ("oscillating", "diverged")}
+    return "yes" if not bad else ("partly" if bad == {"contact"} else "no")
+
+
+def _why_contact(sts: dict, stab: dict) -> str:
+    """Why a contact phase oscillates, from the oscillation's frequency and the stability section's figures."""
+    why = []
+    for env, st in sts.items():
+        p = st["phases"].get("contact")
+        if p is None or p["verdict"] != "oscillating":
+            continue
+        f = p["frequency_Hz"]
+        if f is not None and f > 200.0:
+            cf = next((sw for sw in stab["cf_sweeps"] if sw["environment"] == env), None)
+            crit = "" if cf is None else f" (critical {_fmt(cf['predicted_critical_V_per_N'], '.2f')} V/N)"
+            why.append(f"{env}: the {f:.0f} Hz chatter of the 500 Hz loop in contact, C_f above its critical "
+                       f"gain{crit}; sustained, not diverging")
+        elif f is not None:
+            why.append(f"{env}: a {f:.1f} Hz mode of the delayed loop while the slave is on the obstacle")
+        elif p.get("kind") == "irregular":
+            why.append(f"{env}: irregular motion in contact ({M.oscillation_text(p)}): the slave bouncing off the "
+                       "obstacle, the limit cycle of the unilateral contact (stability section)")
+    return "; ".join(why) + ("; free motion and the end at rest" if why else "")
+
+
 def _claims(rows: list[dict], cmps: list, stab: dict, model, beyond: dict | None = None) -> list[Claim]:
     """Each statement of the paper with our figure; every verdict is computed from this run's numbers."""
     c = []
     ok = ("stable", "settling")
-    v0 = {env: _find(rows, env, 0.0)["stability"]["verdict"] for env in ("stiff", "soft")}
+    st0 = {env: _find(rows, env, 0.0)["stability"] for env in ("stiff", "soft")}
+    v0 = {env: st["verdict"] for env, st in st0.items()}
+    h0 = _holds_by_phase(st0.values())
     c.append(Claim("§II-D, Fig. 8-9", "Without delay the system is stable with both environments",
-                   f"verdict stiff: {v0['stiff']}, soft: {v0['soft']}",
-                   "yes" if all(v in ok for v in v0.values()) else "no"))
+                   "; ".join(f"{env}: {_phases_text(st)}" for env, st in st0.items()), h0,
+                   "" if h0 == "yes" else _why_contact(st0, stab)))
     fp = max(_find(rows, env, 0.0)["free_force_peak_N"] for env in ("stiff", "soft"))
     c.append(Claim("§II-D", "In free motion the operator furnishes a very small effort (±1 N)",
                    f"peak |f_h| in free motion {fp:.2f} N", "yes" if fp <= 1.5 else "no",
@@ -360,7 +448,7 @@ def _claims(rows: list[dict], cmps: list, stab: dict, model, beyond: dict | None
     cf_sim = model.gain_sets["sim"].force_gain_V_per_N
     ratio = max(_find(rows, env, 0.0)["contact_force_rms_N"] / _find(rows, env, 0.0)["contact_force_mean_N"]
                 for env in ("stiff", "soft"))
-    bounded = all(v in ok for v in v0.values())
+    bounded = all(v != "diverged" for v in v0.values())
     c.append(Claim("§II-D", "The force faithfully tracks that of the master while touching the obstacle",
                    f"f_h - f_e RMS in contact / mean f_e: up to {100 * ratio:.0f} % (0 delay)",
                    "yes" if ratio < 0.1 else ("partly" if bounded else "no"),
@@ -384,11 +472,11 @@ def _claims(rows: list[dict], cmps: list, stab: dict, model, beyond: dict | None
                    f"{s100['free_tracking_rms_mm']:.3f} mm", "yes" if start_bad else "no",
                    "" if start_bad else "both sides start at rest with the delay lines holding the rest state: "
                    "nothing to recover from"))
-    v100 = [_find(rows, env, 0.1)["stability"]["verdict"] for env in ("stiff", "soft")]
+    st100 = {env: _find(rows, env, 0.1)["stability"] for env in ("stiff", "soft")}
+    h100 = _holds_by_phase(st100.values())
     c.append(Claim("§II-D", "No instability in simulation in this range of delays (paper's scenario)",
-                   f"verdicts at 0.1 s: stiff {v100[0]}, soft {v100[1]}",
-                   "yes" if all(v in ok for v in v100) else "no",
-                   "in the paper's push-and-release scenario; held in contact the sim gains chatter (below)"))
+                   "at 0.1 s: " + "; ".join(f"{env}: {_phases_text(st)}" for env, st in st100.items()), h100,
+                   "" if h100 == "yes" else _why_contact(st100, stab)))
     vexp = [_find(rows, env, 0.1, "exp")["stability"]["verdict"] for env in ("stiff", "soft")]
     exp_sweeps = [sw for sw in stab["delay_sweeps"] if sw["gains"] == "exp"]
     exp_unstable = any(v not in ok for v in vexp)
@@ -471,12 +559,14 @@ def _markdown(rows, cmps, stab, claims, model, elapsed_s: float) -> str:
         cells = [x.replace("|", "\\|") for x in (cl.source, cl.statement, cl.ours, cl.why)]
         L.append(f"| {cells[0]} | {cells[1]} | {cells[2]} | **{cl.holds}** | {cells[3]} |")
     L.append("\n## Scenario table (10 s, seed 0, 4-channel)\n")
-    L.append("| env | delay (s) | gains | verdict | free tracking RMS (mm) | free peak f_h (N) | contact f_h-f_e RMS (N) "
+    L.append("| env | delay (s) | gains | verdict (worst phase: its oscillation) | free tracking RMS (mm) | "
+             "free peak f_h (N) | contact f_h-f_e RMS (N) "
              "| mean f_e (N) | contact tracking RMS (mm) | HF y_s RMS (mm) | HF peak (Hz) | figure |")
     L.append("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |")
     for r in rows:
         m, st = r["metrics"], r["metrics"]["stability"]
-        L.append(f"| {r['environment']} | {r['delay_s']:g} | {r['gains']} | {st['verdict']} | "
+        osc = "" if st["verdict"] == "stable" else f" ({st['phase']}: {M.oscillation_text(M.observation(st))})"
+        L.append(f"| {r['environment']} | {r['delay_s']:g} | {r['gains']} | {st['verdict']}{osc} | "
                  f"{_fmt(m['free_tracking_rms_mm'], '.3f')} | {_fmt(m['free_force_peak_N'], '.2f')} | "
                  f"{_fmt(m['contact_force_rms_N'], '.2f')} | {_fmt(m['contact_force_mean_N'], '.1f')} | "
                  f"{_fmt(m['contact_tracking_rms_mm'], '.2f')} | {_fmt(st['hf_position_rms_mm'], '.3f')} | "
@@ -534,7 +624,7 @@ def _markdown(rows, cmps, stab, claims, model, elapsed_s: float) -> str:
     L.append("![nyquist.png](nyquist.png)\n")
     L.append("### The 500 Hz sampled-data prediction against the simulator (slave held pressed on the obstacle)\n")
     L.append("| env | gains | predicted unstable from | observed unstable from | agree (one step) | "
-             "delays where the verdicts differ | radius at 0 / 0.1 s | observed peak (Hz) at 0.1 s |")
+             "delays where the verdicts differ | radius at 0 / 0.1 s | observed at 0.1 s |")
     L.append("| --- | --- | --- | --- | --- | --- | --- | --- |")
     for sw in stab["delay_sweeps"]:
         r0, r1 = sw["rows"][0], next(r for r in sw["rows"] if r["delay_s"] == 0.1)
@@ -542,12 +632,13 @@ def _markdown(rows, cmps, stab, claims, model, elapsed_s: float) -> str:
                                                                             sw["observed_boundary_s"]))
         mism = ", ".join(f"{d:g} s" for d in sw["mismatches"]) or "none"
         L.append(f"| {sw['environment']} | {sw['gains']} | {pb} | {ob} | {'yes' if sw['agree_within_one_step'] else 'no'} | "
-                 f"{mism} | {r0['spectral_radius']:.3f} / {r1['spectral_radius']:.4f} | {_fmt(r1['peak_Hz'], '.0f')} |")
+                 f"{mism} | {r0['spectral_radius']:.3f} / {r1['spectral_radius']:.4f} | {r1['verdict']}: {M.oscillation_text(r1)} |")
     from . import stability as S
 
     L.append(f"\nDelays swept: {', '.join(f'{d:g}' for d in SWEEP_DELAYS)} s; the slave is pressed on the obstacle "
-             f"with {S.PRESS_FORCE_N:g} N; a run is unstable when the oscillation at its end is sustained (metrics: "
-             "above 0.05 mm or 0.05 N and not decaying). The boundary of the 500 Hz loop is in C_f and nearly "
+             f"with {S.PRESS_FORCE_N:g} N; a run is unstable when the stability classifier finds a sustained "
+             "oscillation (on any signal of either side, at least 5 times its measured floor at a phase's end and "
+             "not decaying by 10 % a second; `pneu_sim/oscillation.py`). The boundary of the 500 Hz loop is in C_f and nearly "
              "independent of the delay:\n")
     L.append("| env | delay (s) | predicted critical C_f (V/N) | predicted unstable from | observed unstable from | agree (one step of 0.1) |")
     L.append("| --- | --- | --- | --- | --- | --- |")

@@ -61,6 +61,7 @@ FORCE_GAIN_HOSES_M = (0.0, 5.0, 10.0)
 HAND_DAMPING_NS_PER_M = (50.0, 20.0, 5.0, 0.0)
 HAND_STIFFNESS_N_PER_M = (2000.0, 1000.0, 500.0)
 ROBUST_JITTER_S = 0.01
+DRIFT_WINDOW_S = 1.0  # s: the end of a scenario over which the master-slave drift is taken
 ROBUST_LOSS = 0.1
 HYBRID_DELAYS_S = (0.0, 0.1)
 FINGERTIP = {"stiffness_N_per_m": 200.0, "damping_Ns_per_m": 2.0, "mass_kg": 0.01}
@@ -114,14 +115,13 @@ def with_gains(model, position_gain_V_per_m: float, force_gain_V_per_N: float) -
 
 def contact(model, environment: str, gains: str, delay_s: float, *, architecture: str = "4ch",
             plant: str = "rig", hose_m: float | None = None, jitter_s: float = 0.0, loss: float = 0.0) -> dict:
-    """Persistent contact on the simulator: ``observed`` (stable/unstable) and the oscillation figures."""
+    """Persistent contact on the simulator: :func:`pneu_sim.metrics.observation` of its stability
+    (``observed`` stable/unstable, the verdict and the dominant oscillation)."""
     from .stability import contact_run
 
     run, _sim = contact_run(model, environment, gains, delay_s, architecture=architecture, plant=plant,
                             hose_m=hose_m, jitter_s=jitter_s, loss=loss)
-    st = M.compute(run)["stability"]
-    return {"observed": "unstable" if st["sustained"] else "stable", "decay_ratio": st["decay_ratio"],
-            "force_oscillation_N": st["force_oscillation_N"], "position_oscillation_mm": st["position_oscillation_mm"]}
+    return M.observation(M.compute(run)["stability"])
 
 
 def predicted(model, environment: str, gains: str, delay_s: float, *, plant: str = "rig",
@@ -145,13 +145,18 @@ def scenario_run(model, environment: str, delay_s: float, *, architecture: str =
     run = sim.run()
     m = M.compute(run)
     t = run.slave.stamp_ns / 1e9
-    last = t >= t[-1] - M.STABILITY_WINDOW_S
+    last = t >= t[-1] - DRIFT_WINDOW_S
     drift = float(np.mean(run.master.position_m[last] - run.slave.position_m[last])) * 1e3
     dissipated = {}
     for role, side in (("master", sim.master_side), ("slave", sim.slave_side)):
         port = side.supervisor.port
         dissipated[role] = None if port is None else port.dissipated_J
-    return {"verdict": m["stability"]["verdict"], "first_contact_s": m["first_contact_s"],
+    return {"verdict": m["stability"]["verdict"], "sustained": m["stability"]["sustained"],
+            "phase": m["stability"]["phase"], "oscillation": M.oscillation_text(M.observation(m["stability"])),
+            "phases": {k: {"verdict": p["verdict"], "reason": p["reason"], "growth_per_s": p["growth_per_s"],
+                           "kind": p["kind"], "signal": p["signal"], "amplitude": p["amplitude"]}
+                       for k, p in m["stability"]["phases"].items()},
+            "first_contact_s": m["first_contact_s"],
             "free_tracking_rms_mm": m["free_tracking_rms_mm"], "free_force_peak_N": m["free_force_peak_N"],
             "contact_force_mean_N": m["contact_force_mean_N"], "contact_force_rms_N": m["contact_force_rms_N"],
             "contact_tracking_rms_mm": m["contact_tracking_rms_mm"], "contact_fraction": m["contact_fraction"],
@@ -170,9 +175,9 @@ def failure_check(model, progress: Progress = _quiet) -> dict:
                  "contact": contact(model, env, "exp", d, hose_m=ISSUE_HOSE_M)}
             rows.append(r)
             progress(f"failure check {env} {d:g} s: {r['scenario']['verdict']}, contact {r['contact']['observed']}")
-    reproduced = any(r["contact"]["observed"] == "unstable" or r["scenario"]["verdict"] != "stable"
+    reproduced = any(r["contact"]["observed"] == "unstable" or r["scenario"]["sustained"]
                      for r in rows if r["delay_s"] == 0.1) and all(
-        r["contact"]["observed"] == "stable" and r["scenario"]["verdict"] == "stable" for r in rows if r["delay_s"] == 0.0)
+        r["contact"]["observed"] == "stable" and not r["scenario"]["sustained"] for r in rows if r["delay_s"] == 0.0)
     return {"rows": rows, "reproduced": bool(reproduced)}
 
 
@@ -236,7 +241,7 @@ def boundary(model, environments=("stiff", "soft"), hoses=HOSES_M, frictions=FRI
                 obs = [contact(m, env, "exp", d, hose_m=hose) for d in delays]
                 rows.append({"environment": env, "hose_m": hose, "friction": fr, "delays_s": list(delays),
                              "observed": [o["observed"] for o in obs],
-                             "force_oscillation_N": [o["force_oscillation_N"] for o in obs],
+                             "oscillation": [M.oscillation_text(o) for o in obs],
                              "largest_stable_s": _largest_stable(delays, [o["observed"] for o in obs]),
                              "spectral_radius": [p["spectral_radius"] for p in pred],
                              "largest_stable_linear_s": lin})
@@ -406,7 +411,7 @@ def summary_cells(rows: list[dict], architecture: str) -> dict:
     mine = [r for r in rows if r["architecture"] == architecture]
     ref = {r["environment"]: r["scenario"]["contact_force_mean_N"] for r in rows
            if r["architecture"] == "4ch" and r["delay_s"] == 0.0 and r["hose_m"] == 0.0}
-    ok = [r for r in mine if r["contact"]["observed"] == "stable" and r["scenario"]["verdict"] == "stable"]
+    ok = [r for r in mine if r["contact"]["observed"] == "stable" and not r["scenario"]["sustained"]]
     task = [r for r in mine if r["scenario"]["first_contact_s"] is not None and r["scenario"]["released"]
             and ref.get(r["environment"]) and abs(r["scenario"]["contact_force_mean_N"] - ref[r["environment"]])
             <= 0.5 * ref[r["environment"]]]

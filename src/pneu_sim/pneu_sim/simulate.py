@@ -213,8 +213,10 @@ class Simulation:
         self.valve_cmd = (rec_m[:, 3].copy(), rec_s[:, 3].copy())
         self.pressures = np.column_stack([rec_m[:, 4:6], rec_s[:, 4:6]])  # Pa: master P, N; slave P, N
         return M.RunData(
-            master=M.SideSeries(stamps, rec_m[:, 0].copy(), rec_m[:, 1].copy(), rec_m[:, 2].copy()),
-            slave=M.SideSeries(stamps, rec_s[:, 0].copy(), rec_s[:, 1].copy(), rec_s[:, 2].copy()),
+            master=M.SideSeries(stamps, rec_m[:, 0].copy(), rec_m[:, 1].copy(), rec_m[:, 2].copy(),
+                                rec_m[:, 4].copy(), rec_m[:, 5].copy(), rec_m[:, 3].copy()),
+            slave=M.SideSeries(stamps, rec_s[:, 0].copy(), rec_s[:, 1].copy(), rec_s[:, 2].copy(),
+                               rec_s[:, 4].copy(), rec_s[:, 5].copy(), rec_s[:, 3].copy()),
             contact_ns=stamps, contact=contact,
             delay_to_slave_ns=np.asarray(d_s, dtype=np.int64),
             delay_to_master_ns=np.asarray(d_m, dtype=np.int64),

@@ -364,6 +364,7 @@ def largest_stable_delay_continuous(model, environment: str, gains: str, hi_s: f
 APPROACH_M = 0.005
 PRESS_FORCE_N = 3.0
 RISE_S = 1.0
+LAST_S = 1.0  # s: the end of a held-contact run over which the contact fraction is given
 
 
 def contact_run(model, environment: str, gains: str, delay_s: float, *, architecture: str = "4ch",
@@ -404,33 +405,26 @@ def contact_run(model, environment: str, gains: str, delay_s: float, *, architec
 
 def observe(model, environment: str, gains: str, delay_s: float, *, architecture: str = "4ch",
             plant: str = "paper", hose_m: float | None = None) -> dict:
-    """What the simulator does in persistent contact, by :mod:`pneu_sim.metrics`.
+    """What the simulator does in persistent contact, by the one stability classifier.
 
-    ``observed`` is ``unstable`` when the metrics find a ``sustained``
-    oscillation (one that does not decay, of any size above the numerical
-    floor: a growing linear mode ends in a limit cycle bounded by the valve's
-    saturation) or a divergence, else ``stable``.  ``peak_Hz`` is the spectral peak of the slave force's
-    residual over the last second, to compare with the predicted mode.
+    :func:`pneu_sim.metrics.observation` of the run's ``stability``:
+    ``observed`` is ``unstable`` when the oscillation is sustained (present at
+    the end of a phase and not decaying, of any size above its signal's floor:
+    a growing linear mode ends in a limit cycle bounded by the valve's
+    saturation) or the run diverged, else ``stable``; with the worst phase's
+    dominant oscillation (``frequency_Hz``, ``amplitude``, ``unit``,
+    ``signal``, ``growth_per_s``) to compare with the predicted mode, and the
+    fraction of the last second in contact.
     """
     from . import metrics as M
 
     run, _sim = contact_run(model, environment, gains, delay_s, architecture=architecture, plant=plant,
                             hose_m=hose_m)
-    st = M.compute(run)["stability"]
+    obs = M.observation(M.compute(run)["stability"])
     t = run.slave.stamp_ns / 1e9
-    last = t >= t[-1] - M.STABILITY_WINDOW_S
-    f = run.slave.force_N[last]
-    peak = None
-    if np.all(np.isfinite(f)) and f.size > 16:
-        r = f - np.polyval(np.polyfit(t[last] - t[last].mean(), f, 3), t[last] - t[last].mean())
-        spec = np.abs(np.fft.rfft(r * np.hanning(r.size)))
-        freq = np.fft.rfftfreq(r.size, float(np.median(np.diff(t))))
-        peak = float(freq[1:][np.argmax(spec[1:])])
+    last = t >= t[-1] - LAST_S
     contact = float(np.mean(run.contact[last])) if run.contact.size else 0.0
-    return {"delay_s": delay_s, "verdict": st["verdict"],
-            "observed": "unstable" if st["sustained"] else "stable", "decay_ratio": st["decay_ratio"],
-            "force_oscillation_N": st["force_oscillation_N"], "position_oscillation_mm": st["position_oscillation_mm"],
-            "peak_Hz": peak, "contact_fraction_last_s": contact}
+    return {"delay_s": delay_s, **obs, "contact_fraction_last_s": contact}
 
 
 def _first_unstable(verdicts: list[str]) -> int | None:
@@ -553,6 +547,7 @@ def _parse_delays(text: str) -> list[float]:
 
 def command(argv: list[str] | None) -> int:
     from .cli import check_writable, json_safe
+    from .metrics import oscillation_text
     from .scenario import Scenario, load_model
 
     parser = argparse.ArgumentParser(prog="python -m pneu_sim.stability", description=__doc__.split("\n\n")[0])
@@ -627,10 +622,8 @@ def command(argv: list[str] | None) -> int:
         line = (f"    delay {r['delay_s']:g} s ({r['delay_samples']} periods): spectral radius "
                 f"{r['spectral_radius']:.4f}, dominant mode {r['mode_Hz']:.1f} Hz -> {r['predicted']}")
         if args.sweep:
-            peak = "n/a" if r["peak_Hz"] is None else f"{r['peak_Hz']:.0f} Hz"
-            how = "sustained" if r["observed"] == "unstable" else "decaying"
-            line += (f"; simulator: {r['observed']} ({how} oscillation, {r['force_oscillation_N']:.3f} N, "
-                     f"peak {peak}, in contact {100 * r['contact_fraction_last_s']:.0f} % of the last second)")
+            line += (f"; simulator: {r['observed']} ({r['verdict']}: {oscillation_text(r)}, "
+                     f"in contact {100 * r['contact_fraction_last_s']:.0f} % of the last second)")
         print(line)
     stable = result["largest_stable_delay_sampled_s"]
     print(f"    largest stable delay of the sweep: {'none (unstable at the first)' if stable is None else f'{stable:g} s'}"
