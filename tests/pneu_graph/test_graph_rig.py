@@ -7,7 +7,7 @@ import subprocess
 import sys
 from pathlib import Path
 
-from test_graph_runs import TOLERANCES
+from test_graph_runs import TOLERANCES, assert_phases_agree
 
 ARGS = ["stiff", "0.1", "--plant", "rig", "--arch", "tdpa", "--hose", "5", "--gains", "exp", "--duration", "8"]
 
@@ -24,7 +24,7 @@ def test_rig_with_tdpa_on_the_graph_agrees_with_in_process(tmp_path: Path) -> No
     s = json.loads(sim.stdout)
     for key, (atol, rtol) in TOLERANCES.items():
         assert abs(g[key] - s[key]) <= atol + rtol * abs(s[key]), (key, g[key], s[key])
-    assert g["stability"]["verdict"] in ("stable", "settling") and not g["stability"]["sustained"], g["stability"]
+    assert_phases_agree(g["stability"], s["stability"])
     assert all(c["published"] == c["recorded"] for c in g["counts"].values())
     # the scenario reached the nodes: tdpa's two-joint samples in the bag, the rig in the recorded scenario
     _, _, first = next(iter(BagReader(tmp_path / "bag").messages(["/master/state"])))

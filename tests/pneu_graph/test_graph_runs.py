@@ -19,16 +19,32 @@ TOLERANCES = {
 }
 
 
+SUSTAINED = ("oscillating", "diverged")
+
+
+def assert_phases_agree(g: dict, s: dict) -> None:
+    """The graph's stability verdict, phase by phase, against the in-process one: nothing diverges; a phase
+    sustained in process is sustained on the graph, at the same frequency within 10 % (or irregular both);
+    a phase stable in process is not sustained on the graph. A phase ``settling`` in process (a decaying
+    oscillation) may go either way: the graph's timing noise keeps exciting what the simulator lets die."""
+    assert g["verdict"] != "diverged", g
+    for name, sp in s["phases"].items():
+        gp = g["phases"][name]
+        if sp["verdict"] in SUSTAINED:
+            assert gp["verdict"] in SUSTAINED, (name, gp, sp)
+            if sp["frequency_Hz"] is not None and gp["frequency_Hz"] is not None:
+                assert abs(gp["frequency_Hz"] - sp["frequency_Hz"]) <= 0.1 * sp["frequency_Hz"], (name, gp, sp)
+        elif sp["verdict"] == "stable":
+            assert gp["verdict"] not in SUSTAINED, (name, gp, sp)
+
+
 @pytest.mark.parametrize("scenario", SCENARIOS, ids=["_".join(s) for s in SCENARIOS])
 def test_graph_agrees_with_in_process(graph_runs, scenario) -> None:
     run = graph_runs[scenario]
     g, s = run["graph"], run["sim"]
     for key, (atol, rtol) in TOLERANCES.items():
         assert abs(g[key] - s[key]) <= atol + rtol * abs(s[key]), (key, g[key], s[key])
-    # both bounded and not oscillating at the end; stiff 0.1 s ends at 0.4 mm of the 0.5 mm "stable"
-    # limit in process, so timing noise in the graph may leave it "settling" (still decaying)
-    assert s["stability"]["verdict"] == "stable"
-    assert g["stability"]["verdict"] in ("stable", "settling") and not g["stability"]["sustained"], g["stability"]
+    assert_phases_agree(g["stability"], s["stability"])
     assert g["contact_force_rms_N"] < 2.0 * s["contact_force_rms_N"] + 1.0
     for key in ("contact_force_peak_N", "operator_force_peak_N"):
         assert g[key] < 2.5 * s[key] + 5.0, (key, g[key], s[key])

@@ -173,4 +173,7 @@ def test_scenario_across_two_namespaces(two_hosts, tmp_path: Path) -> None:
     assert res.returncode == 0, res.stderr
     m = json.loads(res.stdout)
     assert m["first_contact_s"] == pytest.approx(1.59, abs=0.05)
-    assert m["free_tracking_rms_mm"] < 0.5 and m["stability"]["verdict"] in ("stable", "settling")
+    # bounded, and free motion not oscillating (in contact the sim gains ring against the stiff obstacle,
+    # in process too: test_sim_simulate)
+    assert m["free_tracking_rms_mm"] < 0.5 and m["stability"]["verdict"] != "diverged"
+    assert m["stability"]["phases"]["free"]["verdict"] in ("stable", "settling"), m["stability"]
