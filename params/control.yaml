@@ -12,9 +12,10 @@
         position_gain_V_per_m: 500.0
         force_gain_V_per_N: 0.5
     passivity:                         # --arch tdpa: the passivity controller (pneu_sim/tdpa.py)
-      min_speed_m_per_s: 2.0e-3        # v_min: below it the controller does not act; 3x the rig's velocity-estimate
-                                       # noise (0.68 mm/s rms after the 50 Hz filter, rig.yaml sensors), where
-                                       # alpha = -W / (T v^2) would amplify noise
+      min_speed_m_per_s: 1.0e-5        # the least v_min: a numerical floor where the velocity is exact (paper plant)
+      velocity_noise_multiple: 10.0    # v_min = 10 x the velocity estimate's rms noise (rig.yaml sensors: 0.68 mm/s
+                                       # after the 50 Hz filter, so 6.8 mm/s): there |v| is known to 10 %, and with
+                                       # it the damper's force alpha v and the dissipation alpha v^2 T it books
       reflection_time_s: 0.1           # tau_r: own input energy is released to the other side with this time
                                        # constant; before, it covers output at the same port. Longer than a period
                                        # of the local force loops' hose ringing (28 Hz at 5 m, 15 Hz at 10 m:

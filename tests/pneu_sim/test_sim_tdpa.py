@@ -25,7 +25,7 @@ from pneu_sim.simulate import simulate
 from pneu_sim.tdpa import PassivityParams, PassivityPort
 
 T_S = 0.002
-PARAMS = PassivityParams(2e-3, 0.1, 0.01)
+PARAMS = PassivityParams(2e-3, 10.0, 0.1, 0.01)
 
 
 def test_no_action_while_the_other_side_covers_the_output() -> None:
@@ -110,7 +110,12 @@ def test_the_observer_never_stays_negative_after_the_controller_acts(model, tdpa
     a = energy_arrays(bag, T.MASTER_STATE if role == "master" else T.SLAVE_STATE)
     order = np.argsort(a.device.stamp_ns, kind="stable")
     v = a.device.velocity[order][:-1]
-    can_act = np.abs(v) >= model.passivity.min_speed_m_per_s
+    from pneu_sim.sides import reading_velocity_noise
+
+    p = model.passivity
+    v_min = max(p.min_speed_m_per_s, p.velocity_noise_multiple * reading_velocity_noise(model, "rig", T_S))
+    assert v_min == pytest.approx(10 * 0.675e-3, rel=0.01)  # the rig's velocity noise, params/rig.yaml
+    can_act = np.abs(v) >= v_min
     limit = 5 * model.passivity.damping_time_constant_s / T_S
     negative = w < -1e-12
     assert negative.any()  # the controller had work to do
@@ -144,29 +149,21 @@ def test_the_bag_holds_the_energy_joint_and_the_status(tdpa_bag) -> None:
 @pytest.mark.parametrize("delay,hose", [(0.1, 5.0), (0.5, 10.0)])
 def test_tdpa_is_stable_and_does_the_task(model, env: str, delay: float, hose: float) -> None:
     """Rig model, exp gains: stable held in contact; contact reached, mean force within 50 % of 4ch's at
-    0 s, released. In the scenario's contact the passivity controller's action shows as broadband force
-    on the master (its chatter). At 0.1 s free motion and the end are at rest. At
-    0.5 s with 10 m hoses two things are not: the slave valve's 2.4 Hz ripple as the delayed slave starts
-    to slide grows over the short free phase (the rig's friction: gone without it), and after the release
-    the loop comes to rest slowly (stiff: 2 Hz in the slave's pressures, decaying by about 10 % a second,
-    the classifier's limit); neither grows at the end."""
+    0 s, released. Free motion as 4ch's (the slave port books nothing there, so the controller cannot act):
+    at rest or settling. In the scenario's contact the passivity controller's action, as the operator
+    releases, shows as broadband force on the master (its chatter: irregular, under 3 N). At 0.5 s with
+    10 m hoses against the stiff obstacle the end carries a slow valve ripple (2.1 Hz, 0.07 V), which 4ch
+    does not: under 0.1 V."""
     ok = ("stable", "settling")
     ref = scenario_run(model, env, 0.0)["contact_force_mean_N"]
     run = scenario_run(model, env, delay, architecture="tdpa", hose_m=hose)
     ph = run["phases"]
-    # the press and the release: where the passivity controller acts, it puts broadband force (above
-    # 20 Hz) on the operator's hand, which the classifier calls irregular, sustained; nothing else
+    assert ph["free"]["verdict"] in ok, run
     c = ph["contact"]
     assert c["verdict"] in ok or (c["kind"] == "irregular" and c["signal"] == "master.force"
                                   and c["amplitude"] < 3.0), run
-    if delay == 0.1:
-        assert ph["free"]["verdict"] in ok and ph["end"]["verdict"] in ok, run
-    else:
-        assert ph["end"]["verdict"] in ok or ph["end"]["growth_per_s"] < 0.0, run
-        if ph["free"]["verdict"] not in ok:
-            assert "valve" in ph["free"]["reason"], run
-            assert scenario_run(rig_variant(model, friction=0.0), env, delay, architecture="tdpa",
-                                hose_m=hose)["phases"]["free"]["verdict"] in ok
+    e = ph["end"]
+    assert e["verdict"] in ok or (delay == 0.5 and e["signal"].endswith(".valve") and e["amplitude"] < 0.1), run
     assert run["first_contact_s"] is not None and run["released"]
     assert abs(run["contact_force_mean_N"] - ref) <= 0.5 * ref
     assert contact(model, env, "exp", delay, architecture="tdpa", hose_m=hose, jitter_s=0.01,
@@ -224,3 +221,15 @@ def test_without_action_tdpa_is_the_4ch_law(model) -> None:
             u4 = s4.supervisor.command(now, y, f, yr, fr)
             ut = st.supervisor.command(now, y, f, yr, fr, v, 1e9)
             assert ut == pytest.approx(u4, abs=1e-12)
+
+
+@pytest.mark.parametrize("env", ["stiff", "soft"])
+def test_tdpa_costs_nothing_without_delay(model, env: str) -> None:
+    """Rig, experimental gains, no hose, 0 s: contact force error at most 1.2x 4ch's and free-motion
+    tracking at most 2x (measured: 1.00x and 1.00x). The ports are the physical interactions, so free
+    motion books nothing at the slave, and v_min = 10 x the velocity estimate's noise keeps the damper off
+    the noise."""
+    a = scenario_run(model, env, 0.0)
+    b = scenario_run(model, env, 0.0, architecture="tdpa")
+    assert b["contact_force_rms_N"] <= 1.2 * a["contact_force_rms_N"], (a, b)
+    assert b["free_tracking_rms_mm"] <= 2.0 * a["free_tracking_rms_mm"], (a, b)

@@ -163,6 +163,11 @@ class RigSensors:
         self._last_position = y
         return Reading(y, self._velocity, f)
 
+    @property
+    def velocity_noise_m_per_s(self) -> float:
+        """:func:`velocity_noise_m_per_s` of these sensors, m/s RMS."""
+        return velocity_noise_m_per_s(self.params, self.sample_period_s)
+
     def velocity_response(self, frequency_Hz: float) -> complex:
         """H(e^{j w T}) of the velocity estimate: reading / true position, (m/s)/m.
 
@@ -173,3 +178,18 @@ class RigSensors:
         a, t = self._a, self.sample_period_s
         z1 = np.exp(-1j * 2.0 * math.pi * frequency_Hz * t)
         return complex((1.0 - a) * (1.0 - z1) / (t * (1.0 - a * z1)))
+
+
+def velocity_noise_m_per_s(params: SensorParams, sample_period_s: float) -> float:
+    """RMS noise of the velocity estimate at rest, m/s: the position reading's noise (Gaussian and
+    quantization, ``sqrt(sigma^2 + q^2 / 12)``, white) through the filtered difference ``H(z)``.
+
+    Its impulse response is ``h_0 = (1 - a) / T``, ``h_k = -(1 - a)^2 a^(k - 1) / T``, so
+    ``sum h_k^2 = 2 (1 - a)^2 / (T^2 (1 + a))`` (with the rig's values: 0.68 mm/s).
+    """
+    if not (math.isfinite(sample_period_s) and sample_period_s > 0.0):
+        raise ValueError(f"sample_period_s must be > 0, got {sample_period_s!r}")
+    q = 2.0 * params.position_full_scale_m / 2 ** params.position_adc_bits if params.position_adc_bits > 0 else 0.0
+    sigma = math.sqrt(params.position_noise_m ** 2 + q ** 2 / 12.0)
+    a = math.exp(-2.0 * math.pi * params.velocity_cutoff_Hz * sample_period_s)
+    return sigma * (1.0 - a) / sample_period_s * math.sqrt(2.0 / (1.0 + a))

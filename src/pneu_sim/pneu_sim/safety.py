@@ -195,11 +195,14 @@ class Supervisor:
         controller's limits.
     period_s : float, optional
         Control period, s (required with ``passivity``).
+    velocity_noise_m_per_s : float, optional
+        RMS noise of the side's velocity reading, m/s (``tdpa``'s v_min).
     """
 
     def __init__(self, role: str, gains: FourChannelGains, limits: SafetyParams, stroke_m: float,
                  force_gain_N_per_V: float, expected_delay_ns: int = 0, *,
-                 passivity: PassivityParams | None = None, period_s: float | None = None) -> None:
+                 passivity: PassivityParams | None = None, period_s: float | None = None,
+                 velocity_noise_m_per_s: float = 0.0) -> None:
         if role not in ("master", "slave"):
             raise ValueError("role must be master or slave")
         if expected_delay_ns < 0:
@@ -213,7 +216,8 @@ class Supervisor:
                 raise ValueError("tdpa needs the passivity parameters and the control period")
             if not (gains.c2 == gains.c3 > 0.0 and gains.cm == -gains.c4 == gains.c1):
                 raise ValueError("tdpa needs the 4-channel position-force gains (C_2 = C_3 > 0, C_m = -C_4 = C_1)")
-            self.port = PassivityPort(passivity, period_s, force_gain_N_per_V * gains.saturation_V)
+            self.port = PassivityPort(passivity, period_s, force_gain_N_per_V * gains.saturation_V,
+                                      velocity_noise_m_per_s)
         self.role = role
         self.gains = gains
         self.limits = limits
@@ -398,10 +402,12 @@ class Supervisor:
 
         Each mode's law is written ``u = -+C_f F + local`` with ``F`` the force
         reference the channel delivers (:mod:`pneu_sim.tdpa`); the observer
-        books ``P = (F + f_e) v_s`` (slave) or ``-(F + f_h) v_m`` (master) and
+        books ``P = f_e v_s`` (slave) or ``-f_h v_m`` (master) and
         the controller's ``alpha`` turns ``F`` into ``F -+ alpha v``.  Where a mode uses no
         remote term (the slave's safe hold, the master's own fault) the port
-        sees no power.  Identical to :meth:`command` of ``4ch`` while the
+        sees no power.  The port power is the measured interaction's,
+        ``f_e v_s`` and ``-f_h v_m`` (the teleoperator's two ports:
+        :mod:`pneu_sim.tdpa`, "The port power").  Identical to :meth:`command` of ``4ch`` while the
         controller does not act.
         """
         fresh = self._fresh(now_ns)
@@ -433,7 +439,7 @@ class Supervisor:
             if beta >= 1.0:
                 beta = 1.0
             force_ref = (g.c1 * ref - g.cs * y) / cf + beta * f_r
-            alpha = port.step((force_ref + f) * v, v, e_r)
+            alpha = port.step(f * v, v, e_r)
             u = cf * (force_ref - alpha * v) - beta * g.c5 * f
             return _clamp(u, limit)
         if self.mode == "safe_hold":  # its own driver failed
@@ -442,5 +448,5 @@ class Supervisor:
         a = self._master_fade(now_ns, fresh)
         y_s = y_r if a >= 1.0 else y + a * (y_r - y)
         force_ref = (g.cm * y + g.c4 * y_s) / cf + (f_r if a >= 1.0 else a * f_r)
-        alpha = port.step(-(force_ref + f) * v, v, e_r)
+        alpha = port.step(-f * v, v, e_r)
         return _clamp(-cf * (force_ref + alpha * v) + g.c6 * f, g.saturation_V)

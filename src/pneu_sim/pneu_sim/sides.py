@@ -255,6 +255,14 @@ def open_driver(spec: str, timeout_s: float = 0.005, saturation_V: float = 10.0)
     raise ScenarioError("driver", f"{spec!r}: choose sim or serial:PORT")
 
 
+def reading_velocity_noise(model: Model, plant: str, period_s: float) -> float:
+    """RMS noise of the velocity the controller reads, m/s: the rig's sensors' with ``plant=rig``
+    (:func:`pneu_sim.rig_sensors.velocity_noise_m_per_s`), 0 with the paper's exact readings."""
+    from .rig_sensors import velocity_noise_m_per_s
+
+    return velocity_noise_m_per_s(model.rig.sensors, period_s) if plant == "rig" else 0.0
+
+
 def build_side(model: Model, role: str, gains: str, architecture: str,
                environment: str | None = None, *, driver: SimulatedCylinder | None = None,
                rest_position_m: float | None = None, expected_delay_ns: int = 0,
@@ -300,6 +308,8 @@ def build_side(model: Model, role: str, gains: str, architecture: str,
             raise ValueError("the slave needs an environment")
         driver = slave_driver(model, environment, plant=plant, hose_m=hose_m, seed=seed)
     rest = model.hand.start_m if rest_position_m is None else rest_position_m
+    period_s = model.period_ns / 1e9
     sup = Supervisor(role, g, model.safety, model.cylinder.stroke_m, model.force_gain_N_per_V, expected_delay_ns,
-                     passivity=model.passivity, period_s=model.period_ns / 1e9)
+                     passivity=model.passivity, period_s=period_s,
+                     velocity_noise_m_per_s=reading_velocity_noise(model, plant, period_s))
     return driver, ControlSide(role, sup, rest)

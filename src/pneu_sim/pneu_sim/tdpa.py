@@ -18,34 +18,54 @@ both sides' coupling terms, one observer and one controller per side, as in
 Rebelo and Schiele ("Time domain passivity controller for 4-channel
 time-delay bilateral teleoperation", IEEE Trans. Haptics 8(1), 79-89, 2015).
 
-Ports, with the pneumatic actuators
-------------------------------------
-A valve-driven cylinder is no force source: its force follows the valve
-input through the chamber pressures (and the hoses), a lag of tens of
-milliseconds.  So the ports are not put at the actuator force.  In the
-position-force 4-channel law (:mod:`pneu_sim.control`, ``C_1 = C_s = C_m =
--C_4 = C_y``, ``C_2 = C_3 = C_f``) each side is a *local force loop* on its own
-force sensor, tracking a force reference that the channel delivers::
+The law in force-reference form
+-------------------------------
+In the position-force 4-channel law (:mod:`pneu_sim.control`, ``C_1 = C_s =
+C_m = -C_4 = C_y``, ``C_2 = C_3 = C_f``) each side is a *local force loop* on
+its own force sensor, tracking a force reference that the channel delivers::
 
     slave:  u_s =  C_f (F_s - f_e) + f_e / K_F,   F_s = f_h(t - T) + K_c (y_m(t - T) - y_s)
     master: u_m = -C_f (F_m - f_h) - f_h / K_F,   F_m = f_e(t - T) + K_c (y_m - y_s(t - T))
 
 with the coupling stiffness ``K_c = C_y / C_f`` (1000 N/m with the
-experimental gains).  The ports are these references and the local
-velocities: the network asks the slave to push the environment with ``F_s``
-(power out of the network ``P_s = F_s v_s``) and the master to push back on
-the hand with ``F_m`` (``P_m = -F_m v_m``).  The references are signals the
-controller sets exactly, so the observer books what the network asks for;
-the pressure dynamics, the hoses and the local loop that realizes the
-reference stay on the device's side of the port, with the hand and the
-environment.  What the passivity argument then needs of each side - its
-local loop with its device and termination seen from the reference is
-passive - holds within the force loop's bandwidth and is not proven above
-it; that part is checked on the simulator (delays 0-0.5 s, hoses 0-10 m).
+experimental gains).  The controller acts on these references (``F_s -
+alpha v_s``, ``F_m + alpha v_m``): a valve-driven cylinder is no force source
+(its force follows the valve input through the chamber pressures and the
+hoses, tens of milliseconds later), so the damping it asks for reaches the
+port through the local loop.
 
-Observer and controller (per side, at every control period ``T``)::
+The port power
+--------------
+Artigas et al. (2011) draw the delayed teleoperator as a network of
+conjugate pairs: a port is where a force and a velocity meet, and the
+network's energy is what enters at its ports less what leaves.  In a
+4-channel law the force channels carry *measured* forces: the slave's
+reference ``F_s`` contains the hand's force ``f_h``, while the master's
+reference ``F_m`` absorbs only the coupling's ``K_c (y_m - y_s)`` in free
+motion.  Between the two references, then, the channel is no network of
+conjugate pairs: the power ``F_s v_s`` it delivers comes from the master's
+local loop (its force feedforward ``C_6 f_h``), not from the master port.
+The local loops belong to the network, as the transparent 4-channel
+teleoperator is the whole two-port between the operator and the environment
+(Lawrence, IEEE TRA 9(5), 1993; Ryu, Kwon and Hannaford 2004 put the
+observers on the ports of the two-port they make passive).  Its ports are the
+physical interactions, where the side's sensors measure a force and a
+velocity::
 
-    P = port power (above);  E_out += P T if P > 0,  E_in += -P T if P < 0
+    P_m = -f_h v_m   leaving the network at the master (the hand pushes with f_h at v_m),
+    P_s =  f_e v_s   leaving it at the slave (the slave pushes the environment),
+
+and it is passive when what leaves at one side is covered by what entered at
+the other, delayed (``E_out,s <= E_in,m``, ``E_out,m <= E_in,s``: the time
+delay power network of Ryu, Artigas and Preusche 2010), or at the same side
+a moment before (the reflection below).  In free motion ``f_e = 0``: the
+slave port books nothing and the controller cannot act there; the energy the
+compressed air gives the pistons in free motion is the local loops' own, and
+is judged only where it reaches the operator or the environment.
+
+Observer and controller (per side, at every control period ``T``)::Observer and controller (per side, at every control period ``T``)::
+
+    P = port power (above: f_e v_s, -f_h v_m);  E_out += P T if P > 0,  E_in += -P T if P < 0
     W = E_sent,other(received) + E_reflected - E_out       (the passivity observer)
     if W < 0: reflect own input kept back (E_reflected += min(reservoir, -W))
     alpha* = min(-W / (T v^2), F_max / |v|) if W < 0 and |v| >= v_min, else 0
@@ -98,7 +118,13 @@ class PassivityParams:
     Attributes
     ----------
     min_speed_m_per_s : float
-        v_min: below this |velocity| the controller does not act, m/s.
+        The least v_min, m/s: a numerical floor for a side whose velocity is
+        exact (the paper plant's ideal sensors).
+    velocity_noise_multiple : float
+        v_min is this many times the velocity estimate's RMS noise (or
+        ``min_speed_m_per_s``, if larger): below it the estimate is too
+        noisy for the damper's force ``alpha v`` and its booked dissipation
+        ``alpha v^2 T`` to be the real ones.
     reflection_time_s : float
         tau_r: time constant with which a side's own input energy is released
         to the other side; until then it can cover output at the same port
@@ -110,11 +136,12 @@ class PassivityParams:
     """
 
     min_speed_m_per_s: float
+    velocity_noise_multiple: float
     reflection_time_s: float
     damping_time_constant_s: float
 
     def __post_init__(self) -> None:
-        positive(self, "min_speed_m_per_s", "reflection_time_s", "damping_time_constant_s")
+        positive(self, "min_speed_m_per_s", "velocity_noise_multiple", "reflection_time_s", "damping_time_constant_s")
 
 
 class PassivityPort:
@@ -129,6 +156,9 @@ class PassivityPort:
         F_max, the largest damping force asked of the actuator, N: the
         supervisor gives ``K_F`` times the valve's rated input, the largest
         static force its law can command.
+    velocity_noise_m_per_s : float, optional
+        RMS noise of the side's velocity estimate, m/s (0: exact), which
+        sets ``min_speed_m_per_s`` (:class:`PassivityParams`).
 
     Attributes
     ----------
@@ -152,10 +182,15 @@ class PassivityPort:
         Periods in which W stayed negative (speed below v_min or force limit).
     """
 
-    def __init__(self, params: PassivityParams, period_s: float, max_force_N: float) -> None:
+    def __init__(self, params: PassivityParams, period_s: float, max_force_N: float,
+                 velocity_noise_m_per_s: float = 0.0) -> None:
         if not (period_s > 0.0 and max_force_N > 0.0):
             raise ValueError("period_s and max_force_N must be > 0")
+        if not (math.isfinite(velocity_noise_m_per_s) and velocity_noise_m_per_s >= 0.0):
+            raise ValueError(f"velocity_noise_m_per_s must be finite and >= 0, got {velocity_noise_m_per_s!r}")
         self.params = params
+        self.min_speed_m_per_s = max(params.min_speed_m_per_s, params.velocity_noise_multiple * velocity_noise_m_per_s)
+        """v_min, m/s: the controller acts only above it."""
         self.period_s = float(period_s)
         self.max_force_N = float(max_force_N)
         self._release = 1.0 - math.exp(-self.period_s / params.reflection_time_s)
@@ -210,7 +245,7 @@ class PassivityPort:
             self.energy_reflected_J += take
             w += take
         v = abs(velocity_m_per_s)
-        fast = v >= self.params.min_speed_m_per_s
+        fast = v >= self.min_speed_m_per_s
         wanted = min(-w / (t * v * v), self.max_force_N / v) if (w < 0.0 and fast) else 0.0
         self._wanted += self._follow * (wanted - self._wanted)
         alpha = self._wanted if fast else 0.0
