@@ -70,6 +70,21 @@ def test_velocity_noise_of_the_filtered_difference(rig) -> None:
     np.testing.assert_allclose(v.std(), expected, rtol=0.05)   # 0.68 mm/s with the rig's values
 
 
+def test_velocity_noise_with_quantization_is_what_tdpa_takes(rig) -> None:
+    """``velocity_noise_m_per_s`` (tdpa's v_min comes from it) against the sensors themselves, noise and
+    16-bit quantization on: the position read at rest, 20000 samples (std known to 0.5 %), within 5 %
+    (the quantization error taken as white, q^2 / 12: its noise is 1.6 codes rms)."""
+    from pneu_sim.rig_sensors import velocity_noise_m_per_s
+
+    sensors = RigSensors(rig, PERIOD_S, seed=12)
+    v = np.array([sensors.measure(0.05 + 1e-7 * math.sin(i), 0.0).velocity_m_per_s for i in range(SAMPLES)])[100:]
+    np.testing.assert_allclose(v.std(), velocity_noise_m_per_s(rig, PERIOD_S), rtol=0.05)
+    assert sensors.velocity_noise_m_per_s == velocity_noise_m_per_s(rig, PERIOD_S)
+    assert velocity_noise_m_per_s(_ideal(rig), PERIOD_S) == 0.0
+    with pytest.raises(ValueError, match="sample_period_s"):
+        velocity_noise_m_per_s(rig, 0.0)
+
+
 def test_seeded_and_reproducible(rig) -> None:
     def run(seed: int) -> list[float]:
         s = RigSensors(rig, PERIOD_S, seed=seed)

@@ -12,6 +12,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from hypothesis import HealthCheck, given, settings, strategies as st
 
 from pneu_msgs_py import cdr, topics as T
 from pneu_msgs_py.msg import Header, JointState, Time
@@ -233,3 +234,50 @@ def test_tdpa_costs_nothing_without_delay(model, env: str) -> None:
     b = scenario_run(model, env, 0.0, architecture="tdpa")
     assert b["contact_force_rms_N"] <= 1.2 * a["contact_force_rms_N"], (a, b)
     assert b["free_tracking_rms_mm"] <= 2.0 * a["free_tracking_rms_mm"], (a, b)
+
+
+def _record_observer(port) -> list[tuple[float, bool]]:
+    """Wrap ``port.step`` to keep, each period, W after the step and whether the controller could act
+    (|v| >= v_min and its force alpha |v| below the cap F_max)."""
+    rec: list[tuple[float, bool]] = []
+    step = port.step
+
+    def recorded(power_W: float, velocity_m_per_s: float, remote_energy_J: float) -> float:
+        alpha = step(power_W, velocity_m_per_s, remote_energy_J)
+        v = abs(velocity_m_per_s)
+        free = v >= port.min_speed_m_per_s and alpha * v < 0.99 * port.max_force_N
+        rec.append((port.observer_J, free))
+        return alpha
+
+    port.step = recorded
+    return rec
+
+
+@settings(max_examples=12, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow])
+@given(env=st.sampled_from(["stiff", "soft"]), delay_s=st.sampled_from([0.0, 0.01, 0.05, 0.1, 0.2, 0.5]),
+       hose_m=st.sampled_from([0.0, 2.0, 5.0, 10.0]), jitter_s=st.sampled_from([0.0, 0.002, 0.01]),
+       loss=st.sampled_from([0.0, 0.05, 0.1]), fingertip=st.booleans(), seed=st.integers(0, 1000))
+def test_passivity_property_the_observer_never_stays_negative_once_the_controller_can_act(
+        model, env, delay_s, hose_m, jitter_s, loss, fingertip, seed) -> None:
+    """Randomized scenarios (rig, exp gains, tdpa; environment, delay, hoses, jitter, loss, the operator's
+    grip, seed): on each side, every stretch of negative W ends within 5 tau_a of periods in which the
+    controller can act (|v| >= v_min, its force under the cap: below v_min no damper dissipates anything,
+    at the cap it dissipates all it can), and the run ends with W >= 0 or the controller unable to act."""
+    from pneu_sim.simulate import Simulation
+
+    m = with_grip(model) if fingertip else model
+    sc = Scenario(env, delay_s, gains="exp", architecture="tdpa", plant="rig", hose_m=hose_m, jitter_s=jitter_s,
+                  loss=loss, seed=seed, duration_s=6.0)
+    sim = Simulation(sc, m)
+    recs = {role: _record_observer(side.supervisor.port)
+            for role, side in (("master", sim.master_side), ("slave", sim.slave_side))}
+    sim.run()
+    limit = 5 * m.passivity.damping_time_constant_s / T_S
+    for role, rec in recs.items():
+        acting = worst = 0
+        for w, free in rec:
+            acting = acting + int(free) if w < -1e-12 else 0
+            worst = max(worst, acting)
+        assert worst <= limit, (role, worst)
+        w_end, free_end = rec[-1]
+        assert w_end >= -1e-12 or not free_end, (role, w_end)

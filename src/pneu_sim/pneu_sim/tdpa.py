@@ -90,7 +90,11 @@ entered: ``E_out,m + E_out,s <= E_in,m + E_in,s``):
   dissipates the whole deficit in one period, a force step the chamber
   pressures cannot make (the valve saturates for a period and the force
   arrives tens of ms later); alpha instead follows it with ``tau_a``, and only
-  what is applied is booked.  W can then stay negative for a few ``tau_a``.
+  what is applied is booked.  W can then stay negative for a while; after
+  ``CATCH_UP_TAU`` (5) ``tau_a`` of periods in which the controller could act
+  and W stayed negative, alpha steps to the whole deficit, as the textbook
+  controller does, so no deficit outlives that (the passivity property test,
+  ``tests/pneu_sim/test_sim_tdpa.py``, on randomized scenarios).
 
 ``F_max`` is the largest static force the law can command, ``K_F`` times the
 valve's rated input (a damper the valve cannot realize dissipates nothing more); below ``v_min`` the velocity
@@ -109,6 +113,10 @@ import math
 from dataclasses import dataclass
 
 from .params import positive
+
+
+CATCH_UP_TAU = 5.0
+"""After this many tau_a of a deficit the damper could act on, it steps to the whole of it."""
 
 
 @dataclass(frozen=True)
@@ -198,6 +206,8 @@ class PassivityPort:
         self.damping_Ns_per_m = 0.0
         """The damping alpha of the last period, N s/m."""
         self._wanted = 0.0
+        self._short = 0  # consecutive periods with W < 0 in which the controller could act
+        self._catch_up = max(1, int(round(CATCH_UP_TAU * params.damping_time_constant_s / self.period_s)))
         self.energy_in_J = 0.0
         self.energy_sent_J = 0.0
         self.energy_reflected_J = 0.0
@@ -248,6 +258,9 @@ class PassivityPort:
         fast = v >= self.min_speed_m_per_s
         wanted = min(-w / (t * v * v), self.max_force_N / v) if (w < 0.0 and fast) else 0.0
         self._wanted += self._follow * (wanted - self._wanted)
+        self._short = self._short + 1 if (w < 0.0 and fast) else 0
+        if self._short >= self._catch_up:  # a deficit the lagging damper has not removed: the textbook step
+            self._wanted = wanted
         alpha = self._wanted if fast else 0.0
         if alpha > 0.0:
             dissipated = alpha * v * v * t
