@@ -184,6 +184,14 @@ def test_irregular_motion_is_oscillating_and_a_kink_is_not() -> None:
     assert r["verdict"] == "oscillating" and r["kind"] == "irregular" and r["frequency_Hz"] is None, r
     start = 0.05 + 0.02 * np.clip(t - 3.0, 0.0, None) ** 2  # at rest, then accelerating from 3 s
     assert _judge(_noisy(start), t)["verdict"] == "stable"
+    # one transient is no sustained motion: a 2 N force step 1 s before the end, on the force sensor's noise
+    f = 3.0 + 2.0 * (t > t[-1] - 1.0) + np.random.default_rng(4).normal(0.0, 0.01, t.size)
+    r = O.classify(t, {"slave.force": O.Signal(f, "N", 0.01)}, np.zeros(t.size, bool))
+    assert r["verdict"] == "stable", r
+    # a ramp sampled at 1 kHz (an even moving average would leave half a sample of its slope)
+    t1 = np.arange(0.0, 6.0, 0.001)
+    ramp = 0.02 + 0.06 * t1 + np.random.default_rng(5).normal(0.0, NOISE_M, t1.size)
+    assert O.classify(t1, {"slave.position": O.Signal(ramp, "m", RES_M)}, np.zeros(t1.size, bool))["verdict"] == "stable"
 
 
 def test_the_rig_resolution_comes_from_the_parameter_files() -> None:

@@ -28,13 +28,16 @@ def _result(model, env: str, delay: float) -> dict:
 def test_zero_delay_meets_the_paper(model, env: str) -> None:
     r = _result(model, env, 0.0)
     st = r["stability"]
-    # free motion and the end at rest; in contact the sim gains chatter at the 500 Hz loop's Nyquist
-    # frequency (C_f above the critical gain of the loop in contact: the linear model's mode, 250 Hz):
-    # sustained against the stiff obstacle, dying out against the soft one
+    # free motion and the end at rest; in contact the sim gains chatter (C_f above the critical gain of the
+    # loop in contact, whose mode is at the 500 Hz loop's Nyquist frequency, 250 Hz): a 250 Hz limit cycle
+    # against the stiff obstacle, the slave bouncing irregularly on the soft one
     assert st["phases"]["free"]["verdict"] == "stable" and st["phases"]["end"]["verdict"] == "stable", st
     c = st["phases"]["contact"]
-    assert c["verdict"] == {"stiff": "oscillating", "soft": "settling"}[env], c
-    assert c["frequency_Hz"] == pytest.approx(250.0, abs=0.5)
+    assert c["verdict"] == "oscillating", c
+    if env == "stiff":
+        assert c["frequency_Hz"] == pytest.approx(250.0, abs=0.5)
+    else:
+        assert c["kind"] == "irregular" and c["signal"].endswith(".force"), c
     assert r["free_force_peak_N"] <= 1.5          # paper: about +-1 N
     assert r["free_tracking_rms_mm"] <= 1.0       # "the slave follows correctly the master"
     assert 1.3 < r["first_contact_s"] < 1.8       # about 1.5 s of free motion

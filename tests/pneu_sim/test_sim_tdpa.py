@@ -152,7 +152,7 @@ def test_tdpa_is_stable_and_does_the_task(model, env: str, delay: float, hose: f
     """Rig model, exp gains: stable held in contact; contact reached, mean force within 50 % of 4ch's at
     0 s, released. Free motion as 4ch's (the slave port books nothing there, so the controller cannot act):
     at rest or settling. In the scenario's contact the passivity controller's action, as the operator
-    releases, shows as broadband force on the master (its chatter: irregular, under 3 N). At 0.5 s with
+    releases, shows as broadband force on both sides (its chatter: irregular, under 3 N). At 0.5 s with
     10 m hoses against the stiff obstacle the end carries a slow valve ripple (2.1 Hz, 0.07 V), which 4ch
     does not: under 0.1 V."""
     ok = ("stable", "settling")
@@ -161,7 +161,7 @@ def test_tdpa_is_stable_and_does_the_task(model, env: str, delay: float, hose: f
     ph = run["phases"]
     assert ph["free"]["verdict"] in ok, run
     c = ph["contact"]
-    assert c["verdict"] in ok or (c["kind"] == "irregular" and c["signal"] == "master.force"
+    assert c["verdict"] in ok or (c["kind"] == "irregular" and c["signal"].endswith(".force")
                                   and c["amplitude"] < 3.0), run
     e = ph["end"]
     assert e["verdict"] in ok or (delay == 0.5 and e["signal"].endswith(".valve") and e["amplitude"] < 0.1), run

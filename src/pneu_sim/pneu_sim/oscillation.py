@@ -90,7 +90,9 @@ DOMINANCE_MIN = 1.0
 MAX_MODES = 3
 IRREGULAR_MIN = 10.0
 IRREGULAR_BAND_HZ = 20.0
-IRREGULAR_WINDOWS = 3
+IRREGULAR_WINDOWS = 4
+IRREGULAR_PRESENT = 3
+IRREGULAR_DECAY = 0.5
 MIN_PRESENT = 2
 DECAY_RATIO_LIMIT = 0.9
 NUMERICAL_FLOOR = 1e-9
@@ -364,7 +366,8 @@ def analyse(name: str, t_s: np.ndarray, signal: Signal) -> Oscillation:
     peaks = _peaks(mean_spec, lo, MAX_MODES, 4 * PAD_FACTOR)  # 4 / W: twice Hann's main lobe half-width
     rms_floor = max(signal.resolution, NUMERICAL_FLOOR * scale)
     if not peaks:
-        return (_irregular(name, signal.unit, x, np.asarray(starts), w, dt, rms_floor) if signal.sensed else None) or \
+        last_rest = _trend_residual(x[starts[-1]:starts[-1] + w], basis, pinv)
+        return (_irregular(name, signal.unit, last_rest, float(t_s[-1]), dt, rms_floor) if signal.sensed else None) or \
             Oscillation(name, signal.unit, None, 0.0, 0.0, 0.0, None, False, "stable")
     nyquist = float(freq[-1])
     fs = []
@@ -390,46 +393,51 @@ def analyse(name: str, t_s: np.ndarray, signal: Signal) -> Oscillation:
     results = []
     for j, f in enumerate(fs):
         near = np.abs(freq - f) <= 0.5 / (w * dt)
+        # at Nyquist a sinusoid and its mirror image add: the peak is (A sum(hann))^2, four times an interior one's
+        peak_gain = 4.0 * gain if f == nyquist else gain
         col = basis.shape[1] + 2 * j
         amps, floors, present = [], [], []
         for i, coef in enumerate(fits):
             amp = float(math.hypot(coef[col], coef[col + 1]))
             fl = max(math.sqrt(_local_floor(specs[i], freq, f, lobe, f_min) / gain), num_floor)
-            pk = math.sqrt(float(np.max(specs[i][near])) / gain) if near.any() else 0.0
+            pk = math.sqrt(float(np.max(specs[i][near])) / peak_gain) if near.any() else 0.0
             amps.append(amp)
             floors.append(fl)
             present.append(fl > 0 and pk >= SNR_MIN * fl and amp > num_floor
                            and amp / math.sqrt(2.0) >= DOMINANCE_MIN * rests[i])
         results.append(_judge_mode(name, signal.unit, f, np.asarray(starts), w, dt, amps, floors, present))
-    irregular = _irregular(name, signal.unit, x, np.asarray(starts), w, dt, rms_floor) if signal.sensed else None
+    last_rest = x[starts[-1]:starts[-1] + w] - design @ fits[-1]  # the last window less trend and modes
+    irregular = _irregular(name, signal.unit, last_rest, float(t_s[-1]), dt, rms_floor) if signal.sensed else None
     if irregular is not None:
         results.append(irregular)
     return max(results, key=lambda r: (VERDICTS.index(r.verdict), r.kind == "periodic", r.snr))
 
 
-def _irregular(name: str, unit: str, x: np.ndarray, starts: np.ndarray, w: int, dt: float,
+def _irregular(name: str, unit: str, residual: np.ndarray, end_s: float, dt: float,
                rms_floor: float) -> Oscillation | None:
-    """Broadband motion above ``IRREGULAR_BAND_HZ`` (the signal less its moving average over
-    ``1 / IRREGULAR_BAND_HZ``, whose first null is there: the operator's motion, a contact's onset or a
-    release leave little above it), in each of the phase's last ``IRREGULAR_WINDOWS`` windows
-    ``IRREGULAR_MIN`` times the instrument's RMS or more: ``oscillating`` when it does not decay
-    (``DECAY_RATIO_LIMIT``), else ``settling``; None when it is not there.  White noise keeps
-    sqrt(1 - 1/m) of its RMS through that filter of ``m`` samples: about the instrument's RMS."""
-    m = max(2, int(round(1.0 / (IRREGULAR_BAND_HZ * dt))))
-    if len(starts) < IRREGULAR_WINDOWS or rms_floor <= 0 or w <= 2 * m:
+    """Broadband motion in the phase's last window: what the trend and the candidate modes leave
+    (``residual``), less its centred moving average over ``1 / IRREGULAR_BAND_HZ`` (an odd number ``m`` of
+    samples, whose first null is there), ``IRREGULAR_MIN`` times the instrument's RMS or more in
+    ``IRREGULAR_PRESENT`` of ``IRREGULAR_WINDOWS`` disjoint segments of that window (a single transient, a
+    contact's onset or a release, some 50 ms long, touches at most two of them; a bounce that leaves the
+    surface now and then fills most); ``settling`` when its RMS fell below ``IRREGULAR_DECAY`` (half) of
+    the first such segment's by the last (broadband motion fluctuates from segment to segment: a decay
+    must be clear to count), else ``oscillating``; None when it is not there.  White noise keeps
+    sqrt(1 - 1/m) of its RMS through that filter: about the instrument's RMS."""
+    m = max(3, int(round(1.0 / (IRREGULAR_BAND_HZ * dt)))) | 1
+    k = IRREGULAR_WINDOWS
+    seg = (residual.size - m + 1) // k
+    if seg < 2 * m or rms_floor <= 0:
         return None
-    kernel = np.full(m, 1.0 / m)
-    rests = []
-    for s0 in starts[-IRREGULAR_WINDOWS:]:
-        xw = x[s0:s0 + w]
-        hf = xw[m // 2: m // 2 + w - m + 1] - np.convolve(xw, kernel, mode="valid")
-        rests.append(float(np.sqrt(np.mean(hf ** 2))))
-    last = np.asarray(rests)
-    if not np.all(last >= IRREGULAR_MIN * rms_floor):
+    hf = residual[m // 2: m // 2 + k * seg] - np.convolve(residual, np.full(m, 1.0 / m), mode="valid")[:k * seg]
+    rms = np.sqrt(np.mean(hf.reshape(k, seg) ** 2, axis=1))
+    hit = rms >= IRREGULAR_MIN * rms_floor
+    if hit.sum() < IRREGULAR_PRESENT:
         return None
-    centres = (starts[-IRREGULAR_WINDOWS:] + w / 2.0) * dt
-    growth = float(np.polyfit(centres, np.log(last), 1)[0])
-    verdict = "oscillating" if growth >= math.log(DECAY_RATIO_LIMIT) else "settling"
+    centres = end_s - (k * seg - seg * (np.arange(k) + 0.5)) * dt
+    last = rms[hit]
+    growth = float(np.polyfit(centres[hit], np.log(last), 1)[0])
+    verdict = "settling" if last[-1] < IRREGULAR_DECAY * last[0] else "oscillating"
     return Oscillation(name, unit, None, math.sqrt(2.0) * float(last[-1]), math.sqrt(2.0) * rms_floor,
                        float(last[-1]) / rms_floor, growth, True, verdict, kind="irregular")
 

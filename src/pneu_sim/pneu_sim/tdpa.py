@@ -63,7 +63,7 @@ slave port books nothing and the controller cannot act there; the energy the
 compressed air gives the pistons in free motion is the local loops' own, and
 is judged only where it reaches the operator or the environment.
 
-Observer and controller (per side, at every control period ``T``)::Observer and controller (per side, at every control period ``T``)::
+Observer and controller (per side, at every control period ``T``)::
 
     P = port power (above: f_e v_s, -f_h v_m);  E_out += P T if P > 0,  E_in += -P T if P < 0
     W = E_sent,other(received) + E_reflected - E_out       (the passivity observer)
@@ -237,8 +237,9 @@ class PassivityPort:
         Parameters
         ----------
         power_W : float
-            Power leaving the network at this port with the reference as the
-            law computed it (before the controller), W.
+            Power leaving the network at this port, W: the measured
+            interaction's (``f_e v_s`` at the slave, ``-f_h v_m`` at the
+            master; the module's "The port power").
         velocity_m_per_s : float
             The port's velocity (the side's velocity reading), m/s.
         remote_energy_J : float
