@@ -321,13 +321,6 @@ def _peaks(spec: np.ndarray, lo: int, k: int, sep: int) -> list[int]:
     return [lo + i for i in out]
 
 
-def _local_floor(spec: np.ndarray, freq: np.ndarray, f: float, lobe_Hz: float, lo_Hz: float) -> float:
-    band = (freq >= max(f / 2.0, lo_Hz)) & (freq <= 2.0 * f) & (np.abs(freq - f) > lobe_Hz)
-    if not band.any():
-        band = np.abs(freq - f) > lobe_Hz
-    return float(np.median(spec[band]))
-
-
 def analyse(name: str, t_s: np.ndarray, signal: Signal) -> Oscillation:
     """The dominant oscillation of one signal over one phase (see the module's method).
 
@@ -396,11 +389,17 @@ def analyse(name: str, t_s: np.ndarray, signal: Signal) -> Oscillation:
         # at Nyquist a sinusoid and its mirror image add: the peak is (A sum(hann))^2, four times an interior one's
         peak_gain = 4.0 * gain if f == nyquist else gain
         col = basis.shape[1] + 2 * j
+        # every window's local floor and peak at once (the band depends on f only)
+        band = (freq >= max(f / 2.0, f_min)) & (freq <= 2.0 * f) & (np.abs(freq - f) > lobe)
+        if not band.any():
+            band = np.abs(freq - f) > lobe
+        window_floors = np.median(specs[:, band], axis=1)
+        window_peaks = np.max(specs[:, near], axis=1) if near.any() else np.zeros(len(starts))
         amps, floors, present = [], [], []
         for i, coef in enumerate(fits):
             amp = float(math.hypot(coef[col], coef[col + 1]))
-            fl = max(math.sqrt(_local_floor(specs[i], freq, f, lobe, f_min) / gain), num_floor)
-            pk = math.sqrt(float(np.max(specs[i][near])) / peak_gain) if near.any() else 0.0
+            fl = max(math.sqrt(float(window_floors[i]) / gain), num_floor)
+            pk = math.sqrt(float(window_peaks[i]) / peak_gain)
             amps.append(amp)
             floors.append(fl)
             present.append(fl > 0 and pk >= SNR_MIN * fl and amp > num_floor
