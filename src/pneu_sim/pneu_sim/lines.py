@@ -59,8 +59,19 @@ dispersion is 11-24 % near 200 Hz).  More segments do not help: at 2x and 4x
 worst at 5 bar.  The single relaxation state per link and per node, fitted
 at ~6 segments per metre, partly offsets that ladder's dispersion, and it
 cannot follow the wall shear's growth with frequency (~ sqrt(omega) in the
-exact line): a sum of several relaxation terms (Trikha 1975; Kagawa et al.
-1983), integrated exactly as they are stiff, is the way to the 10 %.  The loss states relax at up to
+exact line).  What the 10 % would take was measured in the frequency domain
+(the ladder's transfer function with given per-metre impedance and
+admittance): the ladder's dispersion falls to 1-2.5 % with the exact
+impedances when each node's capacitance is the mean of the lumped and the
+consistent (finite-element) one, a tridiagonal solve per evaluation, 22 %
+fewer segments for the same RK4 limit; the losses then need relaxation rates
+fixed in 1/s (up to the RK4 limit) with weights that change with the local
+pressure, and the heat exchange written on the node's mass so that mass is
+still conserved: 3 friction and 4 heat-exchange states per segment reach
+8.8 %, 3 + 3 reach 14.9 %.  That is 9 states per segment instead of 4 (1.8x
+the line states after the 22 %, and the lines dominate a hosed run): the
+10 m rig's 16x real time would fall to about 9x, below the 10x it must keep,
+so it was not built.  The loss states relax at up to
 ``619 a_v`` (2.6e3 1/s at 0.9 bar in 4 mm): :func:`pack_line` refuses a hose
 so narrow that RK4 could not integrate them.
 
