@@ -38,7 +38,8 @@ def _priorities(rt: int) -> None:
 
 
 def publisher(duration_s: float, rt: int) -> dict:
-    from pneu_msgs_py import cdr, topics as T
+    from pneu_msgs_py import cdr
+    from pneu_msgs_py import topics as T
     from pneu_msgs_py.middleware import create_node
 
     node = create_node("bare_pub")

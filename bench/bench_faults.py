@@ -24,9 +24,8 @@ import sys
 import tempfile
 from pathlib import Path
 
-from benchmarks_md import markers, write_section
-
 import numpy as np
+from benchmarks_md import markers, write_section
 
 BEGIN, END = markers("bench_faults")
 CUT_LENGTH_S = 1.5

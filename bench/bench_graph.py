@@ -45,9 +45,8 @@ import tempfile
 import time
 from pathlib import Path
 
-from benchmarks_md import markers, write_section
-
 import numpy as np
+from benchmarks_md import markers, write_section
 
 BEGIN, END = markers("bench_graph")
 NODES = ("pneu_master", "pneu_slave", "pneu_channel", "pneu_recorder")
@@ -210,7 +209,7 @@ def main() -> int:
             try:
                 import cyclonedds  # noqa: F401
             except ImportError:
-                raise SystemExit("--baseline needs the direct backend's package: pip install cyclonedds==11.0.1")
+                raise SystemExit("--baseline needs the direct backend's package: pip install cyclonedds==11.0.1") from None
             benv = baseline_env(args.baseline, Path(tmp))
             for env, delay in (("free", "0"), ("stiff", "0.1")):
                 pair = {"rclpy": [], "direct": []}
@@ -283,7 +282,8 @@ def main() -> int:
                      f"{_median(runs, 'published'):.0f} | {_median(runs, 'lost'):.0f} | "
                      f"{_median(runs, 'reader_lost'):.0f} |")
     lines += ["", "**CPU** per node, fraction of one core during the run:", "",
-              "| run | rt | cpu | master | slave | channel | recorder | total |", "| --- | --- | --- | --- | --- | --- | --- | --- |"]
+              "| run | rt | cpu | master | slave | channel | recorder | total |",
+              "| --- | --- | --- | --- | --- | --- | --- | --- |"]
     for (env, delay, rt, taskset), runs in results:
         cells = [statistics.median(r["cpu"][k] for r in runs) for k in NODES]
         lines.append(f"| {env} {delay} | {rt} | {taskset or 'both'} | " + " | ".join(f"{c:.3f}" for c in cells)

@@ -36,7 +36,6 @@ import tempfile
 from pathlib import Path
 
 import numpy as np
-
 from bench_graph import machine
 from benchmarks_md import markers, write_section
 
@@ -108,7 +107,8 @@ def main() -> int:
     total = every[:, -1]
     worst = every[total >= np.percentile(total, 99)]
     lines = [begin, f"## The zero-delay path, part by part (`bench/bench_latency_path.py{' --load' if args.load else ''}`)",
-             "", f"`orchestrate free 0`, {args.duration:g} s, {args.repeat} runs{' under a CPU hog on every core' if args.load else ''}, "
+             "", f"`orchestrate free 0`, {args.duration:g} s, {args.repeat} runs"
+             f"{' under a CPU hog on every core' if args.load else ''}, "
              f"the nodes' latency trace on, {every.shape[0]} samples joined by stamp; the floor "
              f"(`bench/bare_pair.py`, one hop, take time - stamp) in the same invocation: p50 {floor['p50']:.0f}, "
              f"p99 {floor['p99']:.0f} us. Machine: {machine()}.", "",

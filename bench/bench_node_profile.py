@@ -150,7 +150,7 @@ def render(env: str, delay: str, window_s: float, result: dict) -> str:
                      if line.startswith("model name"))
     except (OSError, StopIteration):
         model = cpu
-    lines = [BEGIN, f"## Where a node's CPU goes (`bench/bench_node_profile.py`)", "",
+    lines = [BEGIN, "## Where a node's CPU goes (`bench/bench_node_profile.py`)", "",
              f"Measured {time.strftime('%Y-%m-%d')} on {os.cpu_count()} cores ({model}), Linux {platform.release()}, "
              f"Python {platform.python_version()}: `orchestrate {env} {delay}`, default priorities, two windows of "
              f"{window_s:g} s in the middle of the run. First window: CPU per thread from "

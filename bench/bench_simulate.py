@@ -142,7 +142,8 @@ def _load_times(repeat: int) -> tuple[list[float], list[float]]:
 
 
 def _import_time() -> float:
-    code = "import time; t = time.perf_counter(); import pneu_sim.simulate, pneu_msgs_py.bag, pneu_sim.kernel as k; k.advance; print(time.perf_counter() - t)"
+    code = ("import time; t = time.perf_counter(); import pneu_sim.simulate, pneu_msgs_py.bag, pneu_sim.kernel as k; "
+            "k.advance; print(time.perf_counter() - t)")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     return float(out.stdout.strip())
 

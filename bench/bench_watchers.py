@@ -176,7 +176,8 @@ def main() -> int:
         if case not in results:
             continue
         runs = results[case]
-        med = lambda k: statistics.median(r[k] for r in runs)  # noqa: E731
+        def med(k: str, runs=runs) -> float:
+            return statistics.median(r[k] for r in runs)
         where = sorted(runs, key=lambda r: r["publish_max_ms"])[len(runs) // 2]["publish_max_where"]
         lines.append(f"| {label} | {med('publish_max_ms'):.2f} | {where} | {med('period_p99_ms'):.2f} / "
                      f"{med('period_max_ms'):.1f} | {med('delay_error_p99_ms'):.2f} | "

@@ -34,7 +34,8 @@ def main() -> int:
             st = r["stability"]
             print(f"| {env} | {delay} | {st['verdict']} | {r['free_tracking_rms_mm']:.3f} | "
                   f"{r['free_force_peak_N']:.2f} | {r['contact_force_rms_N']:.2f} | {r['contact_force_peak_N']:.1f} | "
-                  f"{r['contact_tracking_rms_mm']:.2f} | {'-' if st['verdict'] == 'stable' else st['phase'] + ': ' + oscillation_text(observation(st))} | "
+                  f"{r['contact_tracking_rms_mm']:.2f} | "
+                  f"{'-' if st['verdict'] == 'stable' else st['phase'] + ': ' + oscillation_text(observation(st))} | "
                   f"{st['hf_position_rms_mm']:.3f} | "
                   f"{st['hf_peak_Hz']:.1f} |")
     return 0

@@ -75,7 +75,7 @@ class FoxgloveClient:
 
     def decode(self, topic: str, payload: bytes) -> Any:
         """Decode with the advertised schema (ros2msg text parsed by rosbags into a fresh type store)."""
-        from rosbags.typesys import Stores, get_typestore, get_types_from_msg
+        from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 
         ch = self.channels[topic]
         assert ch["encoding"] == "cdr" and ch["schemaEncoding"] == "ros2msg", ch

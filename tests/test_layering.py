@@ -162,7 +162,7 @@ def _module_files() -> dict[str, Path]:
     return out
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def _graph() -> tuple[dict[str, Path], dict[str, dict[str, int]]]:
     """(modules, edges): ``edges[m][n]`` is the first line of ``m`` that imports ``n``."""
     files = _module_files()

@@ -1,4 +1,6 @@
-"""ament_python package: Channel node of the pneumatic teleoperator: relays the state streams with configurable delay, jitter and loss."""
+"""ament_python package: Channel node of the pneumatic teleoperator: relays the state streams with
+configurable delay, jitter and loss.
+"""
 from setuptools import setup
 
 package_name = 'pneu_channel'
@@ -15,7 +17,8 @@ setup(
     zip_safe=True,
     maintainer='pneu teleoperation team',
     maintainer_email='pneu-teleop@example.invalid',
-    description='Channel node of the pneumatic teleoperator: relays the state streams with configurable delay, jitter and loss.',
+    description=('Channel node of the pneumatic teleoperator: relays the state streams with configurable delay, jitter'
+                 ' and loss.'),
     license='Apache-2.0',
     tests_require=['pytest'],
     python_requires='>=3.11',

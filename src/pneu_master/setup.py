@@ -1,4 +1,6 @@
-"""ament_python package: Master node of the pneumatic teleoperator: master half of the 4-channel controller with the simulated master cylinder and hand (or a hardware driver)."""
+"""ament_python package: Master node of the pneumatic teleoperator: master half of the 4-channel controller
+with the simulated master cylinder and hand (or a hardware driver).
+"""
 from setuptools import setup
 
 package_name = 'pneu_master'
@@ -15,7 +17,8 @@ setup(
     zip_safe=True,
     maintainer='pneu teleoperation team',
     maintainer_email='pneu-teleop@example.invalid',
-    description='Master node of the pneumatic teleoperator: master half of the 4-channel controller with the simulated master cylinder and hand (or a hardware driver).',
+    description=('Master node of the pneumatic teleoperator: master half of the 4-channel controller with the '
+                 'simulated master cylinder and hand (or a hardware driver).'),
     license='Apache-2.0',
     tests_require=['pytest'],
     python_requires='>=3.11',

@@ -1,6 +1,6 @@
 """ament_python package: ROS-free core of the pneumatic teleoperator (model, control, simulator)."""
-from glob import glob
 import os
+from glob import glob
 
 from setuptools import setup
 

@@ -56,7 +56,7 @@ def test_readme_first_code_block_is_the_two_commands() -> None:
     assert first is not None and first.group(1).strip() == FIRST_BLOCK
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def _help(target: str) -> str:
     if target.startswith("bench/"):
         cmd = [sys.executable, str(ROOT / target), "--help"]

@@ -7,7 +7,6 @@ import sys
 from pathlib import Path
 
 import pytest
-
 from graph_scenarios import SCENARIOS
 from netns import two_hosts  # noqa: F401 (a fixture for the tests of this directory)
 

@@ -10,7 +10,6 @@ import time
 from pathlib import Path
 
 import pytest
-
 from graph_procs import wait_nodes
 
 from pneu_sim.bagdata import mode_timeline, safe_hold_summary

@@ -10,7 +10,6 @@ import time
 from pathlib import Path
 
 import pytest
-
 from graph_procs import alive, cmdline, descendants, wait_nodes
 
 

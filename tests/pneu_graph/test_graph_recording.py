@@ -10,9 +10,7 @@ import time
 from pathlib import Path
 
 import pytest
-
 from graph_procs import descendants, wait_nodes
-
 
 MAX_LOSS_S = 0.5
 """A recorder killed at any moment after the run starts loses at most this much of every stream (it closes a

@@ -9,7 +9,8 @@ import pytest
 
 
 def test_replay_republishes_the_bag(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
-    from pneu_msgs_py import cdr, topics as T
+    from pneu_msgs_py import cdr
+    from pneu_msgs_py import topics as T
     from pneu_msgs_py.middleware import create_node
     from pneu_sim.orchestrate import free_domain
 

@@ -3,7 +3,6 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-
 from graph_scenarios import SCENARIOS
 
 # The graph is asynchronous: the other side's sample reaches a controller 0-2 ms
@@ -65,7 +64,7 @@ def test_state_topics_at_500_hz(graph_runs, scenario) -> None:
 
 
 def test_experienced_delay_matches_request(graph_runs) -> None:
-    for (env, delay), run in graph_runs.items():
+    for (_env, delay), run in graph_runs.items():
         d = run["graph"]["delay_ms"]["master_to_slave"]
         assert d["p50"] == pytest.approx(float(delay) * 1e3, abs=2.0)
         assert d["p50"] >= float(delay) * 1e3
@@ -99,7 +98,7 @@ def test_nothing_lost_on_loopback(graph_runs) -> None:
             assert c["recorded"] == c["published"], topic
         assert not run["graph"]["nodes"]["pneu_recorder"].get("lost"), run["graph"]["nodes"]["pneu_recorder"]
         for name, tail in run["graph"]["stuck_at_exit"].items():  # handled (killed after its run), but shown
-            warnings.warn(f"{name} did not exit after its run: " + " | ".join(tail))
+            warnings.warn(f"{name} did not exit after its run: " + " | ".join(tail), stacklevel=2)
 
 
 def test_bag_readable_by_mcap_ros2(graph_runs) -> None:
@@ -112,7 +111,7 @@ def test_bag_readable_by_mcap_ros2(graph_runs) -> None:
     n = 0
     with open(mcap_file, "rb") as fh:
         reader = make_reader(fh, decoder_factories=[DecoderFactory()])
-        for schema, channel, _message, ros_msg in reader.iter_decoded_messages(topics=["/master/state"]):
+        for schema, _channel, _message, ros_msg in reader.iter_decoded_messages(topics=["/master/state"]):
             assert schema.name == "sensor_msgs/msg/JointState"
             assert list(ros_msg.name) == ["master"] and 0.0 <= ros_msg.position[0] <= 0.1
             n += 1

@@ -4,8 +4,8 @@ The test creates its own namespaces and link (nothing leaves them) and runs a fu
 with the deployment's discovery settings: each host's Fast DDS profile from ``python -m pneu_msgs_py.fastdds
 --interface <its address> --peers <both>`` (UDP on that interface only, unicast, no multicast, no shared
 memory), with ``ROS_AUTOMATIC_DISCOVERY_RANGE=SYSTEM_DEFAULT``, and a start instant sent to every process,
-as the orchestrator does.  The veth's byte counters show that the master's streams crossed the link.  It skips, saying why, where the machine forbids
-network namespaces (not root, no `ip`, no veth).
+as the orchestrator does.  The veth's byte counters show that the master's streams crossed the link.  It skips,
+saying why, where the machine forbids network namespaces (not root, no `ip`, no veth).
 """
 from __future__ import annotations
 
@@ -22,12 +22,11 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from netns import ip as _ip
 
 from pneu_msgs_py.bag import read_arrays
 from pneu_msgs_py.node_runtime import TEARDOWN_TIMEOUT_MARK
 from pneu_sim.params import params_dir
-
-from netns import ip as _ip
 
 DURATION_S = 6.0
 DELAY_S = 0.1
@@ -67,7 +66,8 @@ def _exit_code(name: str, proc: subprocess.Popen, timeout: float) -> int:
         code = proc.wait(timeout)
         log = proc.log.read_text()
         if code != 0 and TEARDOWN_TIMEOUT_MARK in log:
-            warnings.warn(f"{name}: teardown timed out after its run:\n{log[log.index(TEARDOWN_TIMEOUT_MARK):][:3000]}")
+            warnings.warn(f"{name}: teardown timed out after its run:\n{log[log.index(TEARDOWN_TIMEOUT_MARK):][:3000]}",
+                          stacklevel=2)
             return 0
         return code
     except subprocess.TimeoutExpired:
@@ -126,7 +126,7 @@ def test_scenario_across_two_namespaces(two_hosts, tmp_path: Path) -> None:
     }
     rx0 = _rx_bytes(ns_s, v_s)
     try:
-        for name, p in procs.items():
+        for p in procs.values():
             _wait_line(p, "READY", 60.0)
         t0 = time.time_ns() + 500_000_000
         for name in ("channel", "slave", "master"):

@@ -356,7 +356,6 @@ def _from_rclpy(r: Any, ros_type: str) -> Any:
 @pytest.fixture(scope='module')
 def wire():
     """``wire(rclpy_message) -> bytes``: what rclpy puts on the wire for it (published, taken raw)."""
-    import os
     import time
 
     import rclpy
@@ -454,8 +453,10 @@ def test_fast_paths_match_rclpy(stamp_ns: int, name: str, session: str, values: 
     """The 500 Hz serializers and the fast JointState reader against rclpy, for every stream type (the fast
     paths equal the generic serializer, tested above, so the same padding mask applies)."""
     from rclpy.serialization import deserialize_message, serialize_message
-    from sensor_msgs.msg import FluidPressure as RFluidPressure, JointState as RJointState
-    from std_msgs.msg import Bool as RBool, Float64 as RFloat64
+    from sensor_msgs.msg import FluidPressure as RFluidPressure
+    from sensor_msgs.msg import JointState as RJointState
+    from std_msgs.msg import Bool as RBool
+    from std_msgs.msg import Float64 as RFloat64
 
     sec, nsec = divmod(stamp_ns, 1_000_000_000)
     r = RJointState(name=[name], position=[values[0]], velocity=[values[1]], effort=[values[2]])

@@ -7,7 +7,8 @@ from pathlib import Path
 
 import pytest
 
-from pneu_msgs_py import cdr, topics as T
+from pneu_msgs_py import cdr
+from pneu_msgs_py import topics as T
 from pneu_msgs_py.middleware import MiddlewareError, NodeArgumentError, ParamSpec, create_node
 
 SPECS = (ParamSpec("delay_s", 0.0, "one-way delay, s", read_only=False, low=0.0, high=60.0),
@@ -90,7 +91,8 @@ def _serve_while(node, done: threading.Event) -> threading.Thread:
 
 def test_parameter_services_describe_accept_and_refuse(nodes) -> None:
     import rclpy
-    from rcl_interfaces.msg import Parameter as ParameterMsg, ParameterType, ParameterValue
+    from rcl_interfaces.msg import Parameter as ParameterMsg
+    from rcl_interfaces.msg import ParameterType, ParameterValue
     from rcl_interfaces.srv import DescribeParameters, SetParameters
 
     n = nodes("pneu_x", [], SPECS)

@@ -45,7 +45,8 @@ def test_analyze_not_a_bag(tmp_path: Path, make, needle: str) -> None:
 
 
 def test_analyze_names_missing_topics(tmp_path: Path) -> None:
-    from pneu_msgs_py import cdr, topics as T
+    from pneu_msgs_py import cdr
+    from pneu_msgs_py import topics as T
     from pneu_msgs_py.bag import BagWriter
 
     with BagWriter(tmp_path / "partial", [T.MASTER_STATE, T.SLAVE_CONTACT]) as bag:
@@ -61,7 +62,8 @@ def test_a_ring_only_in_contact_is_not_stable(tmp_path: Path) -> None:
     its contact phase at 28 Hz, and free motion and the end stable."""
     import numpy as np
 
-    from pneu_msgs_py import cdr, topics as T
+    from pneu_msgs_py import cdr
+    from pneu_msgs_py import topics as T
     from pneu_msgs_py.bag import BagWriter
 
     rng = np.random.default_rng(7)

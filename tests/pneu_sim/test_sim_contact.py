@@ -15,9 +15,9 @@ STIFF = EnvironmentParams(0.075, 1000.0, 1e4, 2e5)
 SOFT = EnvironmentParams(0.075, 10.0, 100.0, 200.0)
 
 
-def _advance(model, x, u, period, n_sub, env, poly=None, load=np.zeros(3)):
+def _advance(model, x, u, period, n_sub, env, poly=None, load=None):
     return kernel.advance(x, u, period, n_sub, np.zeros(4), pack_cylinder(model.cylinder),
-                          (poly or model.valve).packed(), load, env.packed(), kernel.new_work())
+                          (poly or model.valve).packed(), np.zeros(3) if load is None else load, env.packed(), kernel.new_work())
 
 
 def test_hermite_reproduces_a_cubic() -> None:

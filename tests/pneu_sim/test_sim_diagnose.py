@@ -24,8 +24,7 @@ import numpy as np
 import pytest
 
 from pneu_sim import rig_study, simulate
-from pneu_sim.diagnose import DELAY_BAND, HOSE_BAND, SOUND_SPEED_M_PER_S, delay_band_Hz, hose_band_Hz, hose_mode, \
-    modes
+from pneu_sim.diagnose import DELAY_BAND, HOSE_BAND, SOUND_SPEED_M_PER_S, delay_band_Hz, hose_band_Hz, hose_mode, modes
 from pneu_sim.params import params_dir
 
 

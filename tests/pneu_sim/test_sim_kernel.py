@@ -8,12 +8,11 @@ import sys
 
 import numpy as np
 import pytest
+from reference import integrator_error_m
 
 from pneu_sim import kernel
 from pneu_sim.environment import EnvironmentParams
 from pneu_sim.sim_plant import SimulatedCylinder
-
-from reference import integrator_error_m
 
 
 @pytest.mark.slow

@@ -6,7 +6,7 @@ import pytest
 from numpy.testing import assert_allclose
 from scipy import signal
 
-from pneu_sim.linearize import linearize, numerical_jacobian, validate, amplitude_for, discretize
+from pneu_sim.linearize import amplitude_for, discretize, linearize, numerical_jacobian, validate
 from pneu_sim.valve import balance_pressure
 
 

@@ -102,7 +102,7 @@ def test_bristle_deflection_is_the_exact_solution(lugre) -> None:
         g = _g(lugre, v)
         for z0 in (-g / s0, 0.0, 0.5 * g / s0):
             for dy in (1e-7, 3e-6, 2e-5, 1e-3):
-                sol = solve_ivp(lambda _y, z: [1.0 - s0 * z[0] / g], (0.0, dy), [z0], rtol=1e-12, atol=1e-16)
+                sol = solve_ivp(lambda _y, z, g=g: [1.0 - s0 * z[0] / g], (0.0, dy), [z0], rtol=1e-12, atol=1e-16)
                 np.testing.assert_allclose(bristle_deflection(fr, z0, dy, v), sol.y[0, -1], rtol=1e-8, atol=1e-15)
                 back = bristle_deflection(fr, z0, -dy, v)
                 assert -g / s0 - 1e-18 <= back <= g / s0 + 1e-18

@@ -39,7 +39,7 @@ def test_study_pieces_concatenate_to_one_call_of_each_function(model) -> None:
     """The split of rig_study.STUDY_PARTS: every piece's keyword reorders back to the functions' defaults."""
     import inspect
 
-    for key, fn, kw in R.STUDY_PARTS:
+    for _key, fn, kw in R.STUDY_PARTS:
         for name, value in kw.items():
             default = inspect.signature(getattr(R, fn)).parameters[name].default
             assert value[0] in default, (fn, name)

@@ -16,11 +16,19 @@ import math
 import os
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
 import pytest
+from paper_fingerprint import (
+    CASES,
+    Record,
+    comparable_metrics,
+    record,
+    reference_digests,
+    reference_fields,
+    reference_metrics,
+)
 
 from pneu_sim import kernel, leakage, lines
 from pneu_sim.errors import ScenarioError
@@ -29,10 +37,6 @@ from pneu_sim.rig import cylinder_options
 from pneu_sim.scenario import Scenario, scenario_yaml
 from pneu_sim.sides import build_side
 from pneu_sim.sim_plant import SimulatedCylinder
-from pneu_sim.valve import ValvePolynomial
-
-from paper_fingerprint import CASES, Record, comparable_metrics, record, reference_digests, reference_fields, \
-    reference_metrics
 
 PERIOD_NS = 2_000_000
 
@@ -389,9 +393,9 @@ def test_another_supply_refits_the_valve_as_the_files_were(model) -> None:
     """``--supply``: the cylinder at that P_s and valve.yaml's characteristic refitted at it on the same grid
     as valve_fit.yaml was at 5.2 bar (which the refit reproduces); at 3 bar the valve's full-open balance
     pressure is the supply's within the fit's error, and the run is recorded and passed to the nodes."""
-    from pneu_sim.valve import balance_pressure
     from pneu_sim.orchestrate import node_commands
     from pneu_sim.rig import _valve_at, plant_parts
+    from pneu_sim.valve import balance_pressure
 
     again = _valve_at(model.source, model.cylinder.supply_pressure_Pa)
     # the file was fitted to the CSV's rounded samples (10 digits): the refit agrees to that, and the

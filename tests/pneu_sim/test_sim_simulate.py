@@ -87,8 +87,8 @@ def test_bag_round_trip_gives_the_printed_metrics(model, tmp_path: Path) -> None
     from_bag = metrics.compute(run_data_from_bag(tmp_path / "run"))
     for key, value in from_bag.items():
         assert printed[key] == value, key
-    from pneu_msgs_py.bag import BagReader
     from pneu_msgs_py import topics as T
+    from pneu_msgs_py.bag import BagReader
 
     info = BagReader(tmp_path / "run").topics()
     assert set(info) == set(T.TOPICS)  # every topic of the contract
@@ -112,8 +112,9 @@ def test_same_seed_same_bytes(model, tmp_path: Path) -> None:
 
 
 def test_bag_missing_topics_is_named(tmp_path: Path) -> None:
+    from pneu_msgs_py import cdr
+    from pneu_msgs_py import topics as T
     from pneu_msgs_py.bag import BagWriter
-    from pneu_msgs_py import cdr, topics as T
 
     with BagWriter(tmp_path / "partial", [T.MASTER_STATE]) as bag:
         bag.write(T.MASTER_STATE, 0, cdr.serialize_joint_state(0, "master", 0.0, 0.0, 0.0))

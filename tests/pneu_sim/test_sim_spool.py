@@ -166,7 +166,7 @@ def test_linearization_adds_the_lag(model) -> None:
     for f_Hz in (1.0, 30.0, 200.0):
         s = 2j * math.pi * f_Hz
 
-        def g(lin):
+        def g(lin, s=s):
             return lin.position_row @ np.linalg.solve(s * np.eye(lin.A.shape[0]) - lin.A, lin.B)
 
         assert_allclose(g(lagged), g(plain) / (1 + TAU_OPEN * s), rtol=1e-9)

@@ -2,7 +2,6 @@
 from __future__ import annotations
 
 import dataclasses
-
 import json
 import subprocess
 import sys
@@ -79,9 +78,8 @@ def test_largest_stable_delay_of_eq16_and_its_pade_cross_check(model, env, gains
 
 
 def test_loop_gain_is_eq14_without_delay(model) -> None:
-    from pneu_sim.stability import loop_gain
-
     from pneu_sim.linearize import linearize
+    from pneu_sim.stability import loop_gain
 
     h, e = model.hand, model.environments["stiff"]
     low = loop_gain(model, "stiff", "sim", 0.0, np.array([0.0]))[0]

@@ -12,13 +12,15 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings, strategies as st
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
-from pneu_msgs_py import cdr, topics as T
+from pneu_msgs_py import cdr
+from pneu_msgs_py import topics as T
 from pneu_msgs_py.msg import Header, JointState, Time
 from pneu_sim.bagdata import energy_arrays, passivity_observer, run_data_from_bag
 from pneu_sim.control import FourChannelGains
-from pneu_sim.rig_study import FAILURE_HOSE_M, contact, rig_variant, scenario_run, with_grip
+from pneu_sim.rig_study import FAILURE_HOSE_M, contact, scenario_run, with_grip
 from pneu_sim.safety import Supervisor, remote_from_joint_state
 from pneu_sim.scenario import Scenario
 from pneu_sim.sides import ControlSide, Remote

@@ -11,8 +11,16 @@ from numpy.testing import assert_allclose
 from scipy import signal
 
 from pneu_sim.scenario import Scenario, load_model
-from pneu_sim.transparency import (Experiment, Multisine, Rig, compare, ideal_hybrid, identify_hybrid,
-                                   multisine, predicted_hybrid)
+from pneu_sim.transparency import (
+    Experiment,
+    Multisine,
+    Rig,
+    compare,
+    ideal_hybrid,
+    identify_hybrid,
+    multisine,
+    predicted_hybrid,
+)
 
 DT = 0.002
 

@@ -9,11 +9,10 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
+from pneu_sim.fit_valve import read_table
 from pneu_sim.params import load, params_dir
 from pneu_sim.plant import CylinderParams
-from pneu_sim.fit_valve import read_table
-from pneu_sim.valve import ValveParams, ValvePolynomial, balance_pressure, design_matrix, fit_polynomial, \
-    physical_flow
+from pneu_sim.valve import ValveParams, ValvePolynomial, balance_pressure, design_matrix, fit_polynomial, physical_flow
 
 
 @pytest.fixture(scope="module")

@@ -40,9 +40,19 @@ import numpy as np
 
 from pneu_msgs_py import topics as T
 from pneu_msgs_py.middleware import ParamSpec, create_node, publish_report
-from pneu_msgs_py.node_runtime import SERVE_EVERY_S, DelayStats, LatencyTrace, NodeArgumentError, Parameters, \
-    StartGate, log, node_main, say, set_priorities, status_message
-
+from pneu_msgs_py.node_runtime import (
+    SERVE_EVERY_S,
+    DelayStats,
+    LatencyTrace,
+    NodeArgumentError,
+    Parameters,
+    StartGate,
+    log,
+    node_main,
+    say,
+    set_priorities,
+    status_message,
+)
 from pneu_sim.delay import ORDER_POLICIES, ChannelParams, DelayLine
 from pneu_sim.params import InvalidField
 

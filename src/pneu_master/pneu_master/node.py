@@ -20,7 +20,6 @@ back in when they return (:mod:`pneu_sim.safety`).
 from __future__ import annotations
 
 from pneu_msgs_py.node_runtime import node_main
-
 from pneu_sim.errors import PneuError
 from pneu_sim.side_node import SideNode
 

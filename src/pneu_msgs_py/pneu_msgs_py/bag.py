@@ -349,7 +349,7 @@ class BagReader:
                 out[conn.topic] = BagTopic(conn.msgtype, count)
         return out
 
-    def messages(self, topics: Iterable[str] | None = None) -> Iterator[tuple[str, int, Message]]:
+    def messages(self, topics: Iterable[str] | None = None) -> Iterator[tuple[str, int, Any]]:
         """Iterate over messages in log-time order.
 
         Parameters
@@ -362,7 +362,9 @@ class BagReader:
         Yields
         ------
         tuple
-            ``(topic, log_time_ns, message)``.
+            ``(topic, log_time_ns, message)``; the message is the
+            :data:`~pneu_msgs_py.msg.MSG_TYPES` class of the topic's type (typed
+            ``Any``: which class it is depends on the topic, known only at run time).
 
         Raises
         ------
@@ -446,8 +448,11 @@ _ARRAY_TYPES = (JointState.ROS_TYPE, FluidPressure.ROS_TYPE, Float64.ROS_TYPE, B
 
 def read_arrays(
     path: str | os.PathLike[str], topics: Iterable[str] | None = None
-) -> dict[str, JointStateArrays | ScalarArrays]:
+) -> dict[str, Any]:
     """Read the numeric topics of a bag as numpy arrays.
+
+    Each value is a :class:`JointStateArrays` or a :class:`ScalarArrays` by the topic's type (typed ``Any``:
+    which one depends on the topic, known only at run time).
 
     Parameters
     ----------

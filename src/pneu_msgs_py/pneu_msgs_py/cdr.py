@@ -384,7 +384,7 @@ def deserialize(data: bytes | bytearray | memoryview, ros_type: str) -> Message:
     msg, pos = dec(data, 4)
     if len(data) - pos > MAX_TRAILING_BYTES:
         raise CdrError(f'{ros_type}: {len(data) - pos} unexpected trailing byte(s) after offset {pos - 4}')
-    return msg  # type: ignore[no-any-return]
+    return msg
 
 
 # --------------------------------------------------------------------------

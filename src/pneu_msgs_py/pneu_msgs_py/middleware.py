@@ -47,8 +47,9 @@ import importlib
 import os
 import sys
 import time
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
-from typing import Any, Callable, Iterable, Sequence
+from typing import Any
 
 from .topics import QosSpec, TopicSpec
 

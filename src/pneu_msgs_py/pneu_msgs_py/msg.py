@@ -22,7 +22,7 @@ Only the standard library is used. Time stamps are integer nanoseconds.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import ClassVar, Union
+from typing import ClassVar
 
 __all__ = [
     'Bool',
@@ -299,18 +299,8 @@ class DiagnosticArray:
     status: list[DiagnosticStatus] = field(default_factory=list)
 
 
-Message = Union[
-    Time,
-    Header,
-    JointState,
-    FluidPressure,
-    Float64,
-    Bool,
-    String,
-    KeyValue,
-    DiagnosticStatus,
-    DiagnosticArray,
-]
+Message = (Time | Header | JointState | FluidPressure | Float64 | Bool | String | KeyValue | DiagnosticStatus
+           | DiagnosticArray)
 """Any of the message classes of this module."""
 
 MSG_TYPES: dict[str, type[Message]] = {

@@ -27,11 +27,11 @@ import threading
 import time
 from pathlib import Path
 
-from . import cdr, topics as T
+from . import cdr
+from . import topics as T
 from .bag import BagWriter
 from .middleware import ParamSpec, create_node
-from .node_runtime import NodeArgumentError, Parameters, StdinCommands, node_main, say, set_priorities, \
-    status_message
+from .node_runtime import NodeArgumentError, Parameters, StdinCommands, node_main, say, set_priorities, status_message
 
 POLL_S = 0.01
 """The recorder takes and writes what arrived every this many seconds."""
@@ -113,7 +113,7 @@ class RecorderNode:
         bag = BagWriter(self.path)
         bag.open()
         try:
-            if self.pub_scenario is not None:
+            if self.pub_scenario is not None and self.scenario is not None:
                 self.pub_scenario.publish(cdr.serialize_string(self.scenario))
             if self.start_mode == "stdin":
                 threading.Thread(target=self._announce, daemon=True).start()

@@ -6,7 +6,7 @@ Works on bags written by ``simulate``, by the graph's recorder, or by
 from __future__ import annotations
 
 from pathlib import Path
-from typing import NamedTuple
+from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
 
@@ -14,6 +14,9 @@ from pneu_msgs_py import topics as T
 
 from .errors import PneuError
 from .metrics import RunData, SideSeries
+
+if TYPE_CHECKING:
+    from pneu_msgs_py.bag import JointStateArrays
 
 REQUIRED = (T.MASTER_STATE, T.SLAVE_STATE, T.SLAVE_CONTACT)
 CHANNEL = (T.SLAVE_MASTER_STATE, T.MASTER_SLAVE_STATE)
@@ -266,7 +269,7 @@ class EnergyArrays(NamedTuple):
         one-joint message.
     """
 
-    device: "object"
+    device: JointStateArrays
     energy_in_J: np.ndarray
     energy_out_J: np.ndarray
 

@@ -42,7 +42,6 @@ V/m and a force gain C_f in V/N):
 from __future__ import annotations
 
 import math
-
 from dataclasses import dataclass
 
 from .params import InvalidField, finite, positive
@@ -118,7 +117,7 @@ class FourChannelGains:
 
     @classmethod
     def preset(cls, architecture: str, gains: GainSet, saturation_V: float,
-               force_gain_N_per_V: float) -> "FourChannelGains":
+               force_gain_N_per_V: float) -> FourChannelGains:
         """Gains of ``architecture`` (:data:`ARCHITECTURES`) from a gain set.
 
         Parameters

@@ -49,7 +49,7 @@ import json
 import math
 import sys
 import time
-from typing import Callable
+from collections.abc import Callable
 
 import numpy as np
 
@@ -155,7 +155,9 @@ def impedance_at(t_s: np.ndarray, force_N: np.ndarray, position_m: np.ndarray, f
         amps.append(abs(fy[1]))
     z = np.array(zs)
     k, b = z.real, z.imag / w
-    se = (lambda v: float(np.std(v, ddof=1) / math.sqrt(v.size)) if v.size > 1 else None)
+    def se(v: np.ndarray) -> float | None:
+        return float(np.std(v, ddof=1) / math.sqrt(v.size)) if v.size > 1 else None
+
     return {"stiffness_N_per_m": float(k.mean()), "damping_Ns_per_m": float(b.mean()),
             "stiffness_se_N_per_m": se(k), "damping_se_Ns_per_m": se(b),
             "position_amplitude_mm": float(np.mean(amps)) * 1e3, "periods": periods}
@@ -354,6 +356,7 @@ def command(argv: list[str] | None) -> int:
                  jobs=args.jobs, progress=lambda s: print(f"[displayed] {s}", file=sys.stderr, flush=True))
     if args.plot:
         from pathlib import Path
+
         from .plots import plot_displayed
         plot_displayed(rows, Path(args.plot), title=f"Displayed impedance, rig model, {args.hose:g} m hoses, "
                                                      f"probed at {PROBE_HZ:g} Hz")

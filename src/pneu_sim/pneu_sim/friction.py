@@ -150,7 +150,7 @@ class FrictionParams:
         """``F_S / sigma_0``: the bristles' deflection at breakaway (LuGre), m."""
         return self.breakaway_N / self.bristle_stiffness_N_per_m if self.is_lugre else 0.0
 
-    def scaled(self, factor: float) -> "FrictionParams":
+    def scaled(self, factor: float) -> FrictionParams:
         """This friction with ``F_C`` and ``F_S`` times ``factor`` (>= 0).
 
         LuGre keeps its pre-sliding displacement (``sigma_0`` times ``factor``) and its bristle damping

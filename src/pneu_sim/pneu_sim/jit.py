@@ -19,7 +19,11 @@ from __future__ import annotations
 
 import hashlib
 import os
+from collections.abc import Callable
 from pathlib import Path
+from typing import Any, TypeVar, cast
+
+F = TypeVar("F", bound=Callable[..., Any])
 
 COMPILED_MODULES = ("friction.py", "jit.py", "kernel.py", "leakage.py", "lines.py", "spool.py")
 """The files whose functions numba compiles (and this one)."""
@@ -59,10 +63,11 @@ else:
     if JIT:
         _dir = _cache_dir()
         if _dir is not None:
-            _numba.config.CACHE_DIR = _dir
+            _numba.config.CACHE_DIR = _dir  # type: ignore[attr-defined]
 
 
-def _jit(func):
+def _jit(func: F) -> F:
+    """``func`` compiled by numba (nopython, cached, GIL released), or ``func`` itself without numba."""
     if JIT:
-        return _numba.njit(cache=True, nogil=True)(func)
+        return cast(F, _numba.njit(cache=True, nogil=True)(func))
     return func

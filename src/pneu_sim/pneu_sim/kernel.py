@@ -75,13 +75,20 @@ from __future__ import annotations
 
 import numpy as np
 
-from .friction import FRICTION_PACK_SIZE, FRICTION_STATES, LUGRE, bristle_deflection, bristle_update, \
-    friction_force, lugre_force, stick_velocity
+from .friction import (
+    FRICTION_PACK_SIZE,
+    FRICTION_STATES,
+    LUGRE,
+    bristle_deflection,
+    bristle_update,
+    friction_force,
+    lugre_force,
+    stick_velocity,
+)
 from .jit import JIT, _jit  # noqa: F401 - JIT is part of this module's interface
 from .leakage import leak_flows
 from .lines import LINE_PACK_SIZE, line_rhs, line_states, port_pressure
 from .spool import SPOOL_PACK_SIZE, SPOOL_STATES, spool_position
-
 
 EVENT_ITERATIONS = 8
 """Regula-falsi iterations that locate an impact or a separation inside a substep."""

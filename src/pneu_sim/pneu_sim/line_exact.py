@@ -133,7 +133,7 @@ class TubeAir:
     @classmethod
     def from_params(cls, line: LineParams, gas: LineGas, cylinder: CylinderParams,
                     mean_pressure_Pa: float, *, gamma: float = GAMMA_AIR,
-                    prandtl: float = PRANDTL_AIR) -> "TubeAir":
+                    prandtl: float = PRANDTL_AIR) -> TubeAir:
         """The project's hose (``L``, ``d``), gas (``mu``; its ``k_L`` is not used) and ``r``, ``T``."""
         return cls(line.length_m, line.inner_diameter_m, mean_pressure_Pa, cylinder.gas_constant_J_per_kgK,
                    cylinder.temperature_K, gas.dynamic_viscosity_Pa_s, gamma, prandtl)
@@ -459,7 +459,7 @@ def modes(tube: TubeAir, end: End = "blocked", count: int = 3) -> tuple[Mode, ..
         scale = theta * tube.adiabatic_wave_speed_m_per_s / tube.length_m
         lsq = tube.length_m ** 2
 
-        def f(s: complex, theta: float = theta) -> complex:
+        def f(s: complex, theta: float = theta, lsq: float = lsq) -> complex:
             return (complex(series_impedance_per_m(s, tube)) * complex(shunt_admittance_per_m(s, tube)) * lsq
                     + theta * theta) / (theta * theta)
 
@@ -490,7 +490,7 @@ def volume_modes(tube: TubeAir, volume_m3: float, polytropic_index: float, count
             rhs = tube.area_m2 * tube.length_m / (c * c * cap)
             lo = (k - 1) * math.pi + 1e-12
             hi = (k - 0.5) * math.pi - 1e-12
-            theta = brentq(lambda th: th * math.tan(th) - rhs, lo, hi, xtol=1e-14)
+            theta = brentq(lambda th, rhs=rhs: th * math.tan(th) - rhs, lo, hi, xtol=1e-14)
         scale = theta * c / tube.length_m
 
         def f(s: complex) -> complex:

@@ -380,7 +380,7 @@ def amplitude_for(lin: LinearModel, omega_rad_s: float, displacement_m: float) -
     num, den = lin.transfer()
     s = 1j * omega_rad_s
     gain = abs(np.polyval(num, s) / np.polyval(den, s))
-    return displacement_m / gain
+    return float(displacement_m / gain)
 
 
 def command(argv: list[str] | None) -> int:

@@ -35,9 +35,9 @@ import struct
 import sys
 import threading
 import time
+from collections.abc import Iterable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Iterable, Iterator
 
 from .bagdata import BagError
 from .cli import run_command

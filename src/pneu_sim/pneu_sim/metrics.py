@@ -163,7 +163,7 @@ def run_signals(run: RunData, resolution: O.Resolution | None = None) -> dict[st
     ts = run.slave.stamp_ns
     out: dict[str, O.Signal] = {}
     for role, side in (("master", run.master), ("slave", run.slave)):
-        def at(x: np.ndarray) -> np.ndarray:
+        def at(x: np.ndarray, side=side) -> np.ndarray:
             return x if side is run.slave else np.interp(ts, side.stamp_ns, x)
         out[f"{role}.position"] = O.Signal(at(side.position_m), "m", res.position_m)
         out[f"{role}.force"] = O.Signal(at(side.force_N), "N", res.force_N)
@@ -214,7 +214,7 @@ def compute(run: RunData) -> dict[str, Any]:
         "free_force_peak_N": float(fh_free.max()) if fh_free.size else None,
         "start_tracking_rms_mm": (_rms(err[free][ts[free] < START_WINDOW_S]) or 0.0) * 1e3 if first > 0 else None,
         "contact_force_rms_N": _rms(ferr[in_contact]),
-        "contact_tracking_rms_mm": (_rms(err[in_contact]) * 1e3) if in_contact.any() else None,
+        "contact_tracking_rms_mm": (_rms(err[in_contact]) or 0.0) * 1e3 if in_contact.any() else None,
         "contact_force_peak_N": float(s.force_N[in_contact].max()) if in_contact.any() else None,
         "contact_force_mean_N": float(s.force_N[in_contact].mean()) if in_contact.any() else None,
         "operator_force_peak_N": float(np.max(np.abs(m.force_N))),

@@ -46,8 +46,7 @@ from . import metrics as M
 from .cli import check_writable, run_command
 from .errors import PneuError, ScenarioError
 from .params import read_parameter_file
-from .scenario import (Scenario, add_arguments, default_bag_dir, load_model, scenario_from_args,
-                       scenario_yaml)
+from .scenario import Scenario, add_arguments, default_bag_dir, load_model, scenario_from_args, scenario_yaml
 
 READY_TIMEOUT_S = 60.0
 DEFAULT_RT_PRIORITY = 20
@@ -195,7 +194,7 @@ class Child:
         return self.proc.returncode
 
     def why(self) -> str:
-        last = [l for l in self.stderr_tail if l.strip()]
+        last = [line for line in self.stderr_tail if line.strip()]
         return last[-1] if last else "no message"
 
     def cpu_s(self) -> float | None:

@@ -40,8 +40,8 @@ Method, for one signal over one phase of length ``T``
    floor, its amplitude (from the least-squares fit of the trend
    polynomial plus a sinusoid at every candidate's frequency, together) is
    above that floor, and the sinusoid's RMS is at least ``DOMINANCE_MIN``
-   times what the fit leaves (it stands above the window's unexplained content).  White noise alone gives a prominence of about 2 (in
-   amplitude) at 500 samples; a step or a ramp, a smooth spectrum without
+   times what the fit leaves (it stands above the window's unexplained content).  White noise alone gives a
+   prominence of about 2 (in amplitude) at 500 samples; a step or a ramp, a smooth spectrum without
    an interior peak.
 6. **Growth rate** ``sigma`` (1/s): the least-squares slope of the log
    amplitude over the last run of consecutive windows where the oscillation
@@ -71,9 +71,9 @@ a delayed-loop mode near ``1 / (4 T_d)`` at a one-way delay above about
 """
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Mapping
-import dataclasses
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -249,11 +249,12 @@ class Resolution:
     valve_V: float
 
     @classmethod
-    def of_rig(cls, params_dir: str | None = None) -> "Resolution":
+    def of_rig(cls, params_dir: str | None = None) -> Resolution:
         """From ``rig.yaml`` (position, force: noise and quantization) and ``stability.yaml``."""
         from pathlib import Path
 
-        from .params import load, params_dir as default_dir
+        from .params import load
+        from .params import params_dir as default_dir
         from .rig import load_rig
 
         d = Path(params_dir) if params_dir is not None else default_dir()

@@ -11,8 +11,9 @@ the order of their progress lines does.  The workers are fresh interpreters
 from __future__ import annotations
 
 import os
+from collections.abc import Callable
 from concurrent.futures import Future, ProcessPoolExecutor
-from typing import Any, Callable
+from typing import Any
 
 from .errors import ScenarioError
 

@@ -23,8 +23,9 @@ from __future__ import annotations
 import dataclasses
 import math
 import os
+from collections.abc import Mapping
 from pathlib import Path
-from typing import Any, Mapping, TypeVar
+from typing import Any, TypeVar
 
 import yaml
 
@@ -85,11 +86,11 @@ def params_dir() -> Path:
         if (candidate / "plant.yaml").is_file():
             return candidate
     try:  # colcon/ament install
-        from ament_index_python.packages import get_package_share_directory  # type: ignore
+        from ament_index_python.packages import get_package_share_directory
 
         return Path(get_package_share_directory("pneu_sim")) / "params"
     except Exception:  # pragma: no cover - only without a checkout and without ROS
-        raise ParameterError("params/", "", "parameter directory not found; set PNEU_PARAMS_DIR")
+        raise ParameterError("params/", "", "parameter directory not found; set PNEU_PARAMS_DIR") from None
 
 
 def read_parameter_file(path: str | os.PathLike[str], node: str | None = None) -> dict[str, Any]:

@@ -29,7 +29,6 @@ from .bagdata import BagError
 from .cli import run_command
 from .errors import ScenarioError
 
-
 MATCH_SETTLE_S = 0.5
 """After the publishers have matched their readers, wait this long before the first sample, s."""
 

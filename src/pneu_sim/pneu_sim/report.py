@@ -646,7 +646,8 @@ def _markdown(rows, cmps, stab, claims, model, elapsed_s: float) -> str:
     for cmp in cmps:
         e = cmp.errors()
         L.append(f"| {cmp.gains} | {cmp.delay_s:g} | " + " | ".join(
-            f"{100 * e[n]['median_rel_error']:.2f} %, {e[n]['median_phase_error_deg']:.2f}°" for n in ("h11", "h12", "h21", "h22"))
+            f"{100 * e[n]['median_rel_error']:.2f} %, {e[n]['median_phase_error_deg']:.2f}°"
+            for n in ("h11", "h12", "h21", "h22"))
             + " |")
     bad = [c for c in cmps if max(e["median_rel_error"] for e in c.errors().values()) > 0.05]
     if bad:
@@ -692,7 +693,8 @@ def _markdown(rows, cmps, stab, claims, model, elapsed_s: float) -> str:
                                                                             sw["observed_boundary_s"]))
         mism = ", ".join(f"{d:g} s" for d in sw["mismatches"]) or "none"
         L.append(f"| {sw['environment']} | {sw['gains']} | {pb} | {ob} | {'yes' if sw['agree_within_one_step'] else 'no'} | "
-                 f"{mism} | {r0['spectral_radius']:.3f} / {r1['spectral_radius']:.4f} | {r1['verdict']}: {M.oscillation_text(r1)} |")
+                 f"{mism} | {r0['spectral_radius']:.3f} / {r1['spectral_radius']:.4f} | "
+                 f"{r1['verdict']}: {M.oscillation_text(r1)} |")
     from . import stability as S
 
     L.append(f"\nDelays swept: {', '.join(f'{d:g}' for d in SWEEP_DELAYS)} s; the slave is pressed on the obstacle "
@@ -700,7 +702,8 @@ def _markdown(rows, cmps, stab, claims, model, elapsed_s: float) -> str:
              "oscillation (on any signal of either side, at least 5 times its measured floor at a phase's end and "
              "not decaying by 10 % a second; `pneu_sim/oscillation.py`). The boundary of the 500 Hz loop is in C_f and nearly "
              "independent of the delay:\n")
-    L.append("| env | delay (s) | predicted critical C_f (V/N) | predicted unstable from | observed unstable from | agree (one step of 0.1) |")
+    L.append("| env | delay (s) | predicted critical C_f (V/N) | predicted unstable from | observed unstable from "
+             "| agree (one step of 0.1) |")
     L.append("| --- | --- | --- | --- | --- | --- |")
     for sw in stab["cf_sweeps"]:
         L.append(f"| {sw['environment']} | {sw['delay_s']:g} | {_fmt(sw['predicted_critical_V_per_N'], '.3f')} | "

@@ -13,7 +13,7 @@ balance pressure stays what it was.
 from __future__ import annotations
 
 import math
-from typing import Callable
+from collections.abc import Callable
 
 
 class RootError(ValueError):

@@ -54,6 +54,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import Any
 
 from .control import FourChannelGains, master_command, slave_command
 from .params import finite, positive
@@ -132,8 +133,14 @@ input covered (``E_out - E_reflected``, J), velocity 0 (see :mod:`pneu_sim.tdpa`
 other side's observer is ``W = E_sent(received) - its own effort value``."""
 
 
-def remote_from_joint_state(msg, peer: str, session: str, energy: bool = False):
+RemoteSample = tuple[int, float, float, float] | tuple[int, float, float, float, float, float]
+"""``(stamp_ns, position_m, velocity_m_per_s, effort_N)``, and with ``tdpa`` ``energy_in_J, energy_out_J``."""
+
+
+def remote_from_joint_state(msg: Any, peer: str, session: str, energy: bool = False) -> RemoteSample | str:
     """The sample of a JointState from ``peer``, or a reason to reject it.
+
+    ``msg`` is a :class:`pneu_msgs_py.msg.JointState`, read by its fields (this layer sits below the messages').
 
     Without ``energy``: ``(stamp_ns, position, velocity, effort)`` of a
     one-joint JointState.  With ``energy`` (the ``tdpa`` architecture):
@@ -162,7 +169,7 @@ class SupervisorState:
     reason: str = ""
     entered_ns: int = 0
     transitions: int = 0
-    rejected: dict = field(default_factory=lambda: {r: 0 for r in REJECT_REASONS})
+    rejected: dict[str, int] = field(default_factory=lambda: {r: 0 for r in REJECT_REASONS})
     enable_requests: int = 0
     enable_refused: int = 0
 
@@ -414,6 +421,8 @@ class Supervisor:
         g = self.gains
         cf = g.c3
         port = self.port
+        if port is None:
+            raise RuntimeError("_command_tdpa needs the tdpa architecture's passivity port")
         if not (math.isfinite(v) and math.isfinite(e_r)):
             v, e_r = 0.0, port.energy_debit_J  # a bad reading: no power, no credit (W = 0)
         if self.role == "slave":

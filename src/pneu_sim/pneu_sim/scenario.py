@@ -25,8 +25,19 @@ from .hand import HandParams
 from .lines import Lines, load_lines, loss_rate_problem
 from .params import build, load, params_dir, read_parameter_file, section
 from .plant import CylinderParams
-from .rig import MAX_HOSE_M, PLANTS, ROLES, HoseLengths, RigParams, check_hose, check_supply, hoses, load_rig, \
-    plant_parts, side_hose
+from .rig import (
+    MAX_HOSE_M,
+    PLANTS,
+    ROLES,
+    HoseLengths,
+    RigParams,
+    check_hose,
+    check_supply,
+    hoses,
+    load_rig,
+    plant_parts,
+    side_hose,
+)
 from .safety import SafetyParams
 from .substeps import MAX_SUBSTEPS, required_substeps
 from .tdpa import PassivityParams
@@ -334,7 +345,7 @@ def default_bag_dir(scenario: Scenario, prefix: str = "") -> Path:
     """``bags/<prefix><env>_<delay>_<UTC time>/`` under the current directory."""
     import datetime as _dt
 
-    stamp = _dt.datetime.now(_dt.timezone.utc).strftime("%Y%m%dT%H%M%SZ")
+    stamp = _dt.datetime.now(_dt.UTC).strftime("%Y%m%dT%H%M%SZ")
     return Path("bags") / f"{prefix}{scenario.environment}_{scenario.delay_s:g}_{stamp}"
 
 

@@ -15,10 +15,20 @@ import struct
 import threading
 import time
 
-from pneu_msgs_py import cdr, topics as T
+from pneu_msgs_py import cdr
+from pneu_msgs_py import topics as T
 from pneu_msgs_py.middleware import ParamSpec, create_node, publish_report
-from pneu_msgs_py.node_runtime import DelayStats, LatencyTrace, LoopClock, NodeArgumentError, Parameters, StartGate, \
-    periodic_run, set_priorities, status_message
+from pneu_msgs_py.node_runtime import (
+    DelayStats,
+    LatencyTrace,
+    LoopClock,
+    NodeArgumentError,
+    Parameters,
+    StartGate,
+    periodic_run,
+    set_priorities,
+    status_message,
+)
 
 from .control import ARCHITECTURES
 from .rig import MAX_HOSE_M, MAX_SUPPLY_PA, MIN_SUPPLY_PA, PLANTS

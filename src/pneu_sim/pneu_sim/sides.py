@@ -8,21 +8,19 @@ plants, ``advance(t0_ns, t1_ns)`` (:class:`~pneu_sim.sim_plant.SimulatedCylinder
 from __future__ import annotations
 
 import dataclasses
-
 import math
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Callable
 
 from pneu_msgs_py import cdr
 from pneu_msgs_py.msg import JointState
 
-from .driver import DriverFault
+from .driver import DriverFault, Sensors
 from .hand import IntendedMotion
 from .rig import PLANTS, ROLES, HoseLengths, check_hose, check_supply, cylinder_options, plant_parts, side_hose
 from .safety import Supervisor, remote_from_joint_state
 from .scenario import Model
-from .driver import Sensors
 from .sim_plant import SimulatedCylinder
 
 DRIVER_RETRY_S = 0.1

@@ -59,7 +59,7 @@ class SimBoard:
         """Start the configured fault now."""
         self.fault_after_ns = time.monotonic_ns() - self._t0
 
-    def start(self) -> "SimBoard":
+    def start(self) -> SimBoard:
         self.cyl.warm_up()  # compile the kernel before the first request, as firmware would be ready
         self._t0 = time.monotonic_ns()
         self._t_plant = 0
@@ -76,7 +76,7 @@ class SimBoard:
             except OSError:
                 pass
 
-    def __enter__(self) -> "SimBoard":
+    def __enter__(self) -> SimBoard:
         return self.start()
 
     def __exit__(self, *exc) -> None:

@@ -19,7 +19,7 @@ paper's model, bit for bit.
 from __future__ import annotations
 
 import math
-from typing import Callable
+from collections.abc import Callable
 
 import numpy as np
 
@@ -98,7 +98,7 @@ class SimulatedCylinder:
                  environment: EnvironmentParams | None = None, substeps: int = 4,
                  load_reaction: bool = False, friction: FrictionParams | None = None,
                  leakage: LeakageParams | None = None, lines: Lines | None = None,
-                 sensors: SensorParams | None = None, seed: "int | np.random.SeedSequence | None" = None,
+                 sensors: SensorParams | None = None, seed: int | np.random.SeedSequence | None = None,
                  period_s: float | None = None, valve_dynamics: ValveDynamics | None = None) -> None:
         if hand is not None and reference is None:
             raise ValueError("a hand needs its intended motion (reference)")

@@ -33,12 +33,13 @@ import dataclasses
 import json
 import sys
 import time
+from collections.abc import Callable
 from pathlib import Path
-from typing import Callable
 
 import numpy as np
 
-from pneu_msgs_py import cdr, topics as T
+from pneu_msgs_py import cdr
+from pneu_msgs_py import topics as T
 from pneu_msgs_py.msg import DiagnosticArray, DiagnosticStatus, Header, KeyValue, Time
 
 from . import metrics as M
@@ -46,8 +47,7 @@ from .cli import check_writable, run_command
 from .delay import DelayLine
 from .errors import ScenarioError
 from .plots import plot_run
-from .scenario import (Model, Scenario, add_arguments, default_bag_dir, load_model, scenario_from_args,
-                       scenario_yaml)
+from .scenario import Model, Scenario, add_arguments, default_bag_dir, load_model, scenario_from_args, scenario_yaml
 from .sides import Remote, build_side
 from .sim_plant import SimulatedCylinder
 
@@ -104,7 +104,7 @@ class Simulation:
         self.period_ns = model.period_ns
         self.steps = int(round(scenario.duration_s * 1e9 / self.period_ns))
 
-    def run(self, bag: "object | None" = None,
+    def run(self, bag: object | None = None,
             progress: Callable[[float], None] | None = None) -> M.RunData:
         """Run to the end; write every message to ``bag`` (a BagWriter) if given."""
         n = self.steps + 1

@@ -80,7 +80,7 @@ class ValveDynamics:
             raise InvalidField("io_delay_periods", f"must be 0 or 1, got {self.io_delay_periods!r}")
 
     @classmethod
-    def static(cls) -> "ValveDynamics":
+    def static(cls) -> ValveDynamics:
         """The paper's valve: no lag, no I/O delay."""
         return cls("static", 0.0, 0.0, 0)
 
@@ -97,7 +97,7 @@ class ValveDynamics:
 
 
 @_jit
-def spool_position(s0, c, t, tau_open, tau_close):
+def spool_position(s0: float, c: float, t: float, tau_open: float, tau_close: float) -> float:
     """The opening (equivalent V) ``t`` s after it was ``s0`` V, the command ``c`` V held (module docstring).
 
     Exact: while ``|s|`` grows ``s = c + (s0 - c) exp(-t / tau_open)``; while it falls towards a command

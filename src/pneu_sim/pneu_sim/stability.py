@@ -244,7 +244,7 @@ def continuous_rhp_roots(model, environment: str, gains: str, delay_s: float, w_
     total = 0.0
     prev = chi(np.array([0.0]))
     log_grid = np.logspace(-4, math.log10(w_max), 400_000)  # resolves the polynomials' own phase
-    edges = []
+    edges: list[np.ndarray] = []
     if w_lin > 0:
         n = int(math.ceil(w_lin / step))
         for i0 in range(0, n, 1_000_000):
@@ -646,7 +646,8 @@ def command(argv: list[str] | None) -> int:
     for r in result["rows"]:
         mg = r["margins"]
         gm = "none" if mg["gain_margin"] is None else f"{mg['gain_margin']:.3g} at {mg['gain_margin_at_Hz']:.3g} Hz"
-        pm = "none" if mg["phase_margin_deg"] is None else f"{mg['phase_margin_deg']:.1f} deg at {mg['phase_margin_at_Hz']:.3g} Hz"
+        pm = ("none" if mg["phase_margin_deg"] is None
+              else f"{mg['phase_margin_deg']:.1f} deg at {mg['phase_margin_at_Hz']:.3g} Hz")
         print(f"    delay {r['delay_s']:g} s: {r['continuous_rhp_roots']} right-half-plane roots; gain margin {gm}; "
               f"phase margin {pm}; min |L| {mg['min_abs_L']:.3g}")
     lc, lp = result["largest_stable_delay_continuous_s"], result["largest_stable_delay_continuous_pade6_s"]

@@ -119,7 +119,6 @@ from dataclasses import dataclass
 
 from .params import positive
 
-
 CATCH_UP_TAU = 5.0
 """After this many tau_a of a deficit the damper could act on, it steps to the whole of it."""
 

@@ -123,7 +123,7 @@ def _with(model, **changes):
 
 
 def _candidates(grid: dict) -> list[dict]:
-    out = [{}]
+    out: list[dict] = [{}]
     for key, values in grid.items():
         out = [{**c, key: v} for c in out for v in values]
     return out
@@ -191,7 +191,8 @@ def markdown(result: dict) -> list[str]:
         for row in result[stage]:
             p = ", ".join(f"{k} {v:g}" for k, v in row["params"].items())
             lines.append(f"| {stage} | {p} | {row['cost']:.3f} |")
-    lines += ["", "A cost of 2 is 4ch's; each penalty adds 10 / (number of cases).", "", "Chosen: " + ", ".join(f"{k} {v:g}" for k, v in result["chosen"].items())
+    lines += ["", "A cost of 2 is 4ch's; each penalty adds 10 / (number of cases).", "",
+              "Chosen: " + ", ".join(f"{k} {v:g}" for k, v in result["chosen"].items())
               + (" (the values of params/control.yaml)" if result["chosen_is_current"] else
                  " (params/control.yaml has " + ", ".join(f"{k} {v:g}" for k, v in result["current"].items()) + ")"),
               "", "| held-out case | arch | held in contact | scenario (slow mode in) | contact f_h-f_e RMS (N) | "
@@ -214,7 +215,9 @@ def command(argv: list[str] | None) -> int:
     from .scenario import load_model
 
     model = load_model(args.params_dir)
-    say = (lambda s: print(f"[tuning] {s}", file=sys.stderr, flush=True))
+    def say(s: str) -> None:
+        print(f"[tuning] {s}", file=sys.stderr, flush=True)
+
     t0 = time.perf_counter()
     result = tune(model, jobs=args.jobs, progress=say)
     result["held_out_set"] = [c.label for c in HELD_OUT_SET]

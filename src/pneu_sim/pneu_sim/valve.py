@@ -28,11 +28,16 @@ map.  A user with a real valve's measured table fits their own.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from .params import InvalidField, positive
+
+if TYPE_CHECKING:
+    from .plant import CylinderParams
 
 
 @dataclass(frozen=True)
@@ -201,9 +206,9 @@ class ValvePolynomial:
         pc, pw = self.p_center_Pa, self.p_halfwidth_Pa
         for i in range(n + 1):
             for j in range(m + 1):
-                # ((P - pc)/pw)^j = sum_l binom(j,l) P^l (-pc)^(j-l) / pw^j
-                for l in range(j + 1):
-                    a[i, l] += c[i, j] * math.comb(j, l) * (-pc) ** (j - l) / pw ** j / self.u_scale_V ** i
+                # ((P - pc)/pw)^j = sum_q binom(j,q) P^q (-pc)^(j-q) / pw^j
+                for q in range(j + 1):
+                    a[i, q] += c[i, j] * math.comb(j, q) * (-pc) ** (j - q) / pw ** j / self.u_scale_V ** i
         return a
 
 
@@ -248,7 +253,7 @@ POINTS_P = 43
 """Pressures of the characterization grid, P_e..P_s."""
 
 
-def characterization_table(valve: ValveParams, plant, points_u: int = POINTS_U,
+def characterization_table(valve: ValveParams, plant: CylinderParams, points_u: int = POINTS_U,
                            points_p: int = POINTS_P) -> np.ndarray:
     """:func:`physical_flow` on a regular grid over the rated input and ``[P_e, P_s]`` of ``plant``
     (a :class:`pneu_sim.plant.CylinderParams`), like the paper's global characterization (Fig. 2):
@@ -309,7 +314,7 @@ def fit_polynomial(u: np.ndarray, pressure: np.ndarray, q: np.ndarray, *, degree
                      float(np.max(np.abs(q))), int(q.size))
 
 
-def balance_pressure(flow, u: float, p_lo: float, p_hi: float) -> float:
+def balance_pressure(flow: Callable[[float, float], Any], u: float, p_lo: float, p_hi: float) -> float:
     """Pressure (Pa) in ``[p_lo, p_hi]`` at which ``flow(u, P) = 0`` (bisection-safe Brent).
 
     :func:`pneu_sim.roots.brentq` gives the same float as ``scipy.optimize.brentq``

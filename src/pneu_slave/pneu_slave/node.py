@@ -26,10 +26,10 @@ from __future__ import annotations
 
 import threading
 
-from pneu_msgs_py import cdr, topics as T
+from pneu_msgs_py import cdr
+from pneu_msgs_py import topics as T
 from pneu_msgs_py.middleware import ParamSpec
 from pneu_msgs_py.node_runtime import Parameters, log, node_main
-
 from pneu_sim.environment import ENVIRONMENTS
 from pneu_sim.errors import PneuError
 from pneu_sim.side_node import SideNode
