@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from pneu_msgs_py.msg import Header, JointState, Time
-from pneu_sim.safety import REJECT_REASONS, Supervisor, check_sample, remote_from_joint_state
+from pneu_sim.safety import REJECT_REASONS, SlaveSupervisor, check_sample, remote_from_joint_state, supervisor_for
 from pneu_sim.scenario import Scenario
 from pneu_sim.simulate import Simulation
 
@@ -22,7 +22,7 @@ def gains(model):
 
 
 def _sup(model, gains, role="slave", delay_ms=100):
-    return Supervisor(role, gains, model.safety, model.cylinder.stroke_m, model.force_gain_N_per_V,
+    return supervisor_for(role, gains, model.safety, model.cylinder.stroke_m, model.force_gain_N_per_V,
                       delay_ms * MS)
 
 
@@ -266,4 +266,23 @@ def test_enable_needs_a_real_sample_not_the_start_up_grace(model, gains):
 
 def test_supervisor_refuses_gains_its_ramp_cannot_handle(model, gains):
     with pytest.raises(ValueError, match="C_1 == C_s"):
-        Supervisor("slave", dataclasses.replace(gains, c1=gains.cs * 2), model.safety, 0.1, 10.0)
+        SlaveSupervisor(dataclasses.replace(gains, c1=gains.cs * 2), model.safety, 0.1, 10.0)
+
+
+def test_one_class_per_role(model, gains) -> None:
+    """Each role has its class; an unknown role, or the shared base itself, is refused; the master has no
+    re-enable (a request is counted and refused)."""
+    from pneu_sim.safety import MasterSupervisor, Supervisor
+
+    args = (gains, model.safety, model.cylinder.stroke_m, model.force_gain_N_per_V)
+    assert type(supervisor_for("slave", *args)) is SlaveSupervisor
+    master = supervisor_for("master", *args)
+    assert type(master) is MasterSupervisor and master.role == "master"
+    with pytest.raises(ValueError, match="role must be master or slave"):
+        supervisor_for("operator", *args)
+    with pytest.raises(TypeError, match="base"):
+        Supervisor(*args)
+    master.fault(0, 0.05, "driver")
+    assert master.mode == "safe_hold"
+    assert master.request_enable(10**9) is False
+    assert master.state.enable_requests == 1 and master.state.enable_refused == 1

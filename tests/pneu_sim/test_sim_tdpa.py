@@ -21,7 +21,7 @@ from pneu_msgs_py.msg import Header, JointState, Time
 from pneu_sim.bagdata import energy_arrays, passivity_observer, run_data_from_bag
 from pneu_sim.control import FourChannelGains
 from pneu_sim.rig_study import FAILURE_HOSE_M, contact, scenario_run, with_grip
-from pneu_sim.safety import Supervisor, remote_from_joint_state
+from pneu_sim.safety import remote_from_joint_state, supervisor_for
 from pneu_sim.scenario import Scenario
 from pneu_sim.sides import ControlSide, Remote
 from pneu_sim.simulate import simulate
@@ -216,7 +216,7 @@ def test_tdpa_holds_what_4ch_cannot(model) -> None:
 
 def _side(model, role: str, architecture: str) -> ControlSide:
     g = FourChannelGains.preset(architecture, model.gain_sets["exp"], 10.0, model.force_gain_N_per_V)
-    sup = Supervisor(role, g, model.safety, model.cylinder.stroke_m, model.force_gain_N_per_V,
+    sup = supervisor_for(role, g, model.safety, model.cylinder.stroke_m, model.force_gain_N_per_V,
                      passivity=model.passivity, period_s=T_S)
     return ControlSide(role, sup, 0.04)
 

@@ -26,7 +26,8 @@ The sample in use ages between arrivals; if its stamp gets older than the
 expected delay plus ``stale_margin_s`` plus ``timeout_s`` (the most the
 watchdog allows) the slave holds at once, whatever the arrival times say.
 
-Watchdog and modes (:class:`Supervisor`, one per side):
+Watchdog and modes (one supervisor per side: :class:`SlaveSupervisor`, :class:`MasterSupervisor`,
+on what they share in :class:`Supervisor`; :func:`supervisor_for` picks one by the role's name):
 
 * slave: ``running`` -> ``safe_hold`` when no accepted sample has arrived for
   ``timeout_s`` (a stale sample does not count as one), or the driver reports a
@@ -54,7 +55,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, ClassVar
 
 from .control import FourChannelGains, master_command, slave_command
 from .params import finite, positive
@@ -182,12 +183,14 @@ def _clamp(u: float, limit: float) -> float:
 
 
 class Supervisor:
-    """Watchdog, mode and the command law of one side in every mode.
+    """Watchdog, mode and the command law of one side in every mode: what both roles share.
+
+    Use a role's class, :class:`SlaveSupervisor` or :class:`MasterSupervisor`
+    (or :func:`supervisor_for` with the role's name); each writes its own modes
+    and laws in :meth:`_command_4ch` and :meth:`_command_tdpa`.
 
     Parameters
     ----------
-    role : str
-        ``master`` or ``slave``.
     gains : FourChannelGains
     limits : SafetyParams
     stroke_m : float
@@ -206,12 +209,15 @@ class Supervisor:
         RMS noise of the side's velocity reading, m/s (``tdpa``'s v_min).
     """
 
-    def __init__(self, role: str, gains: FourChannelGains, limits: SafetyParams, stroke_m: float,
+    role: ClassVar[str] = ""
+    """``master`` or ``slave``: the joint name of this side's samples."""
+
+    def __init__(self, gains: FourChannelGains, limits: SafetyParams, stroke_m: float,
                  force_gain_N_per_V: float, expected_delay_ns: int = 0, *,
                  passivity: PassivityParams | None = None, period_s: float | None = None,
                  velocity_noise_m_per_s: float = 0.0) -> None:
-        if role not in ("master", "slave"):
-            raise ValueError("role must be master or slave")
+        if not self.role:
+            raise TypeError("Supervisor is the roles' base: use SlaveSupervisor, MasterSupervisor or supervisor_for")
         if expected_delay_ns < 0:
             raise ValueError("expected_delay_ns must be >= 0")
         if gains.c1 != gains.cs:  # the resume ramp is jump-free only then (every preset has it)
@@ -225,7 +231,6 @@ class Supervisor:
                 raise ValueError("tdpa needs the 4-channel position-force gains (C_2 = C_3 > 0, C_m = -C_4 = C_1)")
             self.port = PassivityPort(passivity, period_s, force_gain_N_per_V * gains.saturation_V,
                                       velocity_noise_m_per_s, energy_reflection=gains.energy_reflection)
-        self.role = role
         self.gains = gains
         self.limits = limits
         self.stroke_m = stroke_m
@@ -238,9 +243,6 @@ class Supervisor:
         self._armed_ns: int | None = None       # first command: start of the start-up grace
         self._last_fault_ns: int | None = None
         self._hold_m = 0.0
-        self._alpha = 1.0          # master: coupling weight, 0..1
-        self._alpha_t_ns: int | None = None  # when alpha was last updated
-        self._enable_pending = False
 
     @property
     def mode(self) -> str:
@@ -304,18 +306,8 @@ class Supervisor:
         self.state.rejected[reason] += 1
 
     def request_enable(self, now_ns: int) -> bool:
-        """Slave: ask to leave safe hold.
-
-        Accepted only in safe hold, with real samples arriving (not the start-up
-        grace) and no driver fault for ``timeout_s``; a refused request is not kept.
-        """
+        """Ask to leave safe hold: counted, and refused (only the slave has a re-enable)."""
         self.state.enable_requests += 1
-        last = self._last_fresh_ns
-        driver_ok = self._last_fault_ns is None or now_ns - self._last_fault_ns > self._timeout_ns
-        if (self.role == "slave" and self.mode == "safe_hold" and last is not None
-                and now_ns - last <= self._timeout_ns and driver_ok):
-            self._enable_pending = True
-            return True
         self.state.enable_refused += 1
         return False
 
@@ -325,11 +317,14 @@ class Supervisor:
         Also drops a re-enable not yet carried out: the operator must ask again once the driver works.
         """
         self._last_fault_ns = now_ns
-        self._enable_pending = False
+        self._fault_drops_enable()
         if self.mode != "safe_hold":
             if math.isfinite(position_m):
                 self._hold_m = position_m
             self._enter("safe_hold", now_ns, reason)
+
+    def _fault_drops_enable(self) -> None:
+        """What a driver fault cancels besides the mode (the slave's pending re-enable)."""
 
     def _fresh(self, now_ns: int) -> bool:
         """An accepted sample within ``timeout_s``; before the first one, the start-up grace (a delay more)."""
@@ -343,9 +338,139 @@ class Supervisor:
             return False  # the sample in use is too old, whatever the arrival times say
         return now_ns - last <= self._timeout_ns
 
+    def command(self, now_ns: int, position_m: float, force_N: float, remote_position_m: float,
+                remote_force_N: float, velocity_m_per_s: float = 0.0, remote_energy_in_J: float = 0.0) -> float:
+        """Valve input (V, saturated) in the current mode, after the watchdog's check at ``now_ns``.
 
-    def _master_fade(self, now_ns: int, fresh: bool) -> float:
-        """The master's coupling weight in [0, 1]: it fades out over ``fade_s`` while the slave's samples are
+        ``velocity_m_per_s`` (the side's velocity reading) and
+        ``remote_energy_in_J`` (the other side's energy in its latest accepted
+        sample) are used by ``tdpa`` only.
+        """
+        fresh = self._fresh(now_ns)
+        if self.port is not None:
+            v, e_r = velocity_m_per_s, remote_energy_in_J
+            if not (math.isfinite(v) and math.isfinite(e_r)):
+                v, e_r = 0.0, self.port.energy_debit_J  # a bad reading: no power, no credit (W = 0)
+            return self._command_tdpa(self.port, now_ns, fresh, position_m, force_N, remote_position_m,
+                                      remote_force_N, v, e_r)
+        return self._command_4ch(now_ns, fresh, position_m, force_N, remote_position_m, remote_force_N)
+
+    def _command_4ch(self, now_ns: int, fresh: bool, y: float, f: float, y_r: float, f_r: float) -> float:
+        """:meth:`command` of the 4-channel architectures (``4ch``, ``2ch``, ...): the role's modes and law."""
+        raise NotImplementedError
+
+    def _command_tdpa(self, port: PassivityPort, now_ns: int, fresh: bool, y: float, f: float, y_r: float,
+                      f_r: float, v: float, e_r: float) -> float:
+        """:meth:`command` of ``tdpa``: the same modes, the law in its force-reference form, the port's damping.
+
+        Each mode's law is written ``u = -+C_f F + local`` with ``F`` the force
+        reference (the remote terms over ``C_f = C_2 = C_3``); the port
+        books ``P = f_e v_s`` (slave) or ``-f_h v_m`` (master) and
+        the controller's ``alpha`` turns ``F`` into ``F -+ alpha v``.  Where a mode uses no
+        remote term (the slave's safe hold, the master's own fault) the port
+        sees no power.  The port power is the measured interaction's,
+        ``f_e v_s`` and ``-f_h v_m`` (the teleoperator's two ports:
+        :mod:`pneu_sim.tdpa`, "The port power").  Identical to :meth:`command` of ``4ch`` while the
+        controller does not act.  ``v`` and ``e_r`` are 0 and the own debit after a bad reading.
+        """
+        raise NotImplementedError
+
+
+class SlaveSupervisor(Supervisor):
+    """The slave's modes: ``running`` -> ``safe_hold`` (timeout or driver fault) -> re-enable -> ``resuming``
+    (the reference and the force terms ramp in over ``resume_s``) -> ``running`` (module docstring)."""
+
+    role = "slave"
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        super().__init__(*args, **kwargs)
+        self._enable_pending = False
+
+    def request_enable(self, now_ns: int) -> bool:
+        """Ask to leave safe hold.
+
+        Accepted only in safe hold, with real samples arriving (not the start-up
+        grace) and no driver fault for ``timeout_s``; a refused request is not kept.
+        """
+        self.state.enable_requests += 1
+        last = self._last_fresh_ns
+        driver_ok = self._last_fault_ns is None or now_ns - self._last_fault_ns > self._timeout_ns
+        if self.mode == "safe_hold" and last is not None and now_ns - last <= self._timeout_ns and driver_ok:
+            self._enable_pending = True
+            return True
+        self.state.enable_refused += 1
+        return False
+
+    def _fault_drops_enable(self) -> None:
+        self._enable_pending = False
+
+    def _update_mode(self, now_ns: int, fresh: bool, position_m: float) -> None:
+        """Hold on a timeout (where the rod is); leave the hold for ``resuming`` on a re-enable with fresh samples."""
+        if not fresh and self.mode != "safe_hold":
+            self._hold_m = position_m if math.isfinite(position_m) else self._hold_m
+            self._enable_pending = False
+            self._enter("safe_hold", now_ns, "timeout")
+        if self.mode == "safe_hold" and self._enable_pending and fresh:
+            self._enable_pending = False
+            self._enter("resuming", now_ns, "enabled")
+
+    def _resume_fraction(self, now_ns: int) -> float:
+        """How far ``resuming`` has come, 0..1; at 1 the slave is ``running`` again."""
+        beta = min(1.0, (now_ns - self.state.entered_ns) / (self.limits.resume_s * NS_PER_S))
+        if beta >= 1.0:
+            self._enter("running", now_ns, "resumed")
+        return beta
+
+    def _hold_command(self, y: float) -> float:
+        return _clamp(-self.gains.cs * (y - self._hold_m), self.hold_limit_V)
+
+    def _command_4ch(self, now_ns: int, fresh: bool, y: float, f: float, y_r: float, f_r: float) -> float:
+        g = self.gains
+        self._update_mode(now_ns, fresh, y)
+        if self.mode == "safe_hold":
+            return self._hold_command(y)
+        if self.mode == "resuming":
+            beta = self._resume_fraction(now_ns)
+            if beta < 1.0:
+                ref = self._hold_m + beta * (y_r - self._hold_m)
+                u = -g.cs * y + g.c1 * ref + beta * (g.c3 * f_r - g.c5 * f)
+                return _clamp(u, self.hold_limit_V + beta * (g.saturation_V - self.hold_limit_V))
+        return slave_command(g, y, f, y_r, f_r)
+
+    def _command_tdpa(self, port: PassivityPort, now_ns: int, fresh: bool, y: float, f: float, y_r: float,
+                      f_r: float, v: float, e_r: float) -> float:
+        g = self.gains
+        cf = g.c3
+        self._update_mode(now_ns, fresh, y)
+        if self.mode == "safe_hold":
+            port.step(0.0, v, e_r)
+            return self._hold_command(y)
+        beta, limit = 1.0, g.saturation_V
+        ref = y_r
+        if self.mode == "resuming":
+            beta = self._resume_fraction(now_ns)
+            if beta < 1.0:
+                ref = self._hold_m + beta * (y_r - self._hold_m)
+                limit = self.hold_limit_V + beta * (g.saturation_V - self.hold_limit_V)
+        force_ref = (g.c1 * ref - g.cs * y) / cf + beta * f_r
+        alpha = port.step(f * v, v, e_r)
+        u = cf * (force_ref - alpha * v) - beta * g.c5 * f
+        return _clamp(u, limit)
+
+
+class MasterSupervisor(Supervisor):
+    """The master's modes: ``running`` -> ``remote_lost`` (the coupling fades out over ``fade_s``) ->
+    ``resuming`` (fades back in) -> ``running``; ``safe_hold`` (valve at null) on its own driver's fault."""
+
+    role = "master"
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        super().__init__(*args, **kwargs)
+        self._alpha = 1.0          # coupling weight, 0..1
+        self._alpha_t_ns: int | None = None  # when alpha was last updated
+
+    def _fade(self, now_ns: int, fresh: bool) -> float:
+        """The coupling weight in [0, 1]: it fades out over ``fade_s`` while the slave's samples are
         missing (``remote_lost``) and back in when they return (``resuming``, then ``running``)."""
         rate = 1.0 / (self.limits.fade_s * NS_PER_S)
         dt = 0 if self._alpha_t_ns is None else max(0, now_ns - self._alpha_t_ns)
@@ -361,101 +486,37 @@ class Supervisor:
             self._enter("remote_lost", now_ns, "timeout")
         return self._alpha
 
-    def command(self, now_ns: int, position_m: float, force_N: float, remote_position_m: float,
-                remote_force_N: float, velocity_m_per_s: float = 0.0, remote_energy_in_J: float = 0.0) -> float:
-        """Valve input (V, saturated) in the current mode, after the watchdog's check at ``now_ns``.
-
-        ``velocity_m_per_s`` (the side's velocity reading) and
-        ``remote_energy_in_J`` (the other side's energy in its latest accepted
-        sample) are used by ``tdpa`` only.
-        """
-        if self.port is not None:
-            return self._command_tdpa(now_ns, position_m, force_N, remote_position_m, remote_force_N,
-                                      velocity_m_per_s, remote_energy_in_J)
-        fresh = self._fresh(now_ns)
-        g = self.gains
-        if self.role == "slave":
-            if not fresh and self.mode != "safe_hold":
-                self._hold_m = position_m if math.isfinite(position_m) else self._hold_m
-                self._enable_pending = False
-                self._enter("safe_hold", now_ns, "timeout")
-            if self.mode == "safe_hold" and self._enable_pending and fresh:
-                self._enable_pending = False
-                self._enter("resuming", now_ns, "enabled")
-            if self.mode == "safe_hold":
-                u = -g.cs * (position_m - self._hold_m)
-                return _clamp(u, self.hold_limit_V)
-            if self.mode == "resuming":
-                beta = min(1.0, (now_ns - self.state.entered_ns) / (self.limits.resume_s * NS_PER_S))
-                if beta >= 1.0:
-                    self._enter("running", now_ns, "resumed")
-                else:
-                    ref = self._hold_m + beta * (remote_position_m - self._hold_m)
-                    u = -g.cs * position_m + g.c1 * ref + beta * (g.c3 * remote_force_N - g.c5 * force_N)
-                    return _clamp(u, self.hold_limit_V + beta * (g.saturation_V - self.hold_limit_V))
-            return slave_command(g, position_m, force_N, remote_position_m, remote_force_N)
-        # master: fade the coupling out while the slave is silent, back in when it returns
+    def _command_4ch(self, now_ns: int, fresh: bool, y: float, f: float, y_r: float, f_r: float) -> float:
         if self.mode == "safe_hold":  # its own driver failed
             return 0.0
-        a = self._master_fade(now_ns, fresh)
-        if a >= 1.0:
-            return master_command(g, position_m, force_N, remote_position_m, remote_force_N)
-        return master_command(g, position_m, force_N, position_m + a * (remote_position_m - position_m),
-                              a * remote_force_N)
-
-    def _command_tdpa(self, now_ns: int, y: float, f: float, y_r: float, f_r: float, v: float,
-                      e_r: float) -> float:
-        """:meth:`command` of ``tdpa``: the same modes, the law in its force-reference form, the port's damping.
-
-        Each mode's law is written ``u = -+C_f F + local`` with ``F`` the force
-        reference the channel delivers (:mod:`pneu_sim.tdpa`); the observer
-        books ``P = f_e v_s`` (slave) or ``-f_h v_m`` (master) and
-        the controller's ``alpha`` turns ``F`` into ``F -+ alpha v``.  Where a mode uses no
-        remote term (the slave's safe hold, the master's own fault) the port
-        sees no power.  The port power is the measured interaction's,
-        ``f_e v_s`` and ``-f_h v_m`` (the teleoperator's two ports:
-        :mod:`pneu_sim.tdpa`, "The port power").  Identical to :meth:`command` of ``4ch`` while the
-        controller does not act.
-        """
-        fresh = self._fresh(now_ns)
         g = self.gains
-        cf = g.c3
-        port = self.port
-        if port is None:
-            raise RuntimeError("_command_tdpa needs the tdpa architecture's passivity port")
-        if not (math.isfinite(v) and math.isfinite(e_r)):
-            v, e_r = 0.0, port.energy_debit_J  # a bad reading: no power, no credit (W = 0)
-        if self.role == "slave":
-            if not fresh and self.mode != "safe_hold":
-                self._hold_m = y if math.isfinite(y) else self._hold_m
-                self._enable_pending = False
-                self._enter("safe_hold", now_ns, "timeout")
-            if self.mode == "safe_hold" and self._enable_pending and fresh:
-                self._enable_pending = False
-                self._enter("resuming", now_ns, "enabled")
-            if self.mode == "safe_hold":
-                port.step(0.0, v, e_r)
-                return _clamp(-g.cs * (y - self._hold_m), self.hold_limit_V)
-            beta, limit = 1.0, g.saturation_V
-            ref = y_r
-            if self.mode == "resuming":
-                beta = min(1.0, (now_ns - self.state.entered_ns) / (self.limits.resume_s * NS_PER_S))
-                if beta >= 1.0:
-                    self._enter("running", now_ns, "resumed")
-                else:
-                    ref = self._hold_m + beta * (y_r - self._hold_m)
-                    limit = self.hold_limit_V + beta * (g.saturation_V - self.hold_limit_V)
-            if beta >= 1.0:
-                beta = 1.0
-            force_ref = (g.c1 * ref - g.cs * y) / cf + beta * f_r
-            alpha = port.step(f * v, v, e_r)
-            u = cf * (force_ref - alpha * v) - beta * g.c5 * f
-            return _clamp(u, limit)
+        a = self._fade(now_ns, fresh)
+        if a >= 1.0:
+            return master_command(g, y, f, y_r, f_r)
+        return master_command(g, y, f, y + a * (y_r - y), a * f_r)
+
+    def _command_tdpa(self, port: PassivityPort, now_ns: int, fresh: bool, y: float, f: float, y_r: float,
+                      f_r: float, v: float, e_r: float) -> float:
         if self.mode == "safe_hold":  # its own driver failed
             port.step(0.0, v, e_r)
             return 0.0
-        a = self._master_fade(now_ns, fresh)
+        g = self.gains
+        cf = g.c3
+        a = self._fade(now_ns, fresh)
         y_s = y_r if a >= 1.0 else y + a * (y_r - y)
         force_ref = (g.cm * y + g.c4 * y_s) / cf + (f_r if a >= 1.0 else a * f_r)
         alpha = port.step(-f * v, v, e_r)
         return _clamp(-cf * (force_ref + alpha * v) + g.c6 * f, g.saturation_V)
+
+
+SUPERVISORS: dict[str, type[Supervisor]] = {"master": MasterSupervisor, "slave": SlaveSupervisor}
+"""Each role's supervisor class, by the role's name."""
+
+
+def supervisor_for(role: str, *args: Any, **kwargs: Any) -> Supervisor:
+    """The supervisor of ``role`` (``master`` or ``slave``), with :class:`Supervisor`'s parameters."""
+    try:
+        cls = SUPERVISORS[role]
+    except KeyError:
+        raise ValueError("role must be master or slave") from None
+    return cls(*args, **kwargs)

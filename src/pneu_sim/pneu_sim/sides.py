@@ -19,7 +19,7 @@ from pneu_msgs_py.msg import JointState
 from .driver import DriverFault, Sensors
 from .hand import IntendedMotion
 from .rig import PLANTS, ROLES, HoseLengths, check_hose, check_supply, cylinder_options, plant_parts, side_hose
-from .safety import Supervisor, remote_from_joint_state
+from .safety import Supervisor, remote_from_joint_state, supervisor_for
 from .scenario import Model
 from .sim_plant import SimulatedCylinder
 
@@ -324,7 +324,7 @@ def build_side(model: Model, role: str, gains: str, architecture: str,
         driver = slave_driver(model, environment, plant=plant, hose_m=hose_m, seed=seed, supply_Pa=supply_Pa)
     rest = model.hand.start_m if rest_position_m is None else rest_position_m
     period_s = model.period_ns / 1e9
-    sup = Supervisor(role, g, model.safety, model.cylinder.stroke_m, model.force_gain_N_per_V, expected_delay_ns,
+    sup = supervisor_for(role, g, model.safety, model.cylinder.stroke_m, model.force_gain_N_per_V, expected_delay_ns,
                      passivity=model.passivity, period_s=period_s,
                      velocity_noise_m_per_s=reading_velocity_noise(model, plant, period_s))
     return driver, ControlSide(role, sup, rest)
