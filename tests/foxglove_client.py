@@ -10,6 +10,7 @@ from __future__ import annotations
 import json
 import struct
 import time
+from collections.abc import Callable
 from typing import Any
 
 from websockets.sync.client import connect
@@ -18,14 +19,16 @@ SUBPROTOCOL = "foxglove.sdk.v1"  # what foxglove-sdk 0.30 accepts (the successor
 
 
 class FoxgloveClient:
-    def __init__(self, url: str, timeout_s: float = 20.0) -> None:
+    def __init__(self, url: str, timeout_s: float = 20.0, alive: Callable[[], bool] | None = None) -> None:
+        """Connect, retrying for ``timeout_s`` while the server is not listening yet; ``alive`` (the server's
+        process is running) ends the wait at once when it returns False."""
         end = time.monotonic() + timeout_s
         while True:
             try:
                 self.ws = connect(url, subprotocols=[SUBPROTOCOL], open_timeout=5, max_size=None)
                 break
             except OSError:
-                if time.monotonic() > end:
+                if time.monotonic() > end or (alive is not None and not alive()):
                     raise
                 time.sleep(0.2)
         self.server_info: dict[str, Any] | None = None

@@ -186,7 +186,13 @@ def test_live_view_with_a_client_does_not_disturb_the_run(tmp_path: Path, unobse
     run = _orchestrate(tmp_path, "live", free_domain(), "--live", f"127.0.0.1:{port}")
     got = []
     try:
-        client = FoxgloveClient(f"ws://127.0.0.1:{port}", timeout_s=90)
+        try:
+            client = FoxgloveClient(f"ws://127.0.0.1:{port}", timeout_s=90, alive=lambda: run.poll() is None)
+        except OSError:
+            if run.poll() is None:
+                raise
+            raise AssertionError(f"the orchestrator ended ({run.returncode}) before its live view listened: "
+                                 f"{run.stderr.read()[-3000:]}") from None
         client.read_until_advertised(list(T.TOPICS), timeout_s=90)
         client.subscribe(sorted(client.channels))
         got = client.receive(400, timeout_s=60)

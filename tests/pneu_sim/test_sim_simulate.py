@@ -217,3 +217,62 @@ def test_output_into_a_closed_pipe_ends_quietly() -> None:
     proc.stdout.close()
     err = proc.stderr.read().decode()
     assert proc.wait(timeout=60) == 141 and "Traceback" not in err, err
+
+
+class _FailingReads:
+    """A simulated cylinder whose reads fail (:class:`pneu_sim.driver.DriverFault`) in ``[from_ns, until_ns)``."""
+
+    def __init__(self, inner, from_ns: int, until_ns: int) -> None:
+        self.inner, self.from_ns, self.until_ns = inner, from_ns, until_ns
+        self.attempts: list[int] = []
+
+    def read(self, t_ns: int):
+        from pneu_sim.driver import DriverFault
+
+        self.attempts.append(t_ns)
+        if self.from_ns <= t_ns < self.until_ns:
+            raise DriverFault("timeout: injected")
+        return self.inner.read(t_ns)
+
+    def __getattr__(self, name: str):
+        return getattr(self.inner, name)
+
+
+def test_a_driver_fault_in_process_takes_the_nodes_path(model, tmp_path: Path) -> None:
+    """The simulator runs the nodes' period (read, publish, receive, command, write), its driver-fault path
+    included: a slave whose reads fail from 1.00 to 1.03 s holds at once (reason ``driver: ...``), is tried
+    again only after ``DRIVER_RETRY_S`` (no attempt, no state published from 1.000 to 1.098 s: 50 periods), and
+    the run is the same twice."""
+    from pneu_msgs_py import topics as T
+    from pneu_msgs_py.bag import BagReader, BagWriter
+    from pneu_sim.sides import DRIVER_RETRY_S, master_driver, slave_driver
+    from pneu_sim.simulate import Simulation
+
+    sc = Scenario("stiff", 0.01, duration_s=2.0)
+    period = model.period_ns
+    runs = []
+    for name in ("a", "b"):
+        slave = _FailingReads(slave_driver(model, "stiff"), 1_000_000_000, 1_030_000_000)
+        sim = Simulation(sc, model, drivers=(master_driver(model), slave))
+        with BagWriter(tmp_path / name) as bag:
+            data = sim.run(bag)
+        runs.append((sim, slave, data))
+    sim, slave, data = runs[0]
+    hold = [(t, mode) for t, role, mode in sim.mode_log if role == "slave"]
+    assert hold[0] == (1_000_000_000, "safe_hold"), sim.mode_log
+    assert sim.slave_side.supervisor.state.reason == "driver: timeout: injected"
+    skipped = int(round(DRIVER_RETRY_S * 1e9 / period))
+    missing = set(range(1_000_000_000, 1_000_000_000 + skipped * period, period))
+    assert len(missing) == 50
+    n = sim.steps + 1
+    assert not missing & set(slave.attempts) - {1_000_000_000}  # tried at the fault, then not before the retry
+    assert len(slave.attempts) == n - skipped + 1
+    assert not missing & set(data.slave.stamp_ns.tolist())
+    assert data.slave.stamp_ns.size == n - skipped and data.master.stamp_ns.size == n
+    info = BagReader(tmp_path / "a").topics()
+    assert info[T.SLAVE_STATE].count == n - skipped and info[T.MASTER_STATE].count == n
+    assert info[T.SLAVE_VALVE_CMD].count == n - skipped + 1  # the 0 V written at the fault
+    assert np.isfinite(data.slave.position_m).all() and np.isfinite(data.slave.valve_V).all()
+    other = runs[1][2]
+    np.testing.assert_array_equal(other.slave.position_m, data.slave.position_m)
+    np.testing.assert_array_equal(other.master.valve_V, data.master.valve_V)

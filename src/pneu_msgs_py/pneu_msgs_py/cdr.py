@@ -411,6 +411,22 @@ def _header_block(frame_id: str) -> tuple[bytes, int]:
     return _string_block(8, frame_id)
 
 
+def _joint_state_prefix(frame_id: str, names: tuple[str, ...]) -> bytes:
+    """Bytes of a JointState of ``len(names)`` joints after the stamp and before ``position[0]``: the frame_id,
+    the names, the position array's length and the padding to 8 (what the fast paths hold fixed)."""
+    mid, off = _header_block(frame_id)
+    pad = _rel_pad(off, 4)  # name: string[len(names)]
+    mid += _ZEROS[pad] + _U32.pack(len(names))
+    off += pad + 4
+    for text in names:
+        blk, off = _string_block(off, text)
+        mid += blk
+    pad = _rel_pad(off, 4)  # position: float64[len(names)], its first element 8-aligned
+    mid += _ZEROS[pad] + _U32.pack(len(names))
+    off += pad + 4
+    return mid + _ZEROS[_rel_pad(off, 8)]
+
+
 def joint_state_serializer(name: str, frame_id: str = '') -> Callable[[int, float, float, float], bytes]:
     """Compile a serializer for single-joint ``sensor_msgs/msg/JointState``.
 
@@ -430,21 +446,8 @@ def joint_state_serializer(name: str, frame_id: str = '') -> Callable[[int, floa
         Raises :class:`CdrError` if the stamp is outside the int32 seconds
         range.
     """
-    mid, off = _header_block(frame_id)
-    # name: string[] with one element
-    pad = _rel_pad(off, 4)
-    mid += _ZEROS[pad] + _U32.pack(1)
-    off += pad + 4
-    blk, off = _string_block(off, name)
-    mid += blk
-    # position: float64[] with one element, first element 8-aligned
-    pad = _rel_pad(off, 4)
-    mid += _ZEROS[pad] + _U32.pack(1)
-    off += pad + 4
-    pad = _rel_pad(off, 8)
-    mid += _ZEROS[pad]
-    off += pad
-    # off is now 8-aligned: d | I 4x d | I 4x d
+    mid = _joint_state_prefix(frame_id, (name,))
+    # then (8-aligned): d | I 4x d | I 4x d
     st = struct.Struct(f'<4siI{len(mid)}sdI4xdI4xd')
     pack = st.pack
     hdr = ENCAPSULATION_CDR_LE
@@ -507,20 +510,8 @@ def joint_state_energy_serializer(
         the int32 seconds range.
     """
     second = name + '_energy' if energy_name is None else energy_name
-    mid, off = _header_block(frame_id)
-    pad = _rel_pad(off, 4)
-    mid += _ZEROS[pad] + _U32.pack(2)
-    off += pad + 4
-    for text in (name, second):
-        blk, off = _string_block(off, text)
-        mid += blk
-    pad = _rel_pad(off, 4)
-    mid += _ZEROS[pad] + _U32.pack(2)
-    off += pad + 4
-    pad = _rel_pad(off, 8)
-    mid += _ZEROS[pad]
-    off += pad
-    # off is now 8-aligned: dd | I 4x dd | I 4x dd
+    mid = _joint_state_prefix(frame_id, (name, second))
+    # then (8-aligned): dd | I 4x dd | I 4x dd
     st = struct.Struct(f'<4siI{len(mid)}sddI4xddI4xdd')
     pack = st.pack
     hdr = ENCAPSULATION_CDR_LE

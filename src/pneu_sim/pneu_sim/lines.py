@@ -140,7 +140,7 @@ from pathlib import Path
 import numpy as np
 
 from .jit import _jit
-from .params import InvalidField, build, non_negative, positive, read_parameter_file, section
+from .params import InvalidField, build_section, non_negative, positive, read_parameter_file
 from .plant import CylinderParams
 
 RK4_SPECTRAL_MARGIN = 2.0
@@ -269,10 +269,8 @@ def load_lines(file: str | Path) -> Lines:
     """
     src = str(file)
     params = read_parameter_file(file)
-    gas = build(LineGas, section(params, "lines.gas", src), src, "lines.gas")
-    p = build(LineParams, section(params, "lines.p", src), src, "lines.p")
-    n = build(LineParams, section(params, "lines.n", src), src, "lines.n")
-    return Lines(gas, p, n)
+    return Lines(build_section(LineGas, params, "lines.gas", src), build_section(LineParams, params, "lines.p", src),
+                 build_section(LineParams, params, "lines.n", src))
 
 
 # --------------------------------------------------------------------------

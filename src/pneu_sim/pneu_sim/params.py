@@ -218,7 +218,11 @@ def _looks_numeric(text: str) -> bool:
     return True
 
 
+def build_section(cls: type[T], params: Mapping[str, Any], dotted: str, source: str) -> T:
+    """:func:`build` ``cls`` from the section ``dotted`` of ``params`` (read from ``source``)."""
+    return build(cls, section(params, dotted, source), source, dotted)
+
+
 def load(cls: type[T], file: str | os.PathLike[str], dotted: str, node: str | None = None) -> T:
     """Read ``file`` and build ``cls`` from its section ``dotted``."""
-    params = read_parameter_file(file, node)
-    return build(cls, section(params, dotted, str(file)), str(file), dotted)
+    return build_section(cls, read_parameter_file(file, node), dotted, str(file))

@@ -59,9 +59,7 @@ def plot_run(run: RunData, path: Path, title: str = "",
     hx.set_ylabel("samples")
     hx.legend(fontsize=8)
     hx.set_title("receive time − stamp", fontsize=9)
-    if title:
-        fig.suptitle(title)
-    return _save(fig, path)
+    return _save(fig, path, title)
 
 
 def _limits(x: np.ndarray) -> tuple[float, float]:
@@ -72,9 +70,12 @@ def _limits(x: np.ndarray) -> tuple[float, float]:
     return lo - pad, hi + pad
 
 
-def _save(fig, path: Path) -> Path:
+def _save(fig, path: Path, title: str = "") -> Path:
+    """Write ``fig`` (titled ``title`` if given) to the PNG ``path`` whole or not at all, and close it."""
     import matplotlib.pyplot as plt
 
+    if title:
+        fig.suptitle(title)
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name("." + path.name + ".tmp.png")
@@ -82,6 +83,14 @@ def _save(fig, path: Path) -> Path:
     plt.close(fig)
     tmp.replace(path)
     return path
+
+
+def _grid(axes, legend_fontsize: int | None = None) -> None:
+    """A light grid on each of ``axes``, and its legend at ``legend_fontsize`` if given."""
+    for a in axes:
+        a.grid(True, alpha=0.3)
+        if legend_fontsize is not None:
+            a.legend(fontsize=legend_fontsize)
 
 
 def _pyplot():
@@ -203,9 +212,7 @@ def plot_stability(delay_sweeps: list[dict], gain_sweeps: list[dict], path: Path
         a.grid(True, which="both", alpha=0.3)
         if a.get_legend_handles_labels()[0]:
             a.legend(fontsize=8)
-    if title:
-        fig.suptitle(title)
-    return _save(fig, path)
+    return _save(fig, path, title)
 
 
 def plot_boundary(boundary_rows: list[dict], gain_rows: list[dict], path: Path, title: str = "") -> Path:
@@ -266,9 +273,7 @@ def plot_boundary(boundary_rows: list[dict], gain_rows: list[dict], path: Path, 
     for a in ax:
         a.grid(True, which="both", alpha=0.3)
         a.legend(fontsize=7)
-    if title:
-        fig.suptitle(title)
-    return _save(fig, path)
+    return _save(fig, path, title)
 
 
 def plot_contact_pair(runs: list[tuple[str, RunData]], path: Path, title: str = "") -> Path:
@@ -282,12 +287,8 @@ def plot_contact_pair(runs: list[tuple[str, RunData]], path: Path, title: str = 
     ax[0].set_ylabel("environment force $f_e$ (N)")
     ax[1].set_ylabel("slave position $y_s$ (mm)")
     ax[1].set_xlabel("time (s)")
-    for a in ax:
-        a.grid(True, alpha=0.3)
-        a.legend(fontsize=8)
-    if title:
-        fig.suptitle(title)
-    return _save(fig, path)
+    _grid(ax, legend_fontsize=8)
+    return _save(fig, path, title)
 
 
 def plot_energy(series: list[tuple[str, np.ndarray, np.ndarray, np.ndarray]], path: Path, title: str = "") -> Path:
@@ -305,12 +306,8 @@ def plot_energy(series: list[tuple[str, np.ndarray, np.ndarray, np.ndarray]], pa
     ax[0].set_ylabel("observer W (mJ)")
     ax[1].set_ylabel("dissipated by the controller (mJ)")
     ax[1].set_xlabel("time (s)")
-    for a in ax:
-        a.grid(True, alpha=0.3)
-        a.legend(fontsize=8)
-    if title:
-        fig.suptitle(title)
-    return _save(fig, path)
+    _grid(ax, legend_fontsize=8)
+    return _save(fig, path, title)
 
 
 def plot_controllers(rows: list[dict], path: Path, title: str = "") -> Path:
@@ -341,9 +338,7 @@ def plot_controllers(rows: list[dict], path: Path, title: str = "") -> Path:
             a.set_title(env, fontsize=10)
             a.grid(True, alpha=0.3)
     ax[0, 0].legend(fontsize=7)
-    if title:
-        fig.suptitle(title)
-    return _save(fig, path)
+    return _save(fig, path, title)
 
 
 def plot_displayed(rows: list[dict], path: Path, title: str = "") -> Path:
@@ -384,6 +379,4 @@ def plot_displayed(rows: list[dict], path: Path, title: str = "") -> Path:
             a.set_title(f"{env}, {grip} grip (ideal: 1)", fontsize=10)
             a.grid(True, alpha=0.3)
     ax[0, 0].legend(fontsize=8, title="filled: held contact stable", title_fontsize=7)
-    if title:
-        fig.suptitle(title)
-    return _save(fig, path)
+    return _save(fig, path, title)

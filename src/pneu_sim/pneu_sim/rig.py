@@ -43,7 +43,7 @@ import numpy as np
 from .friction import FrictionParams
 from .leakage import LeakageParams
 from .lines import Lines
-from .params import build, read_parameter_file, section
+from .params import build_section, read_parameter_file
 from .rig_sensors import SensorParams
 from .spool import ValveDynamics
 from .valve import ValvePolynomial
@@ -90,10 +90,10 @@ def load_rig(file: str | Path) -> RigParams:
     """
     src = str(file)
     params = read_parameter_file(file)
-    return RigParams(build(FrictionParams, section(params, "friction", src), src, "friction"),
-                     build(LeakageParams, section(params, "leakage", src), src, "leakage"),
-                     build(SensorParams, section(params, "sensors", src), src, "sensors"),
-                     build(ValveDynamics, section(params, "valve_dynamics", src), src, "valve_dynamics"))
+    return RigParams(build_section(FrictionParams, params, "friction", src),
+                     build_section(LeakageParams, params, "leakage", src),
+                     build_section(SensorParams, params, "sensors", src),
+                     build_section(ValveDynamics, params, "valve_dynamics", src))
 
 
 @dataclass(frozen=True)

@@ -23,7 +23,7 @@ from .equilibrium import static_force_gain
 from .errors import ParameterError, ScenarioError
 from .hand import HandParams
 from .lines import Lines, load_lines, loss_rate_problem
-from .params import build, load, params_dir, read_parameter_file, section
+from .params import build_section, load, params_dir, read_parameter_file, section
 from .plant import CylinderParams
 from .rig import (
     MAX_HOSE_M,
@@ -272,8 +272,7 @@ def load_model(directory: str | Path | None = None) -> Model:
     env_params = read_parameter_file(env_file)
     envs = {}
     for name in ENVIRONMENTS:
-        envs[name] = build(EnvironmentParams, section(env_params, f"environment.{name}", str(env_file)),
-                           str(env_file), f"environment.{name}")
+        envs[name] = build_section(EnvironmentParams, env_params, f"environment.{name}", str(env_file))
         if not 0.0 < envs[name].contact_position_m <= cylinder.stroke_m:
             raise ParameterError(str(env_file), f"environment.{name}.contact_position_m",
                                  "must lie inside the stroke")
@@ -299,11 +298,10 @@ def load_model(directory: str | Path | None = None) -> Model:
                                                  f"period (at most {MAX_SUBSTEPS}): too light for its stiffness "
                                                  "and damping")
     gains_section = section(ctl, "gains", str(ctl_file))
-    gain_sets = {name: build(GainSet, section(ctl, f"gains.{name}", str(ctl_file)), str(ctl_file),
-                             f"gains.{name}") for name in gains_section}
+    gain_sets = {name: build_section(GainSet, ctl, f"gains.{name}", str(ctl_file)) for name in gains_section}
     if not gain_sets:
         raise ParameterError(str(ctl_file), "gains", "no gain set")
-    passivity = build(PassivityParams, section(ctl, "passivity", str(ctl_file)), str(ctl_file), "passivity")
+    passivity = build_section(PassivityParams, ctl, "passivity", str(ctl_file))
     safety = load(SafetyParams, base / "safety.yaml", "safety")
     lines = load_lines(base / "lines.yaml")
     for side in ("p", "n"):  # a hose of the file's length; a length from the command line: build_side

@@ -130,8 +130,7 @@ class SideNode:
         self.gate = StartGate(self.start_mode, self._peers_ready, serve=node.serve)
         self._setup_extra(p)
         # tdpa: the passivity observer's energies travel with each sample, as a second joint
-        self._js = (cdr.joint_state_energy_serializer(self.role, self.session) if self.side.energy
-                    else cdr.joint_state_serializer(self.role, self.session))
+        self._js = self.side.sample_serializer(self.session)
         self._fp = cdr.fluid_pressure_serializer()
         self._f64 = cdr.serialize_float64
         # the loop thread at rt_priority, the middleware's threads (they stamp arrivals) one above
@@ -226,11 +225,7 @@ class SideNode:
         side, trace = self.side, self.trace
         if trace:
             trace.mark("read", self._now, time.time_ns())
-        if side.energy:  # the energies as they are when the sample is taken (before this period's command)
-            self.pub_state.publish(self._js(self._now, s.position_m, s.velocity_m_per_s, s.force_N,
-                                            side.energy_in_J, side.energy_out_J))
-        else:
-            self.pub_state.publish(self._js(self._now, s.position_m, s.velocity_m_per_s, s.force_N))
+        self.pub_state.publish(self._js(side.sample(self._now, s)))
         if trace:
             trace.mark("sent", self._now, time.time_ns())
         self._receive()

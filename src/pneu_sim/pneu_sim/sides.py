@@ -56,9 +56,14 @@ class ControlSide:
     rest_position_m : float
         Until the first sample arrives the other side is taken at rest there
         (both devices start at rest at the same position).
+    attempt_clock_ns : callable, optional
+        Clock (ns) that times a failed driver attempt, whose duration is added
+        to the retry interval: the wall clock in a node; the in-process
+        simulator passes a constant, so that its runs stay deterministic.
     """
 
-    def __init__(self, role: str, supervisor: Supervisor, rest_position_m: float) -> None:
+    def __init__(self, role: str, supervisor: Supervisor, rest_position_m: float, *,
+                 attempt_clock_ns: Callable[[], int] = time.monotonic_ns) -> None:
         if role not in ROLES:
             raise ValueError(f"role must be one of {ROLES}")
         self.role = role
@@ -69,6 +74,9 @@ class ControlSide:
         self.received = 0
         self.last_position_m = rest_position_m
         self._driver_retry_ns: int | None = None
+        self._clock_ns = attempt_clock_ns
+        self._began_ns = 0
+        self._applied_after_fault: float | None = None
         self._reader_session: str | None = None
         self._reader = None
 
@@ -151,42 +159,70 @@ class ControlSide:
         """Energy that left the channel at this side's port, net of the passivity controller (``tdpa``), J."""
         return self.supervisor.energy_out_J
 
-    def state_serializer(self, session: str = ""):
-        """The serializer of this side's ``/<role>/state``: ``f(stamp_ns, y, v, f) -> bytes``.
+    def sample(self, stamp_ns: int, s: Sensors) -> Remote:
+        """The state sample this side publishes for the reading ``s``, stamped ``stamp_ns``.
 
-        One joint; with ``tdpa`` two, the second carrying :attr:`energy_in_J`
-        and :attr:`energy_out_J` as they are when called
-        (:func:`pneu_msgs_py.cdr.joint_state_energy_serializer`).
+        With ``tdpa`` it carries :attr:`energy_in_J` and :attr:`energy_out_J`
+        as they are when it is taken (before the period's command).
         """
-        if not self.energy:
-            return cdr.joint_state_serializer(self.role, session)
-        two = cdr.joint_state_energy_serializer(self.role, session)
-        sup = self.supervisor
+        if self.energy:
+            return Remote(stamp_ns, s.position_m, s.velocity_m_per_s, s.force_N, self.energy_in_J,
+                          self.energy_out_J)
+        return Remote(stamp_ns, s.position_m, s.velocity_m_per_s, s.force_N)
 
-        def serialize_with_energy(stamp_ns: int, position: float, velocity: float, effort: float) -> bytes:
-            return two(stamp_ns, position, velocity, effort, sup.energy_in_J, sup.energy_out_J)
+    def sample_serializer(self, session: str = "") -> Callable[[Remote], bytes]:
+        """The CDR of this side's samples (``/<role>/state``, and the other side's ``/<peer>/<role>_state``).
 
-        return serialize_with_energy
+        One joint (:func:`pneu_msgs_py.cdr.joint_state_serializer`); with
+        ``tdpa`` two, the second carrying the sample's energies
+        (:func:`pneu_msgs_py.cdr.joint_state_energy_serializer`).  The one
+        choice of serializer, for the nodes and the in-process simulator.
+        """
+        if self.energy:
+            two = cdr.joint_state_energy_serializer(self.role, session)
+
+            def with_energy(r: Remote) -> bytes:
+                return two(r.stamp_ns, r.position_m, r.velocity_m_per_s, r.force_N, r.energy_in_J, r.energy_out_J)
+
+            return with_energy
+        one = cdr.joint_state_serializer(self.role, session)
+
+        def without(r: Remote) -> bytes:
+            return one(r.stamp_ns, r.position_m, r.velocity_m_per_s, r.force_N)
+
+        return without
 
     def step(self, driver, now_ns: int, sim_t_ns: int,
              after_read: Callable[[Sensors], None] | None = None) -> tuple[Sensors | None, float | None]:
         """One control period of a node: read the driver, command, write; ``(sensors, applied_V)``.
 
-        ``after_read(sensors)``, if given, runs between the read and the
-        command: a node publishes its state there (the sample goes out before
-        the command is computed) and takes the other side's samples.
-
-        A :class:`pneu_sim.driver.DriverFault` on the read or the write puts the
-        side in safe hold (reason ``driver: ...``) and, best effort, the valve at
-        0 V; the missing part of the result is None.  After a fault the driver
-        is tried again only every ``DRIVER_RETRY_S`` (a dead board would
-        otherwise cost its timeout every period); in between nothing is read or
-        written (the board's own watchdog holds its valve at null).
+        :meth:`read`, then ``after_read(sensors)`` if given and the reading
+        came, then :meth:`act`.  A node publishes its state in ``after_read``
+        (the sample goes out before the command is computed) and takes the
+        other side's samples; the in-process simulator calls :meth:`read` and
+        :meth:`act` itself, both sides' reads before both sides' commands,
+        with its delay lines in between.
         """
+        s = self.read(driver, now_ns, sim_t_ns)
+        if s is not None and after_read is not None:
+            after_read(s)
+        return s, self.act(driver, s, now_ns)
+
+    def read(self, driver, now_ns: int, sim_t_ns: int) -> Sensors | None:
+        """The period's first half: the driver's reading at ``sim_t_ns``, or None.
+
+        A :class:`pneu_sim.driver.DriverFault` (or a non-finite reading) puts
+        the side in safe hold (reason ``driver: ...``) and, best effort, the
+        valve at 0 V; the reading is None.  After a fault the driver is tried
+        again only every ``DRIVER_RETRY_S`` (a dead board would otherwise cost
+        its timeout every period); in between nothing is read or written (the
+        board's own watchdog holds its valve at null) and the reading is None.
+        """
+        self._applied_after_fault = None
         if self._driver_retry_ns is not None and now_ns < self._driver_retry_ns:
-            return None, None
+            return None
         self._driver_retry_ns = None
-        began = time.monotonic_ns()  # a failed attempt's own duration is added to the retry time
+        self._began_ns = self._clock_ns()  # a failed attempt's own duration is added to the retry time
         try:
             s = driver.read(sim_t_ns)
             if not (math.isfinite(s.position_m) and math.isfinite(s.velocity_m_per_s) and math.isfinite(s.force_N)):
@@ -194,20 +230,34 @@ class ControlSide:
         except DriverFault as exc:
             self.supervisor.fault(now_ns, self.last_position_m, f"driver: {exc}")
             try:
-                return None, driver.write(0.0)
+                self._applied_after_fault = driver.write(0.0)
             except DriverFault:
-                return None, None
+                pass
             finally:
-                self._driver_retry_ns = now_ns + (time.monotonic_ns() - began) + int(DRIVER_RETRY_S * 1e9)
-        if after_read is not None:
-            after_read(s)
+                self._retry_after_fault(now_ns)
+            return None
+        return s
+
+    def act(self, driver, s: Sensors | None, now_ns: int) -> float | None:
+        """The period's second half: command from the reading ``s`` and the latest remote sample, and write it.
+
+        Returns the input the driver applied (V), or None when nothing was
+        written; without a reading (``s`` None) the 0 V written after a read
+        fault, if that write succeeded.  A fault on the write puts the side in
+        safe hold as in :meth:`read`.
+        """
+        if s is None:
+            return self._applied_after_fault
         u = self.command(s, now_ns)
         try:
-            return s, driver.write(u)
+            return driver.write(u)
         except DriverFault as exc:
             self.supervisor.fault(now_ns, s.position_m, f"driver: {exc}")
-            self._driver_retry_ns = now_ns + (time.monotonic_ns() - began) + int(DRIVER_RETRY_S * 1e9)
-            return s, None
+            self._retry_after_fault(now_ns)
+            return None
+
+    def _retry_after_fault(self, now_ns: int) -> None:
+        self._driver_retry_ns = now_ns + (self._clock_ns() - self._began_ns) + int(DRIVER_RETRY_S * 1e9)
 
 
 def master_driver(model: Model, *, plant: str = "paper", hose_m: float | HoseLengths | None = None,
@@ -268,7 +318,8 @@ def build_side(model: Model, role: str, gains: str, architecture: str,
                environment: str | None = None, *, driver: SimulatedCylinder | None = None,
                rest_position_m: float | None = None, expected_delay_ns: int = 0,
                plant: str = "paper", hose_m: float | HoseLengths | None = None,
-               seed: int = 0, supply_Pa: float | None = None) -> tuple[SimulatedCylinder, ControlSide]:
+               seed: int = 0, supply_Pa: float | None = None,
+               attempt_clock_ns: Callable[[], int] = time.monotonic_ns) -> tuple[SimulatedCylinder, ControlSide]:
     """The simulated driver and the controller side of ``role``, as a node or the simulator runs them.
 
     ``driver`` replaces the scenario's simulated cylinder (a test rig's, with
@@ -283,6 +334,7 @@ def build_side(model: Model, role: str, gains: str, architecture: str,
     it) and ``supply_Pa`` (Pa absolute, the valve refitted at it,
     :func:`pneu_sim.rig.plant_parts`; None: ``plant.yaml``'s) choose the
     simulated cylinder; they are ignored when ``driver`` is given.
+``attempt_clock_ns`` as in :class:`ControlSide`.
 
     Raises
     ------
@@ -327,4 +379,4 @@ def build_side(model: Model, role: str, gains: str, architecture: str,
     sup = supervisor_for(role, g, model.safety, model.cylinder.stroke_m, model.force_gain_N_per_V, expected_delay_ns,
                      passivity=model.passivity, period_s=period_s,
                      velocity_noise_m_per_s=reading_velocity_noise(model, plant, period_s))
-    return driver, ControlSide(role, sup, rest)
+    return driver, ControlSide(role, sup, rest, attempt_clock_ns=attempt_clock_ns)

@@ -8,18 +8,21 @@
 The same model (:class:`~pneu_sim.sim_plant.SimulatedCylinder`), controller
 (:mod:`pneu_sim.control`) and delay line (:mod:`pneu_sim.delay`) code that the
 nodes use, stepped in one process at the control rate, faster than real
-time.  Each control tick ``t_k``:
+time.  Each control tick ``t_k`` is the nodes' period
+(:meth:`pneu_sim.sides.ControlSide.read` and :meth:`~pneu_sim.sides.ControlSide.act`, the
+driver-fault path included); only where the samples go differs:
 
 1. both sides read their sensors (state at ``t_k``) and publish their state,
-   stamped ``t_k``, into the channel;
+   stamped ``t_k``, into the channel (a delay line in memory instead of the
+   middleware; a side whose reading failed publishes nothing);
 2. the channel releases every sample due by ``t_k`` (logged at its exact
    release time, the ``/slave/master_state`` and ``/master/slave_state`` a
    recorder would see);
 3. each controller (:class:`pneu_sim.sides.ControlSide`, as in the nodes)
    computes its valve input from its own sensors and the latest sample
-   received from the other side.  Before the first one arrives it uses the
-   other side's rest state (both start at rest at the same position: the
-   system was at rest before t = 0);
+   received from the other side, and writes it.  Before the first one
+   arrives it uses the other side's rest state (both start at rest at the
+   same position: the system was at rest before t = 0);
 4. both plants integrate to ``t_{k+1}`` with the inputs held.
 
 Writes a rosbag2 MCAP bag with every topic of the contract, log time =
@@ -34,6 +37,7 @@ import json
 import sys
 import time
 from collections.abc import Callable
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -45,10 +49,11 @@ from pneu_msgs_py.msg import DiagnosticArray, DiagnosticStatus, Header, KeyValue
 from . import metrics as M
 from .cli import check_writable, run_command
 from .delay import DelayLine
+from .driver import Sensors
 from .errors import ScenarioError
 from .plots import plot_run
 from .scenario import Model, Scenario, add_arguments, default_bag_dir, load_model, scenario_from_args, scenario_yaml
-from .sides import Remote, build_side
+from .sides import ControlSide, Remote, build_side
 from .sim_plant import SimulatedCylinder
 
 STATUS_PERIOD_S = 0.1  # 10 Hz diagnostics (every round(0.1 s / period) ticks)
@@ -61,11 +66,81 @@ def _status(stamp_ns: int, name: str, values: dict[str, str]) -> bytes:
     return cdr.serialize(msg)
 
 
-def _state_bytes(serializer, energy: bool, r: Remote) -> bytes:
-    """CDR of a state sample: one joint, or with ``tdpa`` two (the energies as the second joint)."""
-    if energy:
-        return serializer(r.stamp_ns, r.position_m, r.velocity_m_per_s, r.force_N, r.energy_in_J, r.energy_out_J)
-    return serializer(r.stamp_ns, r.position_m, r.velocity_m_per_s, r.force_N)
+def _no_time() -> int:
+    """The simulator's clock for a failed driver attempt's duration: none (simulated time only)."""
+    return 0
+
+
+@dataclass(frozen=True)
+class _SideTopics:
+    """A side's topics in the bag: its state, pressures, valve command and the other side's state as received."""
+
+    state: str
+    pressure_p: str
+    pressure_n: str
+    valve_cmd: str
+    remote: str
+
+
+SIDE_TOPICS = {
+    "master": _SideTopics(T.MASTER_STATE, T.MASTER_PRESSURE_P, T.MASTER_PRESSURE_N, T.MASTER_VALVE_CMD,
+                          T.MASTER_SLAVE_STATE),
+    "slave": _SideTopics(T.SLAVE_STATE, T.SLAVE_PRESSURE_P, T.SLAVE_PRESSURE_N, T.SLAVE_VALVE_CMD,
+                         T.SLAVE_MASTER_STATE),
+}
+
+
+class _SideRun:
+    """One side of an in-process run: its driver and controller, its delay lines, what it read and applied."""
+
+    def __init__(self, role: str, driver: SimulatedCylinder, side: ControlSide, n: int,
+                 outgoing: DelayLine[Remote], incoming: DelayLine[Remote]) -> None:
+        self.role, self.driver, self.side = role, driver, side
+        self.outgoing, self.incoming = outgoing, incoming
+        self.topics = SIDE_TOPICS[role]
+        self.serialize = side.sample_serializer()
+        self.rec = np.empty((n, 6))  # y, v, f, u, P_p, P_n
+        self.read_ok = np.zeros(n, dtype=bool)  # the period's reading came
+        self.wrote_ok = np.zeros(n, dtype=bool)  # the period's command was applied
+        self.delays_ns: list[int] = []  # of the samples received from the other side
+        self.reading: Sensors | None = None
+        self.published: Remote | None = None
+        self.applied: float | None = None
+
+    def read(self, k: int, t: int) -> None:
+        """Period ``k`` at ``t`` ns: read and, if the reading came, publish the state into the channel."""
+        self.reading = s = self.side.read(self.driver, t, t)
+        self.published = None
+        if s is not None:
+            self.rec[k] = (s.position_m, s.velocity_m_per_s, s.force_N, 0.0, s.pressure_p_Pa, s.pressure_n_Pa)
+            self.read_ok[k] = True
+            self.published = self.side.sample(t, s)
+            self.outgoing.push(t, self.published)
+
+    def act(self, k: int, t: int) -> None:
+        """Command and write (what the driver applied is kept)."""
+        self.applied = u = self.side.act(self.driver, self.reading, t)
+        if u is not None:
+            self.rec[k, 3] = u
+            self.wrote_ok[k] = True
+
+    def valve_at_readings(self, stamps: np.ndarray) -> np.ndarray:
+        """The applied valve input (V) at the stamps of the readings; interpolated between the applied ones where
+        a write failed, as a bag's reader takes it."""
+        rec, wrote = self.rec, self.wrote_ok
+        if wrote.all():
+            valve = rec[:, 3]
+        elif wrote.any():
+            valve = np.interp(stamps, stamps[wrote], rec[wrote, 3])
+        else:
+            valve = np.zeros(stamps.size)
+        return valve[self.read_ok].copy()
+
+    def series(self, stamps: np.ndarray, valve_V: np.ndarray) -> M.SideSeries:
+        """The periods whose reading came, with ``valve_V`` (:meth:`valve_at_readings`)."""
+        r = self.rec[self.read_ok]
+        return M.SideSeries(stamps[self.read_ok], r[:, 0].copy(), r[:, 1].copy(), r[:, 2].copy(), r[:, 4].copy(),
+                            r[:, 5].copy(), valve_V)
 
 
 class Simulation:
@@ -89,7 +164,8 @@ class Simulation:
         self.model = model
         dm, ds = drivers if drivers is not None else (None, None)
         expected = scenario.expected_delay_ns
-        plant = {"plant": scenario.plant, "hose_m": scenario.hoses, "seed": scenario.seed, "supply_Pa": scenario.supply_Pa}
+        plant = {"plant": scenario.plant, "hose_m": scenario.hoses, "seed": scenario.seed, "supply_Pa": scenario.supply_Pa,
+                 "attempt_clock_ns": _no_time}
         self.master, self.master_side = build_side(model, "master", scenario.gains, scenario.architecture,
                                                    driver=dm, rest_position_m=rest_position_m,
                                                    expected_delay_ns=expected, **plant)
@@ -106,27 +182,23 @@ class Simulation:
 
     def run(self, bag: object | None = None,
             progress: Callable[[float], None] | None = None) -> M.RunData:
-        """Run to the end; write every message to ``bag`` (a BagWriter) if given."""
+        """Run to the end; write every message to ``bag`` (a BagWriter) if given.
+
+        Each period is the nodes' (:meth:`pneu_sim.sides.ControlSide.read` and
+        :meth:`~pneu_sim.sides.ControlSide.act`, driver faults included); the
+        samples go through the two delay lines instead of the middleware.  A
+        period whose reading failed publishes no state (as a node), and one
+        whose write failed no valve command.
+        """
         n = self.steps + 1
         period = self.period_ns
-        master, slave = self.master, self.slave
-        m_side, s_side = self.master_side, self.slave_side
-        rec_m = np.empty((n, 6))  # y, v, f, u, P_p, P_n
-        rec_s = np.empty((n, 6))
+        m = _SideRun("master", self.master, self.master_side, n, self.to_slave, self.to_master)
+        s = _SideRun("slave", self.slave, self.slave_side, n, self.to_master, self.to_slave)
         contact = np.zeros(n, dtype=bool)
         stamps = np.arange(n, dtype=np.int64) * period
-        d_s: list[int] = []
-        d_m: list[int] = []
         counts = {name: 0 for name in T.TOPICS}
         write = None
-        energy = m_side.energy or s_side.energy  # tdpa: two-joint samples with the observers' energies
         if bag is not None:
-            if energy:
-                js_m = cdr.joint_state_energy_serializer("master")
-                js_s = cdr.joint_state_energy_serializer("slave")
-            else:
-                js_m = cdr.joint_state_serializer("master")
-                js_s = cdr.joint_state_serializer("slave")
             fp = cdr.fluid_pressure_serializer()
             f64, b8 = cdr.serialize_float64, cdr.serialize_bool
             write = bag.write  # type: ignore[attr-defined]
@@ -137,90 +209,70 @@ class Simulation:
         enables = sorted(int(round(x * 1e9)) for x in self.scenario.enable_at)
         for k in range(n):
             t = k * period
-            sm = master.read(t)
-            ss = slave.read(t)
-            rec_m[k] = (sm.position_m, sm.velocity_m_per_s, sm.force_N, 0.0, sm.pressure_p_Pa,
-                        sm.pressure_n_Pa)
-            rec_s[k] = (ss.position_m, ss.velocity_m_per_s, ss.force_N, 0.0, ss.pressure_p_Pa,
-                        ss.pressure_n_Pa)
-            contact[k] = ss.contact
+            modes = (m.side.mode, s.side.mode)
+            for r in (m, s):  # each side reads and publishes its state at once
+                r.read(k, t)
+            if s.reading is not None:
+                contact[k] = s.reading.contact
             out: list[tuple[int, str, bytes]] = []
-            if energy:  # the energies as they are when the sample is taken (before this period's command)
-                pub_m = Remote(t, sm.position_m, sm.velocity_m_per_s, sm.force_N, m_side.energy_in_J,
-                               m_side.energy_out_J)
-                pub_s = Remote(t, ss.position_m, ss.velocity_m_per_s, ss.force_N, s_side.energy_in_J,
-                               s_side.energy_out_J)
-            else:
-                pub_m = Remote(t, sm.position_m, sm.velocity_m_per_s, sm.force_N)
-                pub_s = Remote(t, ss.position_m, ss.velocity_m_per_s, ss.force_N)
-            self.to_slave.push(t, pub_m)
-            self.to_master.push(t, pub_s)
-            for rel, item in self.to_slave.pop_due(t):
-                s_side.receive(item, t)
-                d_s.append(rel - item.stamp_ns)
-                if write is not None:
-                    out.append((rel, T.SLAVE_MASTER_STATE, _state_bytes(js_m, energy, item)))
-            for rel, item in self.to_master.pop_due(t):
-                m_side.receive(item, t)
-                d_m.append(rel - item.stamp_ns)
-                if write is not None:
-                    out.append((rel, T.MASTER_SLAVE_STATE, _state_bytes(js_s, energy, item)))
+            for r, peer in ((s, m), (m, s)):  # the channel releases what is due (to the slave first)
+                for rel, item in r.incoming.pop_due(t):
+                    r.side.receive(item, t)
+                    r.delays_ns.append(rel - item.stamp_ns)
+                    if write is not None:
+                        out.append((rel, r.topics.remote, peer.serialize(item)))
             while enables and enables[0] <= t:  # the operator's re-enable request
                 enables.pop(0)
-                s_side.supervisor.request_enable(t)
+                s.side.supervisor.request_enable(t)
                 counts[T.SLAVE_ENABLE] += 1
                 if write is not None:
                     write(T.SLAVE_ENABLE, t, cdr.serialize_string(""))  # the session id (none in process)
-            modes = (m_side.mode, s_side.mode)
-            u_m = master.write(m_side.command(sm, t))
-            u_s = slave.write(s_side.command(ss, t))
-            changed = modes != (m_side.mode, s_side.mode)
+            for r in (m, s):
+                r.act(k, t)
+            changed = modes != (m.side.mode, s.side.mode)
             if changed:
-                for role, side, before in (("master", m_side, modes[0]), ("slave", s_side, modes[1])):
-                    if side.mode != before:
-                        self.mode_log.append((t, role, side.mode))
-            rec_m[k, 3] = u_m
-            rec_s[k, 3] = u_s
+                for r, before in ((m, modes[0]), (s, modes[1])):
+                    if r.side.mode != before:
+                        self.mode_log.append((t, r.role, r.side.mode))
             if write is not None:
                 out.sort(key=lambda e: e[0])
                 for rel, topic, data in out:
                     write(topic, rel, data)
-                write(T.MASTER_STATE, t, _state_bytes(js_m, energy, pub_m))
-                write(T.MASTER_PRESSURE_P, t, fp(t, sm.pressure_p_Pa))
-                write(T.MASTER_PRESSURE_N, t, fp(t, sm.pressure_n_Pa))
-                write(T.MASTER_VALVE_CMD, t, f64(u_m))
-                write(T.SLAVE_STATE, t, _state_bytes(js_s, energy, pub_s))
-                write(T.SLAVE_PRESSURE_P, t, fp(t, ss.pressure_p_Pa))
-                write(T.SLAVE_PRESSURE_N, t, fp(t, ss.pressure_n_Pa))
-                write(T.SLAVE_VALVE_CMD, t, f64(u_s))
-                write(T.SLAVE_CONTACT, t, b8(ss.contact))
+                for r in (m, s):
+                    if r.reading is not None:
+                        write(r.topics.state, t, r.serialize(r.published))
+                        write(r.topics.pressure_p, t, fp(t, r.reading.pressure_p_Pa))
+                        write(r.topics.pressure_n, t, fp(t, r.reading.pressure_n_Pa))
+                    if r.applied is not None:
+                        write(r.topics.valve_cmd, t, f64(r.applied))
+                if s.reading is not None:
+                    write(T.SLAVE_CONTACT, t, b8(s.reading.contact))
                 if k % status_every == 0 or changed:
                     self._write_status(write, t, k)
             if k % status_every == 0 or changed:
                 for topic in (T.MASTER_STATUS, T.SLAVE_STATUS, T.CHANNEL_STATUS):
                     counts[topic] += 1
             if k + 1 < n:
-                master.advance(t, t + period)
-                slave.advance(t, t + period)
+                for r in (m, s):
+                    r.driver.advance(t, t + period)
             if progress is not None and k % every == 0:
                 progress(k / (n - 1))
-        for topic in (T.MASTER_STATE, T.SLAVE_STATE, T.MASTER_PRESSURE_P, T.MASTER_PRESSURE_N,
-                      T.SLAVE_PRESSURE_P, T.SLAVE_PRESSURE_N, T.MASTER_VALVE_CMD, T.SLAVE_VALVE_CMD,
-                      T.SLAVE_CONTACT):
-            counts[topic] = n
-        counts[T.SLAVE_MASTER_STATE] = len(d_s)
-        counts[T.MASTER_SLAVE_STATE] = len(d_m)
+        for r in (m, s):
+            for topic in (r.topics.state, r.topics.pressure_p, r.topics.pressure_n):
+                counts[topic] = int(r.read_ok.sum())
+            counts[r.topics.valve_cmd] = int(r.wrote_ok.sum())
+            counts[r.topics.remote] = len(r.delays_ns)
+        counts[T.SLAVE_CONTACT] = int(s.read_ok.sum())
         recorded = bag is not None
-        self.valve_cmd = (rec_m[:, 3].copy(), rec_s[:, 3].copy())
-        self.pressures = np.column_stack([rec_m[:, 4:6], rec_s[:, 4:6]])  # Pa: master P, N; slave P, N
+        self.valve_cmd = (m.valve_at_readings(stamps), s.valve_at_readings(stamps))  # V, at each side's stamps
+        master, slave = m.series(stamps, self.valve_cmd[0]), s.series(stamps, self.valve_cmd[1])
+        both = m.read_ok & s.read_ok
+        self.pressures = np.column_stack([m.rec[both, 4:6], s.rec[both, 4:6]])  # Pa: master P, N; slave P, N
         return M.RunData(
-            master=M.SideSeries(stamps, rec_m[:, 0].copy(), rec_m[:, 1].copy(), rec_m[:, 2].copy(),
-                                rec_m[:, 4].copy(), rec_m[:, 5].copy(), rec_m[:, 3].copy()),
-            slave=M.SideSeries(stamps, rec_s[:, 0].copy(), rec_s[:, 1].copy(), rec_s[:, 2].copy(),
-                               rec_s[:, 4].copy(), rec_s[:, 5].copy(), rec_s[:, 3].copy()),
-            contact_ns=stamps, contact=contact,
-            delay_to_slave_ns=np.asarray(d_s, dtype=np.int64),
-            delay_to_master_ns=np.asarray(d_m, dtype=np.int64),
+            master=master, slave=slave,
+            contact_ns=stamps[s.read_ok], contact=contact[s.read_ok],
+            delay_to_slave_ns=np.asarray(s.delays_ns, dtype=np.int64),
+            delay_to_master_ns=np.asarray(m.delays_ns, dtype=np.int64),
             counts={topic: {"published": c, "recorded": c if recorded else 0}
                     for topic, c in counts.items()},
         )
