@@ -117,7 +117,7 @@ def empty_loop(duration_s: float, rt: int) -> dict:
 
 def run_pair(duration_s: float = 10.0, rt: int = 20, env: dict | None = None, taskset: str | None = None) -> dict:
     """Start the pair (and the empty loop) as processes; return their figures."""
-    from pneu_sim.orchestrate import free_domain, node_environment
+    from pneu_sim.tools.orchestrate import free_domain, node_environment
 
     env = node_environment(free_domain(), env)
     pre = ["taskset", "-c", taskset] if taskset else []

@@ -32,12 +32,12 @@ CUT_LENGTH_S = 1.5
 
 
 def _trial(kind: str, cut_s: float, out: Path) -> dict:
-    from pneu_sim.bagdata import mode_timeline, safe_hold_summary
+    from pneu_sim.analysis.bagdata import mode_timeline, safe_hold_summary
 
     enable = cut_s + CUT_LENGTH_S + 1.0
     args = ["stiff", "0.1", "--duration", f"{enable + 2.0:g}", "--outage", f"{cut_s:g}:{CUT_LENGTH_S:g}",
             "--enable-at", f"{enable:g}", "--out", str(out)]
-    mod = "pneu_sim.simulate" if kind == "sim" else "pneu_sim.orchestrate"
+    mod = "pneu_sim.studies.simulate" if kind == "sim" else "pneu_sim.tools.orchestrate"
     res = subprocess.run([sys.executable, "-m", mod, *args, "--json"], capture_output=True, text=True)
     if res.returncode != 0:
         raise SystemExit(f"{mod} failed: {res.stderr[-500:]}")
@@ -56,7 +56,7 @@ def _stats(rows: list[dict], key: str) -> str:
 
 
 def main() -> int:
-    from pneu_sim.scenario import load_model
+    from pneu_sim.control.scenario import load_model
 
     parser = argparse.ArgumentParser()
     parser.add_argument("--sim-trials", type=int, default=20)

@@ -35,7 +35,7 @@ SETTINGS = (0.25, 0.0)
 
 def _params_dir(tmp: Path, flush_every_s: float) -> Path:
     """A copy of params/ whose teleop.yaml sets the recorder's ``flush_every_s``."""
-    from pneu_sim.params import params_dir
+    from pneu_sim.model.params import params_dir
 
     dst = tmp / f"params_{flush_every_s:g}"
     if dst.is_dir():

@@ -36,8 +36,8 @@ RIG = {"gains": "exp", "plant": "rig", "hose_m": 10.0}
 
 
 def _timed_runs(repeat: int, with_bag: bool, **scenario_kwargs) -> list[float]:
-    from pneu_sim.scenario import Scenario, load_model
-    from pneu_sim.simulate import simulate
+    from pneu_sim.control.scenario import Scenario, load_model
+    from pneu_sim.studies.simulate import simulate
 
     model = load_model()
     scenario = Scenario("stiff", 0.1, **scenario_kwargs)
@@ -57,8 +57,8 @@ def _timed_runs(repeat: int, with_bag: bool, **scenario_kwargs) -> list[float]:
 
 
 def _profile() -> list[tuple[str, float]]:
-    from pneu_sim.scenario import Scenario, load_model
-    from pneu_sim.simulate import simulate
+    from pneu_sim.control.scenario import Scenario, load_model
+    from pneu_sim.studies.simulate import simulate
 
     model = load_model()
     tmp = Path(tempfile.mkdtemp(prefix="bench_prof_"))
@@ -81,13 +81,13 @@ def _profile() -> list[tuple[str, float]]:
             key = "bag writer (rosbags MCAP)"
         elif "pneu_msgs_py/cdr.py" in filename:
             key = "CDR serialization"
-        elif "pneu_sim/delay.py" in filename or "heapq" in filename or func in ("heappush", "heappop"):
+        elif "pneu_sim/control/delay.py" in filename or "heapq" in filename or func in ("heappush", "heappop"):
             key = "delay line"
-        elif "pneu_sim/control.py" in filename:
+        elif "pneu_sim/control/four_channel.py" in filename:
             key = "controller"
-        elif "pneu_sim/sim_plant.py" in filename or "pneu_sim/hand.py" in filename:
+        elif "pneu_sim/drivers/sim_plant.py" in filename or "pneu_sim/model/hand.py" in filename:
             key = "sensor read / driver glue"
-        elif "pneu_sim/kernel.py" in filename or "numba" in filename or func in ("advance", "sensed_force"):
+        elif "pneu_sim/model/kernel.py" in filename or "numba" in filename or func in ("advance", "sensed_force"):
             key = "plant kernel (numba)"
         else:
             key = "simulator loop and other"
@@ -96,8 +96,8 @@ def _profile() -> list[tuple[str, float]]:
 
 
 def _pure_python_time() -> float:
-    code = ("import time; from pneu_sim.scenario import Scenario, load_model; "
-            "from pneu_sim.simulate import simulate; m = load_model(); "
+    code = ("import time; from pneu_sim.control.scenario import Scenario, load_model; "
+            "from pneu_sim.studies.simulate import simulate; m = load_model(); "
             "simulate(Scenario('stiff', 0.1, duration_s=1.0), m, None); t = time.perf_counter(); "
             "simulate(Scenario('stiff', 0.1), m, None); print(time.perf_counter() - t)")
     env = dict(os.environ, PNEU_NO_JIT="1")
@@ -125,11 +125,11 @@ def _load_times(repeat: int) -> tuple[list[float], list[float]]:
     """Fresh processes: ``load_model()`` after the imports, and the ``scipy.optimize`` import it used to need.
 
     Formerly the valve fit's balance pressures came from ``scipy.optimize.brentq``; importing
-    it was most of the loading time.  :mod:`pneu_sim.roots` gives the same floats without it.
+    it was most of the loading time.  :mod:`pneu_sim.base.roots` gives the same floats without it.
     """
-    load = ("import time, pneu_sim.simulate, pneu_sim.scenario as s; t = time.perf_counter(); m = s.load_model(); "
-            "m.force_gain_N_per_V; print(time.perf_counter() - t)")
-    scipy = ("import time, pneu_sim.simulate, pneu_sim.scenario as s; t = time.perf_counter(); "
+    load = ("import time, pneu_sim.studies.simulate, pneu_sim.control.scenario as s; t = time.perf_counter(); "
+            "m = s.load_model(); m.force_gain_N_per_V; print(time.perf_counter() - t)")
+    scipy = ("import time, pneu_sim.studies.simulate, pneu_sim.control.scenario as s; t = time.perf_counter(); "
              "import scipy.optimize; print(time.perf_counter() - t)")
     out = []
     for code in (load, scipy):
@@ -142,8 +142,8 @@ def _load_times(repeat: int) -> tuple[list[float], list[float]]:
 
 
 def _import_time() -> float:
-    code = ("import time; t = time.perf_counter(); import pneu_sim.simulate, pneu_msgs_py.bag, pneu_sim.kernel as k; "
-            "k.advance; print(time.perf_counter() - t)")
+    code = ("import time; t = time.perf_counter(); import pneu_sim.studies.simulate, pneu_msgs_py.bag, "
+            "pneu_sim.model.kernel as k; k.advance; print(time.perf_counter() - t)")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     return float(out.stdout.strip())
 
@@ -220,7 +220,7 @@ def main() -> int:
         + " ms). Formerly the valve fit's balance pressures were found with `scipy.optimize.brentq`, whose "
         f"import alone takes {statistics.median(scipy_import) * 1e3:.0f} ms here ("
         + ", ".join(f"{t * 1e3:.0f}" for t in scipy_import) + " ms; cProfile put 0.65 s of a 0.68 s loading, and "
-        "1.7 s on a busier day, in it); `pneu_sim.roots.brentq`, a port of SciPy's C routine, gives the same "
+        "1.7 s on a busier day, in it); `pneu_sim.base.roots.brentq`, a port of SciPy's C routine, gives the same "
         "floats without it (tested bit for bit).",
         "",
         f"A fresh process's time is mostly start-up: {imports:.2f} s of imports (numpy, scipy, numba, "

@@ -71,7 +71,7 @@ def _kill(procs: list[subprocess.Popen]) -> None:
 
 
 def run_case(case: str, tmp: Path, tag: str) -> dict:
-    from pneu_sim.orchestrate import free_domain
+    from pneu_sim.tools.orchestrate import free_domain
 
     domain = free_domain()
     extra, env = [], dict(os.environ)

@@ -13,7 +13,7 @@ import sys
 
 
 def main() -> int:
-    from pneu_sim.metrics import observation, oscillation_text
+    from pneu_sim.analysis.metrics import observation, oscillation_text
 
     parser = argparse.ArgumentParser()
     parser.add_argument("--params-dir", default=None)

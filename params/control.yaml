@@ -11,7 +11,7 @@
       exp:                             # paper's experimental gains
         position_gain_V_per_m: 500.0
         force_gain_V_per_N: 0.5
-    passivity:                         # --arch tdpa, tdpa-er: the passivity controller (pneu_sim/tdpa.py). The last
+    passivity:                         # --arch tdpa, tdpa-er: the passivity controller (pneu_sim/control/tdpa.py). The last
                                        # three values are chosen by `python -m pneu_sim.tuning` on its tuning set
                                        # (the least cost of its grid) and judged on its held-out set
                                        # (docs/reproducing-the-paper.md, "Tuning tdpa")

@@ -1,5 +1,5 @@
 # Pneumatic transmission lines (hoses) between each servovalve port and its
-# cylinder chamber, see pneu_sim/lines.py (segmented lumped acoustic line with
+# cylinder chamber, see pneu_sim/model/lines.py (segmented lumped acoustic line with
 # frequency-dependent wall friction and heat exchange). ROS 2 parameter-file form.
 #
 # Default: length 0.0 m on both chambers, i.e. no hose: the valve sits on the
@@ -22,8 +22,8 @@
         dynamic_viscosity_Pa_s: 1.81e-5   # air at 293 K (standard tables: 1.81e-5 Pa s at 20 degC); nearly independent of pressure
         polytropic_index: 1.4             # gamma of air: the waves' high-frequency (adiabatic) limit, c = 343 m/s
         losses: frequency-dependent       # the exact laminar line's unsteady wall friction and heat exchange with the
-                                          # wall (pneu_sim/lines.py: one state per link and per node, fitted to the
-                                          # Bessel-function solution of pneu_sim/line_exact.py; first three modes of
+                                          # wall (pneu_sim/model/lines.py: one state per link and per node, fitted to the
+                                          # Bessel-function solution of pneu_sim/model/line_exact.py; first three modes of
                                           # 2-10 m hoses at 1-5 bar within 2 % in frequency, 14 % in decay rate). The
                                           # heat exchange takes the compliance to isothermal in slow filling.
                                           # quasi-steady: Poiseuille + Blasius friction, k_L fixed (damping 1.8-3.4x

@@ -1,6 +1,6 @@
 # Cylinder, gas and load parameters of the paper's table (Airpel M16D100D:
 # 16 mm bore, 5 mm rod, 100 mm stroke). Master and slave are identical.
-# ROS 2 parameter-file form; read by pneu_sim.params and by ros2 --params-file.
+# ROS 2 parameter-file form; read by pneu_sim.model.params and by ros2 --params-file.
 /**:
   ros__parameters:
     plant:

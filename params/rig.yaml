@@ -1,6 +1,6 @@
 # What the real rig adds to the paper's model: friction with pre-sliding and
-# stiction (pneu_sim/friction.py), leakage of the seal-less cylinder (pneu_sim/leakage.py)
-# and the sensors the controller reads (pneu_sim/rig_sensors.py). Master and
+# stiction (pneu_sim/model/friction.py), leakage of the seal-less cylinder (pneu_sim/model/leakage.py)
+# and the sensors the controller reads (pneu_sim/model/rig_sensors.py). Master and
 # slave are identical (Airpel M16D100D: 16 mm bore, 5 mm rod, 100 mm stroke,
 # graphite piston in a glass bore, no seals; low-friction LVDT; end-effector
 # force sensor; dSPACE DS1104 at 500 Hz). None of these values was tuned to
@@ -74,7 +74,7 @@
       force_offset_N: 0.025               # zero drift since taring: TK0 0.05 %/10 K of the rated force (HBM,
                                           # "Temperature coefficient of the zero point", hbm.com) x 50 N, 10 K
     valve_dynamics:
-      # The servovalve's spool lag (pneu_sim/spool.py). The paper takes its Atchley 200PN jet-pipe
+      # The servovalve's spool lag (pneu_sim/model/spool.py). The paper takes its Atchley 200PN jet-pipe
       # valves as static; the paper's group report valves that open in about 1.3 ms and close in
       # about 0.2 ms (Le, Pham, Tavakoli, Moreau, IROS 2010). Those times are taken here as the
       # first-order lag's time constants (the larger reading of "opens in": a 63 % time, not a

@@ -1,4 +1,4 @@
-# Fault behaviour of the master and slave nodes (pneu_sim.safety): sample checks,
+# Fault behaviour of the master and slave nodes (pneu_sim.control.safety): sample checks,
 # watchdog, safe hold of the slave and its re-enable, the master's force-feedback fade.
 /**:
   ros__parameters:

@@ -1,4 +1,4 @@
-# What the stability classifier (pneu_sim/oscillation.py) takes as the least floor of each signal:
+# What the stability classifier (pneu_sim/analysis/oscillation.py) takes as the least floor of each signal:
 # the RMS noise of the instrument that measures it on the paper's rig, so that a run without sensor
 # noise (the paper plant's ideal sensors) is not judged on rings no sensor of the rig could see.
 # Position and force come from rig.yaml's `sensors` (noise and ADC quantization, combined as

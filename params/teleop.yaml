@@ -13,7 +13,7 @@ pneu_master:
     rt_priority: 0          # SCHED_FIFO priority (0: normal scheduler)
     expected_delay_s: 0.0   # one-way delay of the channel: samples older than this + safety.stale_margin_s are stale
     session: ""             # the run's id (header.frame_id); samples of another session are rejected
-    driver: sim             # sim (the simulated cylinder) or serial:PORT (an analog I/O board, pneu_sim.driver)
+    driver: sim             # sim (the simulated cylinder) or serial:PORT (an analog I/O board, pneu_sim.drivers.driver)
     driver_timeout_s: 0.005 # longest wait for the board's reply; beyond it: driver fault, safe hold
     plant: paper            # simulated plant: paper, or rig (friction, leakage, sensors of rig.yaml)
     hose_m: -1.0            # this side's two hoses valve-chamber, m (-1: lines.yaml)

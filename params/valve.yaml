@@ -1,5 +1,5 @@
 # Physical stand-in for the measured static characteristic of the Atchley
-# 200PN jet-pipe servovalve (paper Fig. 2), see pneu_sim/valve.py. Only used to
+# 200PN jet-pipe servovalve (paper Fig. 2), see pneu_sim/model/valve.py. Only used to
 # generate params/valve_table.csv; the simulator uses the Eq. (4) fit in
 # params/valve_fit.yaml, as the paper does.
 /**:

@@ -67,7 +67,7 @@ case "$cmd" in
   setup) setup ;;
   run)
     setup
-    if "$venv/bin/python" -c 'import pneu_sim.orchestrate' 2>/dev/null; then
+    if "$venv/bin/python" -c 'import pneu_sim.tools.orchestrate' 2>/dev/null; then
       exec "$venv/bin/python" -m pneu_sim.orchestrate "$@"
     fi
     exec "$venv/bin/python" -m pneu_sim.simulate "$@" ;;

@@ -21,7 +21,7 @@ from pathlib import Path
 import pytest
 
 from pneu_msgs_py.fastdds import discovery_env  # noqa: E402
-from pneu_sim.params import params_dir  # noqa: E402
+from pneu_sim.model.params import params_dir  # noqa: E402
 
 # Every rclpy node a test starts, in this process or a child, uses the orchestrator's discovery (the shipped
 # loopback profile: UDP on 127.0.0.1, no multicast), unless a test sets its own (the watchers' LOCALHOST, the

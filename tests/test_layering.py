@@ -1,14 +1,20 @@
 """The code map: every module of ``src/`` in one layer, imports only downwards, no import cycle.
 
-``LAYERS`` below is the one place the layering is written down.  It is
-ordered from the bottom up; a module may import modules of its own layer or
-of a lower one, and within a layer the imports must not form a cycle.  Read
-bottom up:
+The folders are the map.  A module of :mod:`pneu_sim` is in the layer its
+folder names (``pneu_sim/model/plant.py``: ``model``); the package itself is
+``base``; the modules at its top are the command-line entry points
+(``python -m pneu_sim.simulate``), the ``entry`` layer, each only importing
+its command's ``main``.  :mod:`pneu_msgs_py` and the three node packages are
+small flat distributions: :data:`FLAT` gives their modules' layers.
+``LAYERS`` is derived from both.  It is ordered from the bottom up; a module
+may import modules of its own layer or of a lower one, and within a layer the
+imports must not form a cycle.  Read bottom up:
 
 * ``base``: the package itself, errors, the command-line plumbing, the numba
-  switch and the SciPy-free root finder; used by everything.
+  switch, work on all cores and the SciPy-free root finder; used by everything.
 * ``model``: the physics: parameters, cylinder, valve and its equilibria,
-  friction, leakage, lines, the integration kernel, hand, environment, rig.
+  friction, leakage, lines, valve dynamics, the integration kernel, hand,
+  environment, rig.
 * ``control``: the 4-channel law, TDPA, the delay line, fault behaviour, and
   the scenario/model loader that puts model and control parameters together.
 * ``messages``: the ROS-free message mirrors, CDR, the topic contract and
@@ -24,9 +30,9 @@ bottom up:
   linearization.
 * ``studies``: the in-process simulator and what is computed with it: the
   hybrid matrix, stability, the rig study.
-* ``tools``: the command-line tools nothing else imports: the orchestrator,
-  the report, analysis of a bag, replay, live view, valve fit and table, and
-  the ``ros2 launch`` file.
+* ``tools``: the command-line tools: the orchestrator, the report, analysis of
+  a bag, replay, live view, valve fit and table, and the ``ros2 launch`` file.
+* ``entry``: ``python -m pneu_sim.<command>``, one thin module per command.
 
 How imports are counted: the files are parsed with :mod:`ast` (nothing is
 imported, so this runs without ROS 2 and in well under a second), and every
@@ -51,100 +57,46 @@ from pathlib import Path
 
 SRC = Path(__file__).resolve().parents[1] / "src"
 
-#: The layers, bottom first: (name, modules).
-LAYERS: list[tuple[str, list[str]]] = [
-    ("base", [
-        "pneu_sim",
-        "pneu_sim.cli",
-        "pneu_sim.errors",
-        "pneu_sim.jit",
-        "pneu_sim.parallel",
-        "pneu_sim.roots",
-    ]),
-    ("model", [
-        "pneu_sim.environment",
-        "pneu_sim.equilibrium",
-        "pneu_sim.friction",
-        "pneu_sim.hand",
-        "pneu_sim.kernel",
-        "pneu_sim.leakage",
-        "pneu_sim.line_exact",
-        "pneu_sim.lines",
-        "pneu_sim.params",
-        "pneu_sim.plant",
-        "pneu_sim.rig",
-        "pneu_sim.rig_sensors",
-        "pneu_sim.spool",
-        "pneu_sim.substeps",
-        "pneu_sim.valve",
-    ]),
-    ("control", [
-        "pneu_sim.control",
-        "pneu_sim.delay",
-        "pneu_sim.node_params",
-        "pneu_sim.safety",
-        "pneu_sim.scenario",
-        "pneu_sim.tdpa",
-    ]),
-    ("messages", [
-        "pneu_msgs_py",
-        "pneu_msgs_py.bag",
-        "pneu_msgs_py.cdr",
-        "pneu_msgs_py.msg",
-        "pneu_msgs_py.recover",
-        "pneu_msgs_py.topics",
-    ]),
-    ("drivers", [
-        "pneu_sim.driver",
-        "pneu_sim.sides",
-        "pneu_sim.sim_board",
-        "pneu_sim.sim_plant",
-    ]),
-    ("middleware", [
-        "pneu_msgs_py.fastdds",
-        "pneu_msgs_py.middleware",
-        "pneu_msgs_py.node_runtime",
-    ]),
-    ("nodes", [
-        "pneu_channel",
-        "pneu_channel.node",
-        "pneu_master",
-        "pneu_master.node",
-        "pneu_msgs_py.recorder",
-        "pneu_sim.side_node",
-        "pneu_slave",
-        "pneu_slave.node",
-    ]),
-    ("analysis", [
-        "pneu_sim.bagdata",
-        "pneu_sim.diagnose",
-        "pneu_sim.linearize",
-        "pneu_sim.metrics",
-        "pneu_sim.oscillation",
-        "pneu_sim.plots",
-    ]),
-    ("studies", [
-        "pneu_sim.displayed",
-        "pneu_sim.rig_study",
-        "pneu_sim.simulate",
-        "pneu_sim.stability",
-        "pneu_sim.transparency",
-        "pneu_sim.tuning",
-    ]),
-    ("tools", [
-        "pneu_sim.analyze",
-        "pneu_sim.fit_valve",
-        "pneu_sim.live",
-        "pneu_sim.orchestrate",
-        "pneu_sim.replay",
-        "pneu_sim.report",
-        "pneu_sim.valve_table",
-        "pneu_sim/launch/teleop.launch.py",
-    ]),
-]
+#: The layers, bottom first.  The folders of :mod:`pneu_sim` are named after them.
+LAYER_NAMES = ["base", "model", "control", "messages", "drivers", "middleware", "nodes", "analysis", "studies", "tools",
+               "entry"]
 
-LAYER_OF: dict[str, str] = {m: name for name, mods in LAYERS for m in mods}
-RANK: dict[str, int] = {name: i for i, (name, _) in enumerate(LAYERS)}
+#: The layers of the modules outside :mod:`pneu_sim`'s folders.
+FLAT: dict[str, str] = {
+    "pneu_msgs_py": "messages",
+    "pneu_msgs_py.bag": "messages",
+    "pneu_msgs_py.cdr": "messages",
+    "pneu_msgs_py.msg": "messages",
+    "pneu_msgs_py.recover": "messages",
+    "pneu_msgs_py.topics": "messages",
+    "pneu_msgs_py.fastdds": "middleware",
+    "pneu_msgs_py.middleware": "middleware",
+    "pneu_msgs_py.node_runtime": "middleware",
+    "pneu_msgs_py.rclpy_internals": "middleware",
+    "pneu_msgs_py.recorder": "nodes",
+    "pneu_channel": "nodes",
+    "pneu_channel.node": "nodes",
+    "pneu_master": "nodes",
+    "pneu_master.node": "nodes",
+    "pneu_slave": "nodes",
+    "pneu_slave.node": "nodes",
+    "pneu_sim/launch/teleop.launch.py": "tools",
+}
+
+
+def layer_of(module: str) -> str | None:
+    """The layer of ``module``: its folder's in :mod:`pneu_sim`, :data:`FLAT`'s elsewhere; None if it has none."""
+    parts = module.split(".")
+    if parts[0] != "pneu_sim" or "/" in module:
+        return FLAT.get(module)
+    if len(parts) == 1:
+        return "base"
+    if parts[1] in LAYER_NAMES and parts[1] != "entry":
+        return parts[1] if len(parts) <= 3 else None  # no deeper folders
+    return "entry" if len(parts) == 2 else None
+
+
+RANK: dict[str, int] = {name: i for i, name in enumerate(LAYER_NAMES)}
 
 
 def _module_files() -> dict[str, Path]:
@@ -160,6 +112,12 @@ def _module_files() -> dict[str, Path]:
         for path in sorted(dist.glob("launch/*.launch.py")):
             out[path.relative_to(SRC).as_posix()] = path
     return out
+
+
+LAYER_OF: dict[str, str] = {m: layer for m in _module_files() if (layer := layer_of(m)) is not None}
+#: The layers, bottom first: (name, modules), as the folders and :data:`FLAT` give them.
+LAYERS: list[tuple[str, list[str]]] = [(name, sorted(m for m, n in LAYER_OF.items() if n == name))
+                                       for name in LAYER_NAMES]
 
 
 @functools.cache
@@ -234,20 +192,27 @@ def _cycles(edges: dict[str, dict[str, int]]) -> list[list[str]]:
     return out
 
 
-def test_layer_table_is_well_formed() -> None:
-    names = [m for _, mods in LAYERS for m in mods]
-    twice = sorted({m for m in names if names.count(m) > 1})
-    assert not twice, f"modules in more than one layer: {twice}"
-    assert len(RANK) == len(LAYERS), "two layers share a name"
-
-
 def test_every_module_has_a_layer() -> None:
+    """Every module sits in a layer's folder of :mod:`pneu_sim` (or at its top, an entry point) or in :data:`FLAT`."""
     files, _ = _graph()
     missing = sorted(set(files) - set(LAYER_OF))
-    stale = sorted(set(LAYER_OF) - set(files))
-    assert not missing, ("modules of src/ without a layer (add each to LAYERS in tests/test_layering.py): "
-                         + ", ".join(missing))
-    assert not stale, "LAYERS names modules that are not in src/: " + ", ".join(stale)
+    stale = sorted(set(FLAT) - set(files))
+    assert not missing, ("modules of src/ without a layer (put each in a layer's folder of pneu_sim, or, outside "
+                         "pneu_sim, in FLAT of tests/test_layering.py): " + ", ".join(missing))
+    assert not stale, "FLAT names modules that are not in src/: " + ", ".join(stale)
+    folders = {p.name for p in (SRC / "pneu_sim" / "pneu_sim").iterdir() if (p / "__init__.py").is_file()}
+    assert folders <= set(LAYER_NAMES), f"folders of pneu_sim that are not layers: {sorted(folders - set(LAYER_NAMES))}"
+
+
+def test_entry_points_are_thin() -> None:
+    """Each module at the top of :mod:`pneu_sim` imports one command's ``main`` and runs it: nothing else."""
+    files, _ = _graph()
+    for mod in (m for m, layer in LAYER_OF.items() if layer == "entry"):
+        tree = ast.parse(files[mod].read_text())
+        body = [n for n in tree.body if not (isinstance(n, ast.Expr) and isinstance(n.value, ast.Constant))]
+        imports = [n for n in body if isinstance(n, ast.ImportFrom)]
+        assert len(body) == 2 and len(imports) == 1 and [a.name for a in imports[0].names] == ["main"], mod
+        assert isinstance(body[1], ast.If), mod
 
 
 def test_no_import_goes_up() -> None:

@@ -39,6 +39,7 @@ def test_the_core_is_checked_strictly() -> None:
     assert len(strict) == 1
     modules = strict[0].removeprefix("mypy-").split(",")
     for name in modules:
-        pkg, mod = name.split(".")
-        assert (ROOT / "src" / pkg / pkg / f"{mod}.py").is_file(), name
-    assert {"pneu_sim.plant", "pneu_sim.valve", "pneu_sim.control", "pneu_sim.tdpa", "pneu_sim.safety"} <= set(modules)
+        pkg, *path = name.split(".")
+        assert (ROOT / "src" / pkg / pkg / "/".join(path)).with_suffix(".py").is_file(), name
+    assert {"pneu_sim.model.plant", "pneu_sim.model.valve", "pneu_sim.control.four_channel", "pneu_sim.control.tdpa",
+            "pneu_sim.control.safety"} <= set(modules)

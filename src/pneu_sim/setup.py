@@ -11,7 +11,8 @@ params = sorted(os.path.relpath(p, here) for p in glob(os.path.join(here, '..', 
 setup(
     name=package_name,
     version='0.1.0',
-    packages=[package_name],
+    packages=[package_name] + [f'{package_name}.{layer}' for layer in
+                               ('base', 'model', 'control', 'drivers', 'nodes', 'analysis', 'studies', 'tools')],
     data_files=[
         ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
         ('share/' + package_name, ['package.xml']),
@@ -30,15 +31,15 @@ setup(
     python_requires='>=3.11',
     entry_points={
         'console_scripts': [
-            'pneu_simulate = pneu_sim.simulate:main',
-            'pneu_fit_valve = pneu_sim.fit_valve:main',
-            'pneu_valve_table = pneu_sim.valve_table:main',
-            'pneu_linearize = pneu_sim.linearize:main',
-            'pneu_orchestrate = pneu_sim.orchestrate:main',
-            'pneu_analyze = pneu_sim.analyze:main',
-            'pneu_replay = pneu_sim.replay:main',
-            'pneu_live = pneu_sim.live:main',
-            'pneu_stability = pneu_sim.stability:main',
+            'pneu_simulate = pneu_sim.studies.simulate:main',
+            'pneu_fit_valve = pneu_sim.tools.fit_valve:main',
+            'pneu_valve_table = pneu_sim.tools.valve_table:main',
+            'pneu_linearize = pneu_sim.analysis.linearize:main',
+            'pneu_orchestrate = pneu_sim.tools.orchestrate:main',
+            'pneu_analyze = pneu_sim.tools.analyze:main',
+            'pneu_replay = pneu_sim.tools.replay:main',
+            'pneu_live = pneu_sim.tools.live:main',
+            'pneu_stability = pneu_sim.studies.stability:main',
         ],
     },
 )

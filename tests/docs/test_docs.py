@@ -18,9 +18,9 @@ _INLINE = re.compile(r"`([^`\n]+)`")
 _LINK = re.compile(r"(?<!!)\[[^\]]*\]\(([^)\s]+)\)|!\[[^\]]*\]\(([^)\s]+)\)")
 _CMD = re.compile(r"(?:python3?|pneu_\w+|scripts/dev\.sh python)\s+(-m\s+[\w.]+|bench/\w+\.py)([^|;&\n]*)")
 _OPTION = re.compile(r"(?<![\w-])(--[a-z][a-z0-9-]*)")
-SCRIPTS = {"pneu_simulate": "pneu_sim.simulate", "pneu_orchestrate": "pneu_sim.orchestrate",
-           "pneu_analyze": "pneu_sim.analyze", "pneu_replay": "pneu_sim.replay", "pneu_live": "pneu_sim.live",
-           "pneu_stability": "pneu_sim.stability"}
+SCRIPTS = {"pneu_simulate": "pneu_sim.studies.simulate", "pneu_orchestrate": "pneu_sim.tools.orchestrate",
+           "pneu_analyze": "pneu_sim.tools.analyze", "pneu_replay": "pneu_sim.tools.replay", "pneu_live": "pneu_sim.tools.live",
+           "pneu_stability": "pneu_sim.studies.stability"}
 
 
 def _slug(heading: str) -> str:
@@ -153,7 +153,7 @@ def test_development_guide_shows_the_layers_of_the_layering_test() -> None:
     for name, modules in LAYERS:
         for module in modules:
             short = module.split("/", 1)[1] if "/" in module else module
-            short = short.removeprefix("pneu_sim.") if short != "pneu_sim" else short
+            short = short.rsplit(".", 1)[-1] if short.startswith("pneu_sim.") else short  # a folder's module
             short = short.removeprefix("pneu_msgs_py.") if short.startswith("pneu_msgs_py.") else short
             if short not in rows[name]:
                 missing.append((name, module))

@@ -60,9 +60,9 @@ def test_launch_file_starts_the_graph() -> None:
     funcs = {n.name for n in tree.body if isinstance(n, ast.FunctionDef)}
     assert "generate_launch_description" in funcs
     text = path.read_text()
-    # Each node of the map (pneu_sim.node_params.NODES) is its package's console script; what each gets is
+    # Each node of the map (pneu_sim.control.node_params.NODES) is its package's console script; what each gets is
     # compared with the orchestrator's in tests/pneu_sim/test_sim_node_params.py.
-    from pneu_sim.node_params import NODES
+    from pneu_sim.control.node_params import NODES
 
     assert set(NODES) == {"pneu_master", "pneu_slave", "pneu_channel"}
     assert "Node(package=name, executable=name, name=name" in text and "for name in NODES" in text
@@ -73,7 +73,7 @@ def test_launch_file_starts_the_graph() -> None:
 def _declared() -> dict[str, dict]:
     from pneu_channel.node import CHANNEL_PARAMETERS
     from pneu_msgs_py.recorder import RECORDER_PARAMETERS
-    from pneu_sim.side_node import SIDE_PARAMETERS
+    from pneu_sim.nodes.side_node import SIDE_PARAMETERS
     from pneu_slave.node import SlaveNode
 
     return {"pneu_master": {p.name: p for p in SIDE_PARAMETERS},

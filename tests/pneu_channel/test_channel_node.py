@@ -11,7 +11,7 @@ from pneu_msgs_py.node_runtime import NodeArgumentError
 
 @pytest.fixture()
 def ros_domain(monkeypatch: pytest.MonkeyPatch) -> None:
-    from pneu_sim.orchestrate import free_domain
+    from pneu_sim.tools.orchestrate import free_domain
 
     monkeypatch.setenv("ROS_DOMAIN_ID", str(free_domain()))
 

@@ -52,7 +52,7 @@ def params_copy(tmp_path: Path) -> Path:
     """A writable copy of params/."""
     import shutil
 
-    from pneu_sim.params import params_dir
+    from pneu_sim.model.params import params_dir
 
     dst = tmp_path / "params"
     shutil.copytree(params_dir(), dst)

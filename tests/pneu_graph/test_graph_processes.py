@@ -61,7 +61,7 @@ def test_a_node_stopped_by_a_signal_exits_cleanly(tmp_path: Path, module: str, s
 
     rclpy's own signal handlers are not installed; the node's handler stops the loop, and the node
     destroys its middleware entities before its context is shut down."""
-    from pneu_sim.orchestrate import free_domain
+    from pneu_sim.tools.orchestrate import free_domain
 
     env = dict(os.environ, ROS_DOMAIN_ID=str(free_domain()))
     extra = ["-p", f"output:={tmp_path / 'bag'}"] if module.endswith("recorder") else []

@@ -12,7 +12,7 @@ def test_replay_republishes_the_bag(tmp_path: Path, monkeypatch: pytest.MonkeyPa
     from pneu_msgs_py import cdr
     from pneu_msgs_py import topics as T
     from pneu_msgs_py.middleware import create_node
-    from pneu_sim.orchestrate import free_domain
+    from pneu_sim.tools.orchestrate import free_domain
 
     subprocess.run([sys.executable, "-m", "pneu_sim.simulate", "free", "0", "--duration", "1", "--quiet",
                     "--out", str(tmp_path / "b")], check=True, capture_output=True)

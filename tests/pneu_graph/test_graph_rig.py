@@ -40,8 +40,8 @@ def _fingertip_params(tmp_path: Path) -> Path:
 
     import yaml
 
-    from pneu_sim.params import params_dir
-    from pneu_sim.rig_study import FINGERTIP
+    from pneu_sim.model.params import params_dir
+    from pneu_sim.studies.rig_study import FINGERTIP
 
     d = tmp_path / "params"
     shutil.copytree(params_dir(), d)

@@ -13,7 +13,7 @@ STOCK = Path(__file__).with_name("stock_node.py")
 
 
 def test_stock_node_sees_the_graph_and_changes_the_delay(tmp_path: Path) -> None:
-    from pneu_sim.orchestrate import free_domain
+    from pneu_sim.tools.orchestrate import free_domain
 
     domain = free_domain()
     # the watcher as a user runs one: ROS 2's LOCALHOST range (shared memory and UDP); the graph's nodes

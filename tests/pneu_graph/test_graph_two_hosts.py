@@ -26,7 +26,7 @@ from netns import ip as _ip
 
 from pneu_msgs_py.bag import read_arrays
 from pneu_msgs_py.node_runtime import TEARDOWN_TIMEOUT_MARK
-from pneu_sim.params import params_dir
+from pneu_sim.model.params import params_dir
 
 DURATION_S = 6.0
 DELAY_S = 0.1

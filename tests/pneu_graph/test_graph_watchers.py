@@ -103,7 +103,7 @@ def _figures(r: dict) -> dict:
 
 @pytest.fixture(scope="module")
 def unobserved(tmp_path_factory) -> dict:
-    from pneu_sim.orchestrate import free_domain
+    from pneu_sim.tools.orchestrate import free_domain
 
     return _result(_orchestrate(tmp_path_factory.mktemp("watch"), "unobserved", free_domain()))
 
@@ -113,7 +113,7 @@ def _check_watched(watched: dict, base: dict, tmp: Path) -> None:
     try:
         _check(watched, base)
     except AssertionError as first:
-        from pneu_sim.orchestrate import free_domain
+        from pneu_sim.tools.orchestrate import free_domain
 
         run = _orchestrate(tmp, "unobserved_again", free_domain())
         try:
@@ -141,7 +141,7 @@ def _check(watched: dict, base: dict) -> None:
 
 @pytest.mark.parametrize("case", ["stopped", "slow", "full_rate", "killed"])
 def test_watchers_do_not_disturb_the_run(tmp_path: Path, unobserved: dict, case: str) -> None:
-    from pneu_sim.orchestrate import free_domain
+    from pneu_sim.tools.orchestrate import free_domain
 
     domain = free_domain()
     if case == "stopped":  # (a): reliable and best effort, every topic, SIGSTOPped once matched
@@ -178,7 +178,7 @@ def test_live_view_with_a_client_does_not_disturb_the_run(tmp_path: Path, unobse
     from foxglove_client import FoxgloveClient
 
     from pneu_msgs_py import topics as T
-    from pneu_sim.orchestrate import free_domain
+    from pneu_sim.tools.orchestrate import free_domain
 
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
@@ -210,7 +210,7 @@ def test_a_stopped_watcher_on_another_host_does_not_disturb_the_run(tmp_path: Pa
     """The graph in one network namespace, a watcher in another across a veth, stopped with SIGSTOP."""
     from netns import ip  # noqa: F401 (the fixture made the namespaces)
 
-    from pneu_sim.orchestrate import free_domain
+    from pneu_sim.tools.orchestrate import free_domain
 
     ns_g, ns_w = two_hosts["ns"]
     a_g, a_w = two_hosts["addr"]

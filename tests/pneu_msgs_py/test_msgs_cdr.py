@@ -360,7 +360,7 @@ def wire():
 
     import rclpy
 
-    from pneu_sim.orchestrate import free_domain
+    from pneu_sim.tools.orchestrate import free_domain
 
     ctx = rclpy.Context()
     rclpy.init(context=ctx, domain_id=free_domain())

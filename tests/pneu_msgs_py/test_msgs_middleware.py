@@ -19,7 +19,7 @@ SPECS = (ParamSpec("delay_s", 0.0, "one-way delay, s", read_only=False, low=0.0,
 
 @pytest.fixture()
 def domain(monkeypatch: pytest.MonkeyPatch) -> int:
-    from pneu_sim.orchestrate import free_domain
+    from pneu_sim.tools.orchestrate import free_domain
 
     d = free_domain()
     monkeypatch.setenv("ROS_DOMAIN_ID", str(d))

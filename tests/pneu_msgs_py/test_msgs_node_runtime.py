@@ -48,7 +48,7 @@ def test_node_reads_give_no_range_of_their_own() -> None:
     from pathlib import Path
 
     root = Path(__file__).resolve().parents[2] / "src"
-    files = [root / "pneu_sim/pneu_sim/side_node.py", root / "pneu_channel/pneu_channel/node.py",
+    files = [root / "pneu_sim/pneu_sim/nodes/side_node.py", root / "pneu_channel/pneu_channel/node.py",
              root / "pneu_slave/pneu_slave/node.py", root / "pneu_msgs_py/pneu_msgs_py/recorder.py"]
     reads = [m.group(0) for f in files for m in re.finditer(r'\bp\.(?:float|int|str)\("[a-z_]+",[^)]*\)', f.read_text())]
     assert reads == ['p.str("gains", sorted(model.gain_sets)'], reads  # the regex stops at the first ')'

@@ -5,8 +5,8 @@ from pathlib import Path
 
 import pytest
 
-from pneu_sim.params import params_dir
-from pneu_sim.scenario import load_model
+from pneu_sim.control.scenario import load_model
+from pneu_sim.model.params import params_dir
 
 
 @pytest.fixture(scope="session")

@@ -4,7 +4,7 @@ Used by ``test_sim_kernel.py`` and ``bench/bench_simulate.py``: the Section
 I-D validation input ``u = U cos(t)`` (1 rad/s), held over each 2 ms control
 period as the controller's DAC does, integrated period by period with
 ODEPACK's LSODA (``scipy.integrate.ode``, rtol 1e-10, analytic Jacobian), and
-compared with :func:`pneu_sim.linearize.simulate_nonlinear` (the RK4 kernel
+compared with :func:`pneu_sim.analysis.linearize.simulate_nonlinear` (the RK4 kernel
 the simulator uses, 4 substeps per period).
 
 LSODA replaced ``solve_ivp``'s Radau (same tolerances) as the reference
@@ -17,8 +17,8 @@ from __future__ import annotations
 import numpy as np
 from scipy.integrate import ode
 
-from pneu_sim.linearize import amplitude_for, linearize, simulate_nonlinear
-from pneu_sim.scenario import load_model
+from pneu_sim.analysis.linearize import amplitude_for, linearize, simulate_nonlinear
+from pneu_sim.control.scenario import load_model
 
 
 def reference_positions(duration_s: float = 10.0, omega: float = 1.0) -> tuple[np.ndarray, np.ndarray, float]:

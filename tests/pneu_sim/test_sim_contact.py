@@ -6,10 +6,10 @@ import dataclasses
 import numpy as np
 import pytest
 
-from pneu_sim import kernel
-from pneu_sim.environment import EnvironmentParams
-from pneu_sim.sim_plant import SimulatedCylinder, pack_cylinder
-from pneu_sim.valve import ValvePolynomial
+from pneu_sim.drivers.sim_plant import SimulatedCylinder, pack_cylinder
+from pneu_sim.model import kernel
+from pneu_sim.model.environment import EnvironmentParams
+from pneu_sim.model.valve import ValvePolynomial
 
 STIFF = EnvironmentParams(0.075, 1000.0, 1e4, 2e5)
 SOFT = EnvironmentParams(0.075, 10.0, 100.0, 200.0)
@@ -117,9 +117,9 @@ def test_no_energy_is_created_with_closed_valves(model, env) -> None:
 
 @pytest.mark.parametrize("env", ["stiff", "soft"])
 def test_contact_runs_converge_in_the_substeps(model, env: str) -> None:
-    from pneu_sim import metrics as M
-    from pneu_sim.scenario import Scenario
-    from pneu_sim.simulate import Simulation
+    from pneu_sim.analysis import metrics as M
+    from pneu_sim.control.scenario import Scenario
+    from pneu_sim.studies.simulate import Simulation
 
     runs = {}
     for n in (4, 16):

@@ -4,8 +4,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from pneu_sim.delay import ChannelParams, DelayLine
-from pneu_sim.params import InvalidField
+from pneu_sim.control.delay import ChannelParams, DelayLine
+from pneu_sim.model.params import InvalidField
 
 P = 2_000_000
 

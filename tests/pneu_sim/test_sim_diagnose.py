@@ -23,9 +23,17 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from pneu_sim import rig_study, simulate
-from pneu_sim.diagnose import DELAY_BAND, HOSE_BAND, SOUND_SPEED_M_PER_S, delay_band_Hz, hose_band_Hz, hose_mode, modes
-from pneu_sim.params import params_dir
+from pneu_sim.analysis.diagnose import (
+    DELAY_BAND,
+    HOSE_BAND,
+    SOUND_SPEED_M_PER_S,
+    delay_band_Hz,
+    hose_band_Hz,
+    hose_mode,
+    modes,
+)
+from pneu_sim.model.params import params_dir
+from pneu_sim.studies import rig_study, simulate
 
 
 def _edit(path: Path, pattern: str, value: str) -> None:
@@ -88,8 +96,8 @@ def test_hose_ring(bags, capsys) -> None:
 
 
 def test_hose_ring_on_the_slave_only(model, bags, capsys) -> None:
-    from pneu_sim.rig import HoseLengths
-    from pneu_sim.stability import dominant_mode
+    from pneu_sim.model.rig import HoseLengths
+    from pneu_sim.studies.stability import dominant_mode
 
     d = _diagnose(capsys, bags["hose-ring-slave"], "--hose-slave", "5")
     assert d["mechanism"] == "hose-ring", d["why"]
@@ -185,7 +193,7 @@ def _stability(f_Hz: float, snr: dict[str, float]) -> dict:
 
 
 def test_a_mode_above_the_first_ring_is_the_hose_s_only_where_nothing_else_fits_and_its_side_carries_it() -> None:
-    from pneu_sim.diagnose import diagnose
+    from pneu_sim.analysis.diagnose import diagnose
 
     both = {"master.position": 10.0, "master.pressure_p": 20.0, "slave.position": 10.0, "slave.pressure_p": 20.0}
     run = _fake_run(50.0)

@@ -1,4 +1,4 @@
-"""Displayed impedance (pneu_sim.displayed): the estimator on signals with known answers, the slave's
+"""Displayed impedance (pneu_sim.studies.displayed): the estimator on signals with known answers, the slave's
 measured impedance against the environment's own (Eq. 18, exact for a linear body), the command line."""
 from __future__ import annotations
 
@@ -11,8 +11,8 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from pneu_sim import displayed as D
-from pneu_sim.hand import PressAndProbe
+from pneu_sim.model.hand import PressAndProbe
+from pneu_sim.studies import displayed as D
 
 
 @pytest.mark.parametrize("k,b", [(200.0, 100.0), (2e5, 1e4), (-50.0, 300.0)])

@@ -5,10 +5,10 @@ import time
 
 import pytest
 
-from pneu_sim.driver import DriverFault, SerialBoardDriver, checksum, frame, unframe
-from pneu_sim.sides import Remote, build_side, open_driver
-from pneu_sim.sim_board import SimBoard
-from pneu_sim.sim_plant import SimulatedCylinder
+from pneu_sim.drivers.driver import DriverFault, SerialBoardDriver, checksum, frame, unframe
+from pneu_sim.drivers.sides import Remote, build_side, open_driver
+from pneu_sim.drivers.sim_board import SimBoard
+from pneu_sim.drivers.sim_plant import SimulatedCylinder
 
 PERIOD_NS = 2_000_000
 
@@ -84,7 +84,7 @@ def test_driver_fault_puts_the_slave_in_safe_hold(model, fault, word):
 
 
 def test_open_driver_refuses_a_bad_spec(tmp_path):
-    from pneu_sim.errors import ScenarioError
+    from pneu_sim.base.errors import ScenarioError
 
     assert open_driver("sim") is None
     for spec in ("usb", "serial:", f"serial:{tmp_path / 'nope'}"):
@@ -132,7 +132,7 @@ def test_non_finite_board_values_are_a_fault(model):
 
 
 def test_a_dead_board_costs_its_timeout_once_per_retry_interval_not_every_period(model):
-    from pneu_sim.sides import DRIVER_RETRY_S
+    from pneu_sim.drivers.sides import DRIVER_RETRY_S
 
     with SimBoard(_cyl(model), fault="silent", fault_after_s=1e9) as board:
         drv = SerialBoardDriver(board.port, timeout_s=0.02)

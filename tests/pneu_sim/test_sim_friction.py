@@ -14,9 +14,9 @@ import numpy as np
 import pytest
 from scipy.optimize import brentq
 
-from pneu_sim import kernel
-from pneu_sim.friction import FrictionParams, friction_force, simulate_mass, stick_velocity, stribeck_force
-from pneu_sim.params import InvalidField, load, params_dir
+from pneu_sim.model import kernel
+from pneu_sim.model.friction import FrictionParams, friction_force, simulate_mass, stick_velocity, stribeck_force
+from pneu_sim.model.params import InvalidField, load, params_dir
 
 SUBSTEP_S = 0.5e-3
 HOLD_TOLERANCE_M = 1e-12      # "no motion": nothing but rounding

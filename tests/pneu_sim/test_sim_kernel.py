@@ -10,9 +10,9 @@ import numpy as np
 import pytest
 from reference import integrator_error_m
 
-from pneu_sim import kernel
-from pneu_sim.environment import EnvironmentParams
-from pneu_sim.sim_plant import SimulatedCylinder
+from pneu_sim.drivers.sim_plant import SimulatedCylinder
+from pneu_sim.model import kernel
+from pneu_sim.model.environment import EnvironmentParams
 
 
 @pytest.mark.slow
@@ -22,8 +22,8 @@ def test_integrator_against_a_tight_reference() -> None:
 
 
 def test_compiled_and_pure_python_agree() -> None:
-    code = ("import json; from pneu_sim.scenario import Scenario, load_model; "
-            "from pneu_sim.simulate import Simulation; import pneu_sim.kernel as k; "
+    code = ("import json; from pneu_sim.control.scenario import Scenario, load_model; "
+            "from pneu_sim.studies.simulate import Simulation; import pneu_sim.model.kernel as k; "
             "s = Simulation(Scenario('stiff', 0.01, duration_s=2.0), load_model()); r = s.run(); "
             "print(json.dumps([k.JIT, r.slave.position_m.tolist(), r.master.force_N.tolist()]))")
     runs = {}
@@ -68,8 +68,8 @@ def test_impact_conserves_momentum(model, env_mass: float) -> None:
 
 @pytest.mark.parametrize("env", ["soft", "stiff"])
 def test_pressures_stay_physical_in_contact_runs(model, env: str) -> None:
-    from pneu_sim.scenario import Scenario
-    from pneu_sim.simulate import Simulation
+    from pneu_sim.control.scenario import Scenario
+    from pneu_sim.studies.simulate import Simulation
 
     sim = Simulation(Scenario(env, 0.01, duration_s=5.0), model)
     sim.run()

@@ -2,7 +2,7 @@
 
 Eq. (1) with the valves closed and the piston held, integrated with the
 kernel's RK4 at 0.5 ms, against the exact solutions derived in
-:mod:`pneu_sim.leakage` (Riccati for the drain, exponential for two equal
+:mod:`pneu_sim.model.leakage` (Riccati for the drain, exponential for two equal
 chambers), with the rig's clearances of ``params/rig.yaml``.
 """
 from __future__ import annotations
@@ -13,10 +13,10 @@ import math
 import numpy as np
 import pytest
 
-from pneu_sim import kernel, leakage
-from pneu_sim.leakage import LeakageParams, pack_leakage
-from pneu_sim.params import load, params_dir
-from pneu_sim.valve import iso6358_flow
+from pneu_sim.model import kernel, leakage
+from pneu_sim.model.leakage import LeakageParams, pack_leakage
+from pneu_sim.model.params import load, params_dir
+from pneu_sim.model.valve import iso6358_flow
 
 SUBSTEP_S = 0.5e-3
 INITIAL_PA = 3.0e5

@@ -1,4 +1,4 @@
-"""Exact laminar line (pneu_sim.line_exact): limits, modes, FRF peaks, a published result.
+"""Exact laminar line (pneu_sim.model.line_exact): limits, modes, FRF peaks, a published result.
 
 The hose is the MRI one of params/lines.yaml (4 mm bore); r, T from
 params/plant.yaml, mu from params/lines.yaml.  Tolerances are stated with
@@ -15,10 +15,10 @@ from numpy.testing import assert_allclose
 from scipy.optimize import minimize_scalar
 from scipy.special import ive
 
-from pneu_sim import line_exact as le
-from pneu_sim import lines
-from pneu_sim.lines import LineParams
-from pneu_sim.params import params_dir
+from pneu_sim.model import line_exact as le
+from pneu_sim.model import lines
+from pneu_sim.model.lines import LineParams
+from pneu_sim.model.params import params_dir
 
 DIAMETER_M = 4.0e-3
 ATM_PA = 101325.0           # 76 cm Hg

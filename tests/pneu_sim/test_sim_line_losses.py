@@ -1,6 +1,6 @@
 """The hose model with frequency-dependent losses against the exact laminar line.
 
-The reference is :mod:`pneu_sim.line_exact` (viscous and thermal boundary layers solved with Bessel
+The reference is :mod:`pneu_sim.model.line_exact` (viscous and thermal boundary layers solved with Bessel
 functions; Zwikker-Kosten, Nichols, Brown), not a second copy of the lumped model.  The model is the one the
 kernel integrates: ``lines.pack_line`` with ``params/lines.yaml`` (losses: frequency-dependent), segments for
 the 0.5 ms RK4 substep, linearized at rest by central differences of ``lines.line_rhs``.
@@ -22,9 +22,9 @@ import math
 import numpy as np
 import pytest
 
-from pneu_sim import line_exact as E
-from pneu_sim import lines as L
-from pneu_sim.params import params_dir
+from pneu_sim.model import line_exact as E
+from pneu_sim.model import lines as L
+from pneu_sim.model.params import params_dir
 
 SUBSTEP_S = 0.5e-3
 LENGTHS_M = (2.0, 5.0, 10.0)
@@ -169,7 +169,7 @@ def test_no_hose_no_check_of_its_rates(tmp_path) -> None:
     """Without a hose there are no loss states: a coarse substep (2 per period, 1 ms) still loads."""
     import shutil
 
-    from pneu_sim.scenario import load_model
+    from pneu_sim.control.scenario import load_model
 
     d = tmp_path / "params"
     shutil.copytree(params_dir(), d)

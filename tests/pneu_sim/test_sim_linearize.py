@@ -6,8 +6,8 @@ import pytest
 from numpy.testing import assert_allclose
 from scipy import signal
 
-from pneu_sim.linearize import amplitude_for, discretize, linearize, numerical_jacobian, validate
-from pneu_sim.valve import balance_pressure
+from pneu_sim.analysis.linearize import amplitude_for, discretize, linearize, numerical_jacobian, validate
+from pneu_sim.model.valve import balance_pressure
 
 
 @pytest.mark.parametrize("y", [0.01, 0.05, 0.08])

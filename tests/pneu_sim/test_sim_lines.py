@@ -19,10 +19,10 @@ import math
 import numpy as np
 import pytest
 
-from pneu_sim import kernel, lines
-from pneu_sim.lines import LineGas, LineParams
-from pneu_sim.params import load, params_dir
-from pneu_sim.valve import ValveParams, physical_flow
+from pneu_sim.model import kernel, lines
+from pneu_sim.model.lines import LineGas, LineParams
+from pneu_sim.model.params import load, params_dir
+from pneu_sim.model.valve import ValveParams, physical_flow
 
 SUBSTEP_S = 0.5e-3          # the kernel's: 2 ms period, 4 RK4 substeps
 DIAMETER_M = 4.0e-3         # 6 x 4 mm polyurethane tube

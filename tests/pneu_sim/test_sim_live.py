@@ -11,7 +11,7 @@ import pytest
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from foxglove_client import FoxgloveClient  # noqa: E402
 
-from pneu_sim.live import Decimator  # noqa: E402
+from pneu_sim.tools.live import Decimator  # noqa: E402
 
 
 def _free_port() -> int:
@@ -85,11 +85,11 @@ def test_decimator_keeps_the_latest_per_period_and_every_event() -> None:
 
 
 def test_layout_names_only_what_the_live_view_serves() -> None:
-    """Every message path of the shipped Foxglove layout starts with a topic that pneu_sim.live serves."""
+    """Every message path of the shipped Foxglove layout starts with a topic that pneu_sim.tools.live serves."""
     import json
 
     from pneu_msgs_py import topics as T
-    from pneu_sim.live import DELAY_TOPICS, LAYOUT
+    from pneu_sim.tools.live import DELAY_TOPICS, LAYOUT
 
     layout = json.loads(LAYOUT.read_text())
     served = set(T.TOPICS) | set(DELAY_TOPICS.values())

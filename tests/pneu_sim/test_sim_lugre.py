@@ -2,7 +2,7 @@
 
 The kernel never integrates the bristle equation ``dz/dt = v - sigma_0 |v| z / g(v)`` with RK4 (it is stiff
 while sliding); it takes the exact solution over each substep's displacement
-(:func:`pneu_sim.friction.bristle_deflection`).  The reference here is the original ODE system
+(:func:`pneu_sim.model.friction.bristle_deflection`).  The reference here is the original ODE system
 ``[y, v, z]`` integrated by SciPy's implicit Radau method at tight tolerances (rtol 1e-10), a different
 method on the model as published (Canudas de Wit, Olsson, Astrom, Lischinsky, IEEE TAC 40(3), 1995).
 
@@ -24,9 +24,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.integrate import solve_ivp
 
-from pneu_sim import kernel
-from pneu_sim.friction import FrictionParams, bristle_deflection, lugre_force, simulate_mass
-from pneu_sim.params import InvalidField, load, params_dir
+from pneu_sim.model import kernel
+from pneu_sim.model.friction import FrictionParams, bristle_deflection, lugre_force, simulate_mass
+from pneu_sim.model.params import InvalidField, load, params_dir
 
 SUBSTEP_S = 0.5e-3
 MASS_KG = 0.5
@@ -188,9 +188,9 @@ def test_stick_slip_at_low_speed() -> None:
 
 def _spring_run(fr: np.ndarray, k: float, v_drive: float, b: float, n: int, mass: float = MASS_KG) -> np.ndarray:
     """``[y, v]`` of the rod pulled through spring ``k`` whose end moves at ``v_drive``, with the kernel's scheme:
-    RK4 on ``[y, v]`` with the bristles held (:func:`pneu_sim.friction._mass_rhs`, the spring force at each
-    stage's own state), then :func:`pneu_sim.friction.bristle_update` after each 0.5 ms substep."""
-    from pneu_sim.friction import _mass_rhs, bristle_update
+    RK4 on ``[y, v]`` with the bristles held (:func:`pneu_sim.model.friction._mass_rhs`, the spring force at each
+    stage's own state), then :func:`pneu_sim.model.friction.bristle_update` after each 0.5 ms substep."""
+    from pneu_sim.model.friction import _mass_rhs, bristle_update
 
     h = SUBSTEP_S
     x = np.zeros(4)
@@ -245,7 +245,7 @@ def test_energy_dissipated_per_cycle_is_not_negative(lugre, amplitude_N: float, 
 def test_the_rig_cylinder_creeps_in_presliding_instead_of_freezing(model) -> None:
     """In the kernel: a rod held by friction (no load, valve slightly open) deflects its bristles, so its
     position follows the pressure force (F / sigma_0), which Karnopp's model would freeze at exactly 0."""
-    from pneu_sim.sim_plant import SimulatedCylinder
+    from pneu_sim.drivers.sim_plant import SimulatedCylinder
 
     fr = dataclasses.replace(load(FrictionParams, params_dir() / "rig.yaml", "friction"), model="lugre")
     big = fr.scaled(100.0)  # breakaway 33 N: the gas force below it, the rod stays in pre-sliding

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 from scipy.signal import savgol_filter
 
-from pneu_sim import metrics as M
+from pneu_sim.analysis import metrics as M
 
 
 def _run(y_m, y_s, f_h, f_e, contact, t) -> M.RunData:

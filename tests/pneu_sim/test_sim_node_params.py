@@ -14,10 +14,10 @@ from pathlib import Path
 import pytest
 import yaml
 
-from pneu_sim.errors import ScenarioError
-from pneu_sim.node_params import NODES, node_parameters, scenario_from_launch
-from pneu_sim.orchestrate import node_commands
-from pneu_sim.scenario import Scenario
+from pneu_sim.base.errors import ScenarioError
+from pneu_sim.control.node_params import NODES, node_parameters, scenario_from_launch
+from pneu_sim.control.scenario import Scenario
+from pneu_sim.tools.orchestrate import node_commands
 
 LAUNCH_FILE = Path(__file__).resolve().parents[2] / "src" / "pneu_sim" / "launch" / "teleop.launch.py"
 

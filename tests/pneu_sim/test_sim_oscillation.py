@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from pneu_sim import oscillation as O
+from pneu_sim.analysis import oscillation as O
 
 FS_HZ = 500.0
 NOISE_M = 2.5e-6

@@ -3,9 +3,9 @@ from __future__ import annotations
 
 import pytest
 
-from pneu_sim import rig_study as R
-from pneu_sim.errors import ScenarioError
-from pneu_sim.parallel import Serial, default_jobs, executor
+from pneu_sim.base.errors import ScenarioError
+from pneu_sim.base.parallel import Serial, default_jobs, executor
+from pneu_sim.studies import rig_study as R
 
 
 def _square(x: int) -> int:

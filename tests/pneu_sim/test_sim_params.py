@@ -6,8 +6,8 @@ from pathlib import Path
 
 import pytest
 
-from pneu_sim.errors import ParameterError
-from pneu_sim.scenario import load_model
+from pneu_sim.base.errors import ParameterError
+from pneu_sim.control.scenario import load_model
 
 
 def _edit(path: Path, pattern: str, repl: str) -> None:
@@ -58,7 +58,7 @@ def test_number_as_text_gets_a_hint(params_copy: Path) -> None:
 
 
 def test_node_section_overrides_wildcard(tmp_path: Path) -> None:
-    from pneu_sim.params import read_parameter_file
+    from pneu_sim.model.params import read_parameter_file
 
     f = tmp_path / "p.yaml"
     f.write_text("/**:\n  ros__parameters:\n    a: {x: 1.0, y: 2.0}\n"

@@ -1,4 +1,4 @@
-"""The paper reproduction report (pneu_sim.report): one whole run, its files, its claims, its errors."""
+"""The paper reproduction report (pneu_sim.tools.report): one whole run, its files, its claims, its errors."""
 from __future__ import annotations
 
 import json
@@ -99,7 +99,7 @@ def test_report_refuses_a_directory_that_is_not_a_report(tmp_path):
 def test_report_replaces_its_own_previous_report(report, tmp_path):
     """The swap of the real report (made once by the fixture, copied here): a second report replaces it,
     stale files go, nothing temporary is left; a failing build leaves the previous report in place."""
-    from pneu_sim.report import write_replacing
+    from pneu_sim.tools.report import write_replacing
 
     out = tmp_path / "report"
     shutil.copytree(report[0], out)

@@ -3,8 +3,8 @@
 References: the runs of the code before the rig was wired in
 (``data/paper_fingerprint.json`` and ``data/paper_reference.npz``, see
 :mod:`paper_fingerprint`), the travel time ``L / c``
-of :mod:`pneu_sim.lines`, the closed-chamber drain of
-:func:`pneu_sim.leakage.closed_chamber_pressure` (exact Riccati solution),
+of :mod:`pneu_sim.model.lines`, the closed-chamber drain of
+:func:`pneu_sim.model.leakage.drain_exact_Pa` (exact Riccati solution),
 the static balance of Karnopp's stick model, and ``scipy.optimize.brentq``.
 """
 from __future__ import annotations
@@ -30,13 +30,13 @@ from paper_fingerprint import (
     reference_metrics,
 )
 
-from pneu_sim import kernel, leakage, lines
-from pneu_sim.errors import ScenarioError
-from pneu_sim.friction import FrictionParams
-from pneu_sim.rig import cylinder_options
-from pneu_sim.scenario import Scenario, scenario_yaml
-from pneu_sim.sides import build_side
-from pneu_sim.sim_plant import SimulatedCylinder
+from pneu_sim.base.errors import ScenarioError
+from pneu_sim.control.scenario import Scenario, scenario_yaml
+from pneu_sim.drivers.sides import build_side
+from pneu_sim.drivers.sim_plant import SimulatedCylinder
+from pneu_sim.model import kernel, leakage, lines
+from pneu_sim.model.friction import FrictionParams
+from pneu_sim.model.rig import cylinder_options
 
 PERIOD_NS = 2_000_000
 
@@ -143,8 +143,8 @@ def test_field_tolerances_lie_between_rounding_and_the_integrators_error(model) 
 
 
 def test_pure_python_kernel_matches_numba_with_the_rig() -> None:
-    code = ("import json; from pneu_sim.scenario import Scenario, load_model; "
-            "from pneu_sim.simulate import Simulation; import pneu_sim.kernel as k; "
+    code = ("import json; from pneu_sim.control.scenario import Scenario, load_model; "
+            "from pneu_sim.studies.simulate import Simulation; import pneu_sim.model.kernel as k; "
             "s = Simulation(Scenario('stiff', 0.02, gains='exp', plant='rig', hose_m=1.0, duration_s=0.6, seed=4), "
             "load_model()); r = s.run(); "
             "print(json.dumps([k.JIT, r.slave.position_m.tolist(), r.master.force_N.tolist(), "
@@ -316,9 +316,9 @@ def test_cli_runs_the_mri_installation_hoses_on_the_slave_only(tmp_path: Path) -
 
 def test_hoses_per_side_reach_each_side_only(model) -> None:
     """Each side's cylinder gets its own hoses; the scenario's record and summary say which."""
-    from pneu_sim.orchestrate import node_commands
-    from pneu_sim.rig import HoseLengths
-    from pneu_sim.simulate import Simulation
+    from pneu_sim.model.rig import HoseLengths
+    from pneu_sim.studies.simulate import Simulation
+    from pneu_sim.tools.orchestrate import node_commands
 
     sc = Scenario("stiff", 0.1, plant="rig", hose_slave_m=5.0, duration_s=0.1)
     assert sc.hoses == HoseLengths(master_m=None, slave_m=5.0)
@@ -344,7 +344,7 @@ def test_hoses_per_side_reach_each_side_only(model) -> None:
 def test_balance_pressure_is_scipys_to_the_bit(model, u: float) -> None:
     from scipy.optimize import brentq as scipy_brentq
 
-    from pneu_sim.roots import brentq
+    from pneu_sim.base.roots import brentq
 
     f = lambda p: model.valve(u, p)  # noqa: E731
     lo, hi = 0.5 * model.cylinder.exhaust_pressure_Pa, 1.5 * model.cylinder.supply_pressure_Pa
@@ -356,14 +356,14 @@ def test_model_loads_without_scipy_optimize(tmp_path: Path) -> None:
 
     How long loading takes is measured in ``bench/bench_simulate.py`` (19 ms, BENCHMARKS.md), not asserted:
     a unit test holds no timing threshold."""
-    code = ("import sys, pneu_sim.simulate, pneu_sim.scenario as s; "
+    code = ("import sys, pneu_sim.studies.simulate, pneu_sim.control.scenario as s; "
             "m = s.load_model(); m.force_gain_N_per_V; print('scipy.optimize' in sys.modules)")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True, cwd=tmp_path)
     assert out.stdout.split() == ["False"]
 
 
 def test_roots_brentq_refuses_a_bad_bracket() -> None:
-    from pneu_sim.roots import RootError, brentq
+    from pneu_sim.base.roots import RootError, brentq
 
     with pytest.raises(RootError, match="opposite signs"):
         brentq(lambda x: x * x + 1.0, -1.0, 1.0)
@@ -373,7 +373,7 @@ def test_roots_brentq_refuses_a_bad_bracket() -> None:
 
 def test_friction_scale_keeps_the_band_rule(model) -> None:
     """rig_study scales friction with Karnopp's band (dv >= (F_S + F_C) h / M, rig.yaml's rule)."""
-    from pneu_sim.rig_study import rig_variant
+    from pneu_sim.studies.rig_study import rig_variant
 
     h = model.period_ns / 1e9 / model.substeps
     for k in (1.0, 10.0, 100.0):
@@ -393,9 +393,9 @@ def test_another_supply_refits_the_valve_as_the_files_were(model) -> None:
     """``--supply``: the cylinder at that P_s and valve.yaml's characteristic refitted at it on the same grid
     as valve_fit.yaml was at 5.2 bar (which the refit reproduces); at 3 bar the valve's full-open balance
     pressure is the supply's within the fit's error, and the run is recorded and passed to the nodes."""
-    from pneu_sim.orchestrate import node_commands
-    from pneu_sim.rig import _valve_at, plant_parts
-    from pneu_sim.valve import balance_pressure
+    from pneu_sim.model.rig import _valve_at, plant_parts
+    from pneu_sim.model.valve import balance_pressure
+    from pneu_sim.tools.orchestrate import node_commands
 
     again = _valve_at(model.source, model.cylinder.supply_pressure_Pa)
     # the file was fitted to the CSV's rounded samples (10 digits): the refit agrees to that, and the
@@ -413,7 +413,7 @@ def test_another_supply_refits_the_valve_as_the_files_were(model) -> None:
     assert yaml.safe_load(scenario_yaml(sc, model))["model"]["plant"]["supply_pressure_Pa"] == 3e5
     cmds = {c.name: c.cmd for c in node_commands(sc, "params", Path("bag"), Path("scenario.yaml"))}
     assert "supply_Pa:=300000.0" in cmds["pneu_master"] and "supply_Pa:=300000.0" in cmds["pneu_slave"]
-    from pneu_sim.simulate import Simulation
+    from pneu_sim.studies.simulate import Simulation
 
     sim = Simulation(sc, model)
     assert sim.master._poly.tolist() == valve.packed().tolist()

@@ -7,8 +7,8 @@ import math
 import numpy as np
 import pytest
 
-from pneu_sim.params import InvalidField, load, params_dir
-from pneu_sim.rig_sensors import RigSensors, SensorParams, quantize
+from pneu_sim.model.params import InvalidField, load, params_dir
+from pneu_sim.model.rig_sensors import RigSensors, SensorParams, quantize
 
 PERIOD_S = 1.0 / 500.0    # the controller's 500 Hz
 SAMPLES = 20000           # sample std known to 1 / sqrt(2 N) = 0.5 %
@@ -74,7 +74,7 @@ def test_velocity_noise_with_quantization_is_what_tdpa_takes(rig) -> None:
     """``velocity_noise_m_per_s`` (tdpa's v_min comes from it) against the sensors themselves, noise and
     16-bit quantization on: the position read at rest, 20000 samples (std known to 0.5 %), within 5 %
     (the quantization error taken as white, q^2 / 12: its noise is 1.6 codes rms)."""
-    from pneu_sim.rig_sensors import velocity_noise_m_per_s
+    from pneu_sim.model.rig_sensors import velocity_noise_m_per_s
 
     sensors = RigSensors(rig, PERIOD_S, seed=12)
     v = np.array([sensors.measure(0.05 + 1e-7 * math.sin(i), 0.0).velocity_m_per_s for i in range(SAMPLES)])[100:]

@@ -1,4 +1,4 @@
-"""Fault behaviour (pneu_sim.safety): sample checks, watchdog, safe hold, re-enable, the master's fade."""
+"""Fault behaviour (pneu_sim.control.safety): sample checks, watchdog, safe hold, re-enable, the master's fade."""
 from __future__ import annotations
 
 import dataclasses
@@ -8,9 +8,15 @@ import numpy as np
 import pytest
 
 from pneu_msgs_py.msg import Header, JointState, Time
-from pneu_sim.safety import REJECT_REASONS, SlaveSupervisor, check_sample, remote_from_joint_state, supervisor_for
-from pneu_sim.scenario import Scenario
-from pneu_sim.simulate import Simulation
+from pneu_sim.control.safety import (
+    REJECT_REASONS,
+    SlaveSupervisor,
+    check_sample,
+    remote_from_joint_state,
+    supervisor_for,
+)
+from pneu_sim.control.scenario import Scenario
+from pneu_sim.studies.simulate import Simulation
 
 MS = 1_000_000
 PERIOD = 2 * MS
@@ -69,7 +75,7 @@ def test_remote_from_joint_state(msg, reason):
 
 
 def test_rejected_samples_never_reach_the_command(model, gains):
-    from pneu_sim.sides import ControlSide, Remote
+    from pneu_sim.drivers.sides import ControlSide, Remote
 
     side = ControlSide("slave", _sup(model, gains), 0.05)
     assert side.receive(Remote(1_000 * MS, 0.06, 0.0, 2.0), 1_050 * MS)
@@ -183,8 +189,8 @@ def test_master_fades_force_feedback_out_and_back_in(model, gains):
 @pytest.mark.parametrize("env, cut_s", [("stiff", 2.5), ("stiff", 1.0), ("free", 1.0)])
 def test_outage_in_the_simulator_holds_the_slave(model, tmp_path, env, cut_s):
     from pneu_msgs_py.bag import BagReader
-    from pneu_sim.bagdata import mode_timeline
-    from pneu_sim.simulate import simulate
+    from pneu_sim.analysis.bagdata import mode_timeline
+    from pneu_sim.studies.simulate import simulate
 
     delay = 0.1
     sc = Scenario(env, delay, outage=(cut_s, 2.0), duration_s=6.0)
@@ -272,7 +278,7 @@ def test_supervisor_refuses_gains_its_ramp_cannot_handle(model, gains):
 def test_one_class_per_role(model, gains) -> None:
     """Each role has its class; an unknown role, or the shared base itself, is refused; the master has no
     re-enable (a request is counted and refused)."""
-    from pneu_sim.safety import MasterSupervisor, Supervisor
+    from pneu_sim.control.safety import MasterSupervisor, Supervisor
 
     args = (gains, model.safety, model.cylinder.stroke_m, model.force_gain_N_per_V)
     assert type(supervisor_for("slave", *args)) is SlaveSupervisor

@@ -9,10 +9,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from pneu_sim import metrics
-from pneu_sim.bagdata import BagError, run_data_from_bag
-from pneu_sim.scenario import Scenario
-from pneu_sim.simulate import simulate
+from pneu_sim.analysis import metrics
+from pneu_sim.analysis.bagdata import BagError, run_data_from_bag
+from pneu_sim.control.scenario import Scenario
+from pneu_sim.studies.simulate import simulate
 
 _RESULTS: dict[tuple[str, float], dict] = {}
 
@@ -207,7 +207,7 @@ def test_output_into_a_closed_pipe_ends_quietly() -> None:
     import subprocess
     import sys
 
-    code = ("import sys; from pneu_sim.cli import run_command\n"
+    code = ("import sys; from pneu_sim.base.cli import run_command\n"
             "def command(argv):\n"
             "    for _ in range(1000): sys.stdout.write('x' * 100_000)\n"  # far more than a pipe holds
             "    sys.stdout.flush(); return 0\n"
@@ -220,14 +220,14 @@ def test_output_into_a_closed_pipe_ends_quietly() -> None:
 
 
 class _FailingReads:
-    """A simulated cylinder whose reads fail (:class:`pneu_sim.driver.DriverFault`) in ``[from_ns, until_ns)``."""
+    """A simulated cylinder whose reads fail (:class:`pneu_sim.drivers.driver.DriverFault`) in ``[from_ns, until_ns)``."""
 
     def __init__(self, inner, from_ns: int, until_ns: int) -> None:
         self.inner, self.from_ns, self.until_ns = inner, from_ns, until_ns
         self.attempts: list[int] = []
 
     def read(self, t_ns: int):
-        from pneu_sim.driver import DriverFault
+        from pneu_sim.drivers.driver import DriverFault
 
         self.attempts.append(t_ns)
         if self.from_ns <= t_ns < self.until_ns:
@@ -245,8 +245,8 @@ def test_a_driver_fault_in_process_takes_the_nodes_path(model, tmp_path: Path) -
     the run is the same twice."""
     from pneu_msgs_py import topics as T
     from pneu_msgs_py.bag import BagReader, BagWriter
-    from pneu_sim.sides import DRIVER_RETRY_S, master_driver, slave_driver
-    from pneu_sim.simulate import Simulation
+    from pneu_sim.drivers.sides import DRIVER_RETRY_S, master_driver, slave_driver
+    from pneu_sim.studies.simulate import Simulation
 
     sc = Scenario("stiff", 0.01, duration_s=2.0)
     period = model.period_ns

@@ -1,4 +1,4 @@
-"""The servovalve's spool lag and the board's I/O delay (pneu_sim.spool), against independent references.
+"""The servovalve's spool lag and the board's I/O delay (pneu_sim.model.spool), against independent references.
 
 * The lag's closed form against a stiff ODE solver of its own equation (asymmetric rates, null crossings).
 * The kernel with the lag (a cylinder driven by steps) against an ODE solver (DOP853) on Eq. (1)-(2) plus the lag.
@@ -15,11 +15,11 @@ import pytest
 from numpy.testing import assert_allclose
 from scipy.integrate import solve_ivp
 
-from pneu_sim import kernel
-from pneu_sim.params import InvalidField, ParameterError, build
-from pneu_sim.plant import cylinder_rhs
-from pneu_sim.sim_plant import SimulatedCylinder
-from pneu_sim.spool import ValveDynamics, spool_position, spool_rate
+from pneu_sim.drivers.sim_plant import SimulatedCylinder
+from pneu_sim.model import kernel
+from pneu_sim.model.params import InvalidField, ParameterError, build
+from pneu_sim.model.plant import cylinder_rhs
+from pneu_sim.model.spool import ValveDynamics, spool_position, spool_rate
 
 TAU_OPEN, TAU_CLOSE = 1.3e-3, 0.2e-3
 SPOOL = ValveDynamics("first-order", TAU_OPEN, TAU_CLOSE, 0)
@@ -65,7 +65,7 @@ def test_parameters_are_checked() -> None:
 
 
 def test_a_bad_valve_key_in_rig_yaml_is_one_line(params_copy, capsys) -> None:
-    from pneu_sim.simulate import main
+    from pneu_sim.studies.simulate import main
 
     f = params_copy / "rig.yaml"
     f.write_text(f.read_text().replace("closing_time_s: 0.2e-3", "closing_time_s: 0.0"))
@@ -151,7 +151,7 @@ def test_static_valve_is_the_paper_model_bit_for_bit(model) -> None:
 
 
 def test_linearization_adds_the_lag(model) -> None:
-    from pneu_sim.linearize import linearize_kernel
+    from pneu_sim.analysis.linearize import linearize_kernel
 
     period = model.period_ns / 1e9
     plain = linearize_kernel(SimulatedCylinder(model.cylinder, model.valve, 0.05, period_s=period), 0.05)

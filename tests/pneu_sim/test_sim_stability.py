@@ -9,9 +9,9 @@ import sys
 import numpy as np
 import pytest
 
-from pneu_sim.scenario import Scenario
-from pneu_sim.simulate import Simulation
-from pneu_sim.stability import closed_loop, continuous_rhp_roots, dominant_mode
+from pneu_sim.control.scenario import Scenario
+from pneu_sim.studies.simulate import Simulation
+from pneu_sim.studies.stability import closed_loop, continuous_rhp_roots, dominant_mode
 
 
 def _nyquist_chatter(model, env: str, gains: str, delay: float) -> float:
@@ -67,7 +67,7 @@ def test_stability_command() -> None:
 
 @pytest.mark.parametrize("env, gains", [("stiff", "sim"), ("soft", "exp")])
 def test_largest_stable_delay_of_eq16_and_its_pade_cross_check(model, env, gains) -> None:
-    from pneu_sim.stability import largest_stable_delay_continuous
+    from pneu_sim.studies.stability import largest_stable_delay_continuous
 
     exact = largest_stable_delay_continuous(model, env, gains)
     pade = largest_stable_delay_continuous(model, env, gains, pade_order=6)
@@ -78,8 +78,8 @@ def test_largest_stable_delay_of_eq16_and_its_pade_cross_check(model, env, gains
 
 
 def test_loop_gain_is_eq14_without_delay(model) -> None:
-    from pneu_sim.linearize import linearize
-    from pneu_sim.stability import loop_gain
+    from pneu_sim.analysis.linearize import linearize
+    from pneu_sim.studies.stability import loop_gain
 
     h, e = model.hand, model.environments["stiff"]
     low = loop_gain(model, "stiff", "sim", 0.0, np.array([0.0]))[0]
@@ -100,7 +100,7 @@ def test_rhp_root_count_follows_the_crossover_estimate(model, env, gains, delay)
     below the crossover w_c), and the in-band roots found by Newton are true roots."""
     import math
 
-    from pneu_sim.stability import _crossover_rad_s, _impedances, rhp_roots_in_band
+    from pneu_sim.studies.stability import _crossover_rad_s, _impedances, rhp_roots_in_band
 
     wc = _crossover_rad_s(*_impedances(model, env, gains))
     n = continuous_rhp_roots(model, env, gains, delay)
@@ -110,7 +110,7 @@ def test_rhp_root_count_follows_the_crossover_estimate(model, env, gains, delay)
 
 
 def test_margins(model) -> None:
-    from pneu_sim.stability import margins
+    from pneu_sim.studies.stability import margins
 
     stiff = margins(model, "stiff", "sim", 0.0)
     assert stiff["min_abs_L"] > 1 and stiff["phase_margin_deg"] is None  # |L| > 1 everywhere
@@ -124,7 +124,7 @@ def test_margins(model) -> None:
 
 def test_delay_sweep_stiff_sim_gains_agrees_with_the_simulator(model) -> None:
     """The issue's must-show: predicted and observed boundary within one sweep step (stiff, sim gains)."""
-    from pneu_sim.stability import delay_sweep
+    from pneu_sim.studies.stability import delay_sweep
 
     sw = delay_sweep(model, "stiff", "sim", [0.0, 0.01, 0.1])
     assert sw["agree_within_one_step"]
@@ -138,14 +138,14 @@ def test_delay_sweep_stiff_sim_gains_agrees_with_the_simulator(model) -> None:
 
 
 def test_exp_gains_observed_stable_in_persistent_contact(model) -> None:
-    from pneu_sim.stability import observe
+    from pneu_sim.studies.stability import observe
 
     o = observe(model, "stiff", "exp", 0.1)
     assert o["observed"] == "stable" and o["contact_fraction_last_s"] == 1.0
 
 
 def test_force_gain_boundary_predicted_within_one_step(model) -> None:
-    from pneu_sim.stability import force_gain_sweep
+    from pneu_sim.studies.stability import force_gain_sweep
 
     sw = force_gain_sweep(model, "stiff", 0.1, 800.0, [3.0, 3.1, 3.2, 3.3, 3.4])
     assert 3.1 < sw["predicted_critical_V_per_N"] < 3.2
@@ -154,7 +154,7 @@ def test_force_gain_boundary_predicted_within_one_step(model) -> None:
 
 
 def test_press_and_hold() -> None:
-    from pneu_sim.hand import PressAndHold
+    from pneu_sim.model.hand import PressAndHold
 
     p = PressAndHold(0.07, 0.08, 1.0)
     assert p(-1.0) == (0.07, 0.0) and p(2.0) == (0.08, 0.0)
@@ -193,9 +193,9 @@ def test_kernel_linearization_reproduces_eq5_without_rig(model, env: str, delay:
 
 
 def test_kernel_linearization_matches_the_analytic_side(model) -> None:
-    from pneu_sim.linearize import linearize_kernel
-    from pneu_sim.sim_plant import SimulatedCylinder
-    from pneu_sim.stability import _side
+    from pneu_sim.analysis.linearize import linearize_kernel
+    from pneu_sim.drivers.sim_plant import SimulatedCylinder
+    from pneu_sim.studies.stability import _side
 
     h, y = model.hand, model.environments["stiff"].contact_position_m
     a, b, _, force = _side(model, y, (h.mass_kg, h.damping_Ns_per_m, h.stiffness_N_per_m), "hand")
@@ -213,7 +213,7 @@ def test_hoses_ring_the_local_force_loop_as_predicted(model) -> None:
     both say stable: the ring they showed came from the quasi-steady hose model's 1.8-3.4x too little damping;
     on that model both see it again, and of the rig's friction models Karnopp's stick band (a stuck rod rigid)
     holds it while LuGre's pre-sliding does not, as the linear model (no friction in it) predicts."""
-    from pneu_sim.stability import observe
+    from pneu_sim.studies.stability import observe
 
     pred = dominant_mode(model, "stiff", "sim", "4ch", 0.0, hose_m=5.0)
     obs = observe(model, "stiff", "sim", 0.0, hose_m=5.0)
@@ -251,7 +251,7 @@ def test_stability_command_with_the_rig_and_tdpa() -> None:
 
 
 def test_tdpa_has_no_linear_model(model) -> None:
-    from pneu_sim.errors import ScenarioError
+    from pneu_sim.base.errors import ScenarioError
 
     with pytest.raises(ScenarioError, match="--arch"):
         closed_loop(model, "stiff", "exp", "tdpa", 0)

@@ -1,4 +1,4 @@
-"""Enough RK4 substeps for any mechanical element (pneu_sim.substeps.required_substeps): the rates against
+"""Enough RK4 substeps for any mechanical element (pneu_sim.model.substeps.required_substeps): the rates against
 the characteristic polynomial's roots, the paper's scenarios untouched, a light stiff obstacle finite, a
 hopeless one refused with one line."""
 from __future__ import annotations
@@ -13,11 +13,11 @@ import pytest
 import yaml
 from numpy.testing import assert_allclose
 
-from pneu_sim import substeps as P
-from pneu_sim.errors import ParameterError
-from pneu_sim.params import params_dir
-from pneu_sim.scenario import Scenario, load_model
-from pneu_sim.simulate import Simulation
+from pneu_sim.base.errors import ParameterError
+from pneu_sim.control.scenario import Scenario, load_model
+from pneu_sim.model import substeps as P
+from pneu_sim.model.params import params_dir
+from pneu_sim.studies.simulate import Simulation
 
 
 @pytest.mark.parametrize("m,b,k", [(1.0, 0.0, 100.0), (0.05, 1e4, 2e5), (0.55, 1e4, 2e5), (1000.0, 1e4, 2e5),
@@ -48,7 +48,7 @@ def test_a_light_stiff_obstacle_runs_finite(model) -> None:
     run = sim.run()
     assert np.all(np.isfinite(sim.slave.state)) and np.all(np.isfinite(run.slave.position_m))
     assert run.contact.any() and not run.contact[-1]  # it touched and was released: the body relaxed alone
-    from pneu_sim.metrics import compute
+    from pneu_sim.analysis.metrics import compute
 
     assert compute(run)["stability"]["verdict"] != "diverged"
 
@@ -70,7 +70,7 @@ def test_a_hopeless_obstacle_is_refused_with_one_line(tmp_path) -> None:
 def test_lugre_bristles_count_as_an_element(model) -> None:
     """LuGre's bristle spring on the bare rod is an element: the rig's (3.3e4 N/m on 0.5 kg, 36 Hz) needs one
     substep; bristles a thousand times stiffer need more, and the cylinder takes them (a finite run)."""
-    from pneu_sim.sim_plant import SimulatedCylinder
+    from pneu_sim.drivers.sim_plant import SimulatedCylinder
 
     lugre = dataclasses.replace(model.rig.friction, model="lugre")
     period = model.period_ns / 1e9

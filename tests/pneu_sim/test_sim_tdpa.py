@@ -18,14 +18,14 @@ from hypothesis import strategies as st
 from pneu_msgs_py import cdr
 from pneu_msgs_py import topics as T
 from pneu_msgs_py.msg import Header, JointState, Time
-from pneu_sim.bagdata import energy_arrays, passivity_observer, run_data_from_bag
-from pneu_sim.control import FourChannelGains
-from pneu_sim.rig_study import FAILURE_HOSE_M, contact, scenario_run, with_grip
-from pneu_sim.safety import remote_from_joint_state, supervisor_for
-from pneu_sim.scenario import Scenario
-from pneu_sim.sides import ControlSide, Remote
-from pneu_sim.simulate import simulate
-from pneu_sim.tdpa import PassivityParams, PassivityPort
+from pneu_sim.analysis.bagdata import energy_arrays, passivity_observer, run_data_from_bag
+from pneu_sim.control.four_channel import FourChannelGains
+from pneu_sim.control.safety import remote_from_joint_state, supervisor_for
+from pneu_sim.control.scenario import Scenario
+from pneu_sim.control.tdpa import PassivityParams, PassivityPort
+from pneu_sim.drivers.sides import ControlSide, Remote
+from pneu_sim.studies.rig_study import FAILURE_HOSE_M, contact, scenario_run, with_grip
+from pneu_sim.studies.simulate import simulate
 
 T_S = 0.002
 PARAMS = PassivityParams(2e-3, 10.0, 0.1, 0.01)
@@ -138,7 +138,7 @@ def test_the_observer_never_stays_negative_after_the_controller_acts(model, tdpa
     a = energy_arrays(bag, T.MASTER_STATE if role == "master" else T.SLAVE_STATE)
     order = np.argsort(a.device.stamp_ns, kind="stable")
     v = a.device.velocity[order][:-1]
-    from pneu_sim.sides import reading_velocity_noise
+    from pneu_sim.drivers.sides import reading_velocity_noise
 
     p = model.passivity
     v_min = max(p.min_speed_m_per_s, p.velocity_noise_multiple * reading_velocity_noise(model, "rig", T_S))
@@ -166,7 +166,7 @@ def test_the_bag_holds_the_energy_joint_and_the_status(tdpa_bag) -> None:
     values = {kv.key: kv.value for kv in status[-1].status[0].values}
     assert float(values["tdpa_dissipated_J"]) >= 0.0 and "tdpa_observer_J" in values
     again = run_data_from_bag(bag)  # the two-joint bag reads back to the same metrics
-    from pneu_sim import metrics as M
+    from pneu_sim.analysis import metrics as M
 
     m = M.compute(again)
     assert m["contact_force_mean_N"] == result["contact_force_mean_N"]
@@ -300,7 +300,7 @@ def test_passivity_property_the_observer_never_stays_negative_once_the_controlle
     grip, seed): on each side, every stretch of negative W ends within 5 tau_a of periods in which the
     controller can act (|v| >= v_min, its force under the cap: below v_min no damper dissipates anything,
     at the cap it dissipates all it can), and the run ends with W >= 0 or the controller unable to act."""
-    from pneu_sim.simulate import Simulation
+    from pneu_sim.studies.simulate import Simulation
 
     m = with_grip(model) if fingertip else model
     sc = Scenario(env, delay_s, gains="exp", architecture=arch, plant="rig", hose_m=hose_m, jitter_s=jitter_s,

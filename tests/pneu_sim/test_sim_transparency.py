@@ -1,4 +1,4 @@
-"""Hybrid-matrix identification (pneu_sim.transparency): a known linear two-port, the simulator, the predictions."""
+"""Hybrid-matrix identification (pneu_sim.studies.transparency): a known linear two-port, the simulator, the predictions."""
 from __future__ import annotations
 
 import math
@@ -10,8 +10,8 @@ import pytest
 from numpy.testing import assert_allclose
 from scipy import signal
 
-from pneu_sim.scenario import Scenario, load_model
-from pneu_sim.transparency import (
+from pneu_sim.control.scenario import Scenario, load_model
+from pneu_sim.studies.transparency import (
     Experiment,
     Multisine,
     Rig,

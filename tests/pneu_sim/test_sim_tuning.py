@@ -1,9 +1,9 @@
-"""The passivity controllers' tuning (pneu_sim.tuning): the cost, the choice, the two sets kept apart."""
+"""The passivity controllers' tuning (pneu_sim.studies.tuning): the cost, the choice, the two sets kept apart."""
 from __future__ import annotations
 
 import pytest
 
-from pneu_sim import tuning as U
+from pneu_sim.studies import tuning as U
 
 
 def _row(force: float, free: float, held: str = "stable") -> dict:

@@ -9,10 +9,17 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from pneu_sim.fit_valve import read_table
-from pneu_sim.params import load, params_dir
-from pneu_sim.plant import CylinderParams
-from pneu_sim.valve import ValveParams, ValvePolynomial, balance_pressure, design_matrix, fit_polynomial, physical_flow
+from pneu_sim.model.params import load, params_dir
+from pneu_sim.model.plant import CylinderParams
+from pneu_sim.model.valve import (
+    ValveParams,
+    ValvePolynomial,
+    balance_pressure,
+    design_matrix,
+    fit_polynomial,
+    physical_flow,
+)
+from pneu_sim.tools.fit_valve import read_table
 
 
 @pytest.fixture(scope="module")
@@ -144,8 +151,8 @@ def test_fit_command_unwritable_outputs(tmp_path: Path) -> None:
 
 
 def test_model_with_an_unusable_fit_is_refused(params_copy: Path) -> None:
-    from pneu_sim.errors import ParameterError
-    from pneu_sim.scenario import load_model
+    from pneu_sim.base.errors import ParameterError
+    from pneu_sim.control.scenario import load_model
 
     f = params_copy / "valve_fit.yaml"
     text = f.read_text()

@@ -11,9 +11,9 @@ from hypothesis import strategies as st
 
 from pneu_msgs_py import cdr
 from pneu_msgs_py.msg import Header, JointState, Time
-from pneu_sim.driver import Sensors
-from pneu_sim.safety import check_sample
-from pneu_sim.sides import build_side
+from pneu_sim.control.safety import check_sample
+from pneu_sim.drivers.driver import Sensors
+from pneu_sim.drivers.sides import build_side
 
 NOW = 1_700_000_000 * 1_000_000_000  # a wall-clock time, ns
 SESSION = "a1b2c3d4e5f60718"

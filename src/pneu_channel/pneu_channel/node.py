@@ -3,7 +3,7 @@
 ``pneu_channel [--ros-args -p delay_s:=0.1 -p jitter_s:=0.0 -p loss:=0.0 ...]``
 
 ``/master/state`` -> ``/slave/master_state`` and ``/slave/state`` ->
-``/master/slave_state``.  Each sample is scheduled by :class:`pneu_sim.delay.DelayLine`
+``/master/slave_state``.  Each sample is scheduled by :class:`pneu_sim.control.delay.DelayLine`
 at ``header.stamp + delay`` (so the delay actually experienced,
 receive time - stamp, is the one asked for, plus the last hop's latency) and
 republished byte for byte, ``header.stamp`` unchanged.  A sample already due
@@ -13,7 +13,7 @@ on ``/channel/status`` (10 Hz).
 One thread does everything: it blocks in the middleware's wait set until a
 sample arrives or the earliest release falls due, takes one sample of each
 direction in turn and schedules it (one due on arrival, as every sample at zero
-delay, goes out at once, :meth:`pneu_sim.delay.DelayLine.offer`), releases
+delay, goes out at once, :meth:`pneu_sim.control.delay.DelayLine.offer`), releases
 what fell due, and every 0.1 s publishes its status and answers the parameter
 services.
 
@@ -53,8 +53,8 @@ from pneu_msgs_py.node_runtime import (
     set_priorities,
     status_message,
 )
-from pneu_sim.delay import ORDER_POLICIES, ChannelParams, DelayLine
-from pneu_sim.params import InvalidField
+from pneu_sim.control.delay import ORDER_POLICIES, ChannelParams, DelayLine
+from pneu_sim.model.params import InvalidField
 
 _STAMP = struct.Struct("<iI")  # header.stamp right after the 4-byte encapsulation header
 STATUS_PERIOD_S = 0.1

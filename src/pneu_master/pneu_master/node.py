@@ -4,24 +4,24 @@
 
 Each period it takes the ``/master/slave_state`` samples that arrived, reads
 the master's driver (the simulated cylinder with the operator's hand,
-:func:`pneu_sim.sides.master_driver`), publishes ``/master/state`` (stamped
+:func:`pneu_sim.drivers.sides.master_driver`), publishes ``/master/state`` (stamped
 with the time the sample was taken), the chamber pressures and the valve
 input actually applied, and computes that input from its sensors and the
 latest accepted slave sample.  Physics and control live in :mod:`pneu_sim`;
-the wiring shared with the slave in :mod:`pneu_sim.side_node`.
+the wiring shared with the slave in :mod:`pneu_sim.nodes.side_node`.
 
-Parameters (:data:`pneu_sim.side_node.SIDE_PARAMETERS`, all read-only):
+Parameters (:data:`pneu_sim.nodes.side_node.SIDE_PARAMETERS`, all read-only):
 ``params_dir``, ``gains``, ``arch``, ``duration_s`` (0: until stopped),
 ``start`` (``auto``/``stdin``), ``rt_priority``, ``expected_delay_s``,
 ``session``, ``driver``, ``driver_timeout_s``.  Without fresh slave samples
 the force feedback fades out (mode ``remote_lost`` on ``/master/status``) and
-back in when they return (:mod:`pneu_sim.safety`).
+back in when they return (:mod:`pneu_sim.control.safety`).
 """
 from __future__ import annotations
 
 from pneu_msgs_py.node_runtime import node_main
-from pneu_sim.errors import PneuError
-from pneu_sim.side_node import SideNode
+from pneu_sim.base.errors import PneuError
+from pneu_sim.nodes.side_node import SideNode
 
 
 class MasterNode(SideNode):

@@ -2,7 +2,10 @@
 
 Node code (master, slave, channel, recorder, replay) calls :func:`create_node`
 and uses the :class:`Node` it returns; nothing else in ``src/`` imports
-``rclpy``.  The nodes are real ROS 2 Jazzy nodes: in the ROS graph under their
+``rclpy`` but its seam on rclpy's private API, :mod:`pneu_msgs_py.rclpy_internals`
+(raw publish and take, the parameter overrides, the wait set, service
+requests taken in the loop thread), where each internal is one function with
+its own test.  The nodes are real ROS 2 Jazzy nodes: in the ROS graph under their
 names, with parameters declared through rclpy (descriptors with type, range,
 read-only) and the standard parameter services; rclpy parses their
 ``--ros-args`` (``-p NAME:=VALUE``, ``--params-file FILE``, ``-r __node:=NAME``);
@@ -51,6 +54,7 @@ from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
+from . import rclpy_internals
 from .topics import QosSpec, TopicSpec
 
 _clock = time.perf_counter_ns
@@ -167,7 +171,7 @@ class Publisher:
     def __init__(self, pub: Any, topic: str) -> None:
         self._pub = pub
         self.topic = topic
-        self._raw: Callable[[bytes], None] = pub.handle.publish_raw
+        self._raw: Callable[[bytes], None] = rclpy_internals.raw_publisher(pub)
         self.max_ns = 0
         self.count = 0
 
@@ -210,7 +214,7 @@ class Subscription:
 
     def __init__(self, sub: Any, msg_class: Any) -> None:
         self._sub = sub
-        self._take = sub.handle.take_message
+        self._take = rclpy_internals.raw_taker(sub, msg_class)
         self._cls = msg_class
         self.lost = 0
         self.taken = 0
@@ -227,7 +231,7 @@ class Subscription:
     def take_one(self) -> tuple[bytes, int] | None:
         """The oldest sample that arrived, ``(cdr_bytes, received_ns)``, or None: one middleware call
         (a relay forwards each sample as soon as it has it, not after the rest was taken)."""
-        got = self._take(self._cls, True)
+        got = self._take()
         if got is None:
             return None
         data, info = got
@@ -341,12 +345,12 @@ class Node:
         return values
 
     def _override(self, name: str) -> Any:
-        over = getattr(self._node, "_parameter_overrides", {}).get(name)
+        over = rclpy_internals.parameter_overrides(self._node).get(name)
         return None if over is None else over.value
 
     def _check_unknown(self) -> None:
         """A parameter given for this node but not declared by it is a typo: refused."""
-        given = getattr(self._node, "_parameter_overrides", {})
+        given = rclpy_internals.parameter_overrides(self._node)
         for key in given:
             if key not in self.specs and key not in IGNORED_OVERRIDES:
                 raise NodeArgumentError(f"{self.name}: unknown parameter {key!r}")
@@ -394,18 +398,10 @@ class Node:
 
     def wait(self, subscriptions: Sequence[Subscription], timeout_ns: int) -> None:
         """Block until one of ``subscriptions`` has data, :meth:`wake` is called, or ``timeout_ns`` passes."""
-        from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
-
         ws = self._wait_set
         if ws is None or ws[1] != len(subscriptions):
-            ws = self._wait_set = (_rclpy.WaitSet(len(subscriptions), 1, 0, 0, 0, 0, self._context.handle),
-                                   len(subscriptions))
-        w = ws[0]
-        w.clear_entities()
-        for s in subscriptions:
-            w.add_subscription(s._sub.handle)
-        w.add_guard_condition(self._guard.handle)
-        w.wait(max(0, int(timeout_ns)))
+            ws = self._wait_set = (rclpy_internals.wait_set(len(subscriptions), self._context), len(subscriptions))
+        rclpy_internals.wait(ws[0], [s._sub for s in subscriptions], self._guard, timeout_ns)
 
     def wake(self) -> None:
         """Make a :meth:`wait` in progress (or the next one) return at once."""
@@ -417,7 +413,7 @@ class Node:
         n = 0
         for srv in self._node.services:
             while True:
-                request, header = srv.handle.service_take_request(srv.srv_type.Request)
+                request, header = rclpy_internals.take_request(srv)
                 if header is None:
                     break
                 srv.send_response(srv.callback(request, srv.srv_type.Response()), header)

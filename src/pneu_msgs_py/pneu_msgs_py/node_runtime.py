@@ -370,7 +370,7 @@ class DelayStats:
     (:class:`Samples`), ``delay_max_ms`` exact, ``delay_samples`` the count.
     A side node puts them in its last status (``stopped``), so the bag
     carries the delay each side experienced, not the recorder's; the
-    analysis reads them from there (:mod:`pneu_sim.bagdata`).
+    analysis reads them from there (:mod:`pneu_sim.analysis.bagdata`).
     """
 
     def __init__(self) -> None:

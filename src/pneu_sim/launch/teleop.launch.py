@@ -17,7 +17,7 @@ ROS_AUTOMATIC_DISCOVERY_RANGE=SYSTEM_DEFAULT
 FASTRTPS_DEFAULT_PROFILES_FILE=<install>/share/pneu_sim/params/fastdds_localhost.xml``;
 on another RMW, ``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST``.  The parameter file is given first, so
 the launch arguments override it.  The arguments are read into a scenario and mapped to the nodes'
-parameters by :mod:`pneu_sim.node_params`, the map the orchestrator uses (the expected delay, the
+parameters by :mod:`pneu_sim.control.node_params`, the map the orchestrator uses (the expected delay, the
 hoses per side and the session's type cannot differ between the two; a test compares them).
 """
 from launch import LaunchDescription
@@ -29,11 +29,11 @@ from launch_ros.parameter_descriptions import ParameterValue
 from launch_ros.substitutions import FindPackageShare
 
 from pneu_msgs_py.topics import TOPICS
-from pneu_sim.node_params import NODES, launch_parameters
+from pneu_sim.control.node_params import NODES, launch_parameters
 
 SCENARIO_ARGS = ("environment", "delay_s", "jitter_s", "loss", "order", "seed", "gains", "arch", "plant", "hose_m",
                  "hose_master_m", "hose_slave_m", "supply_Pa", "duration_s", "outage_start_s", "outage_length_s")
-"""The launch arguments :func:`pneu_sim.node_params.launch_parameters` reads."""
+"""The launch arguments :func:`pneu_sim.control.node_params.launch_parameters` reads."""
 
 
 def _typed(value):

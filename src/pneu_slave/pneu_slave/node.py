@@ -4,19 +4,19 @@
 
 Each period it takes the ``/slave/master_state`` samples that arrived, reads
 the slave's driver (the simulated cylinder in front of its environment,
-:func:`pneu_sim.sides.slave_driver`), publishes ``/slave/state`` (stamped with
+:func:`pneu_sim.drivers.sides.slave_driver`), publishes ``/slave/state`` (stamped with
 the time the sample was taken), the chamber pressures, the valve input
 actually applied and ``/slave/contact``, and computes that input from its
 sensors and the latest accepted master sample.  Physics and control live in
-:mod:`pneu_sim`; the wiring shared with the master in :mod:`pneu_sim.side_node`.
+:mod:`pneu_sim`; the wiring shared with the master in :mod:`pneu_sim.nodes.side_node`.
 
-Parameters: those of :data:`pneu_sim.side_node.SIDE_PARAMETERS` and
+Parameters: those of :data:`pneu_sim.nodes.side_node.SIDE_PARAMETERS` and
 ``environment`` (``free``/``soft``/``stiff``), all read-only.
 ``expected_delay_s`` is the channel's one-way delay (the stale limit),
 ``session`` the run's id (samples whose ``header.frame_id`` differs are
-rejected, see :mod:`pneu_sim.safety`).
+rejected, see :mod:`pneu_sim.control.safety`).
 
-Faults (:mod:`pneu_sim.safety`): every received sample is checked; without
+Faults (:mod:`pneu_sim.control.safety`): every received sample is checked; without
 fresh master samples the slave enters safe hold; it leaves it on a
 ``/slave/enable`` whose data is the run's session id (or the line ``ENABLE``
 on stdin with ``start:=stdin``).  The mode is on ``/slave/status`` (key
@@ -30,9 +30,9 @@ from pneu_msgs_py import cdr
 from pneu_msgs_py import topics as T
 from pneu_msgs_py.middleware import ParamSpec
 from pneu_msgs_py.node_runtime import Parameters, log, node_main
-from pneu_sim.environment import ENVIRONMENTS
-from pneu_sim.errors import PneuError
-from pneu_sim.side_node import SideNode
+from pneu_sim.base.errors import PneuError
+from pneu_sim.model.environment import ENVIRONMENTS
+from pneu_sim.nodes.side_node import SideNode
 
 
 class SlaveNode(SideNode):

@@ -1,0 +1,72 @@
+"""The parts of rclpy's private API the middleware relies on: one seam, one function each.
+
+:mod:`pneu_msgs_py.middleware` runs every node in one thread, with no executor, and moves messages as CDR
+bytes (how it holds 500 Hz on two slow cores: its module docstring, BENCHMARKS.md).  rclpy has no public API
+for five of the things that needs, so they reach below it, and only here:
+
+* :func:`raw_publisher`: the publisher's handle's ``publish_raw`` (publish CDR bytes, no message object);
+* :func:`raw_taker`: the subscription's handle's ``take_message`` with ``raw=True`` (the bytes and the
+  message info: reception time, publication sequence number);
+* :func:`parameter_overrides`: the node's ``_parameter_overrides`` (what ``--ros-args -p`` and
+  ``--params-file`` gave, before declaration: unknown parameters are refused, a bad value is named);
+* :func:`wait_set` and :func:`wait`: an rcl wait set on subscriptions and one guard condition
+  (``rclpy.impl``'s ``WaitSet``), so that the channel blocks until a sample arrives or it is woken;
+* :func:`take_request`: the service's handle's ``service_take_request`` (answer the parameter services in
+  the loop thread, no executor).
+
+Each has its own test, named after it (``tests/pneu_msgs_py/test_msgs_rclpy_internals.py``), against the
+pinned rclpy: a release that changes one of them fails that test, with the name of what changed, instead of
+a graph test that times out.
+"""
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping, Sequence
+from typing import Any
+
+
+def raw_publisher(publisher: Any) -> Callable[[bytes], None]:
+    """``f(cdr_bytes)`` that publishes serialized bytes on an rclpy ``Publisher``."""
+    return publisher.handle.publish_raw
+
+
+def raw_taker(subscription: Any, msg_class: Any) -> Callable[[], tuple[bytes, Mapping[str, int]] | None]:
+    """``f()``: the oldest sample of an rclpy ``Subscription``, ``(cdr_bytes, info)``, or None.
+
+    ``info`` has ``received_timestamp`` (ns, system clock, stamped by the middleware on arrival) and
+    ``publication_sequence_number`` (the writer's).
+    """
+    take = subscription.handle.take_message
+
+    def take_raw() -> tuple[bytes, Mapping[str, int]] | None:
+        return take(msg_class, True)
+
+    return take_raw
+
+
+def parameter_overrides(node: Any) -> Mapping[str, Any]:
+    """The parameters given to an rclpy ``Node`` on its command line or in its parameter file, by name
+    (``rclpy.parameter.Parameter`` values), before any is declared."""
+    return getattr(node, "_parameter_overrides", {})
+
+
+def wait_set(subscriptions: int, context: Any) -> Any:
+    """An rcl wait set for ``subscriptions`` subscriptions and one guard condition, in ``context``."""
+    from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
+
+    return _rclpy.WaitSet(subscriptions, 1, 0, 0, 0, 0, context.handle)
+
+
+def wait(ws: Any, subscriptions: Sequence[Any], guard: Any, timeout_ns: int) -> None:
+    """Block until one of the rclpy ``subscriptions`` has data, ``guard`` (a ``GuardCondition``) is triggered, or
+    ``timeout_ns`` passes, on the wait set ``ws`` (:func:`wait_set`, sized for them)."""
+    ws.clear_entities()
+    for s in subscriptions:
+        ws.add_subscription(s.handle)
+    ws.add_guard_condition(guard.handle)
+    ws.wait(max(0, int(timeout_ns)))
+
+
+def take_request(service: Any) -> tuple[Any, Any]:
+    """The oldest pending request of an rclpy ``Service``: ``(request, header)``, both None when there is none;
+    answer it with ``service.send_response(response, header)``."""
+    return service.handle.service_take_request(service.srv_type.Request)

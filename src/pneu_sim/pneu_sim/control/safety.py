@@ -1,0 +1,522 @@
+"""Fault behaviour: checks on every received sample, the watchdog, safe hold and its re-enable.
+
+Every sample from the other side passes :func:`check_sample` (and, in the
+nodes, :func:`remote_from_joint_state` first) before the controller may use
+it.  Rejected samples are counted by reason (:data:`REJECT_REASONS`) and never
+reach a valve:
+
+* ``malformed`` - bytes that do not decode as the topic's type;
+* ``wrong_length`` - a JointState whose name, position, velocity or effort
+  does not have exactly one element (with ``tdpa``: exactly two, the
+  device's joint and its energy joint, see :func:`remote_from_joint_state`);
+* ``wrong_peer`` - a sample from another device or another session: the
+  joint name must be the peer's role (``master`` or ``slave``) and
+  ``header.frame_id`` the session id the orchestrator gave both nodes (a
+  second master on the same domain, or a run of another scenario, has
+  another one);
+* ``not_finite`` - NaN or infinity in position, velocity or force;
+* ``out_of_range`` - position outside the stroke by more than
+  ``position_margin_m``, speed above ``max_speed_m_per_s``, |force| above
+  ``max_force_N``;
+* ``future`` - stamped later than the local clock plus ``future_tolerance_s``;
+* ``stale`` - older than the expected one-way delay plus ``stale_margin_s``;
+* ``out_of_order`` - not newer than the sample in use (a replay, a reordering).
+
+The sample in use ages between arrivals; if its stamp gets older than the
+expected delay plus ``stale_margin_s`` plus ``timeout_s`` (the most the
+watchdog allows) the slave holds at once, whatever the arrival times say.
+
+Watchdog and modes (one supervisor per side: :class:`SlaveSupervisor`, :class:`MasterSupervisor`,
+on what they share in :class:`Supervisor`; :func:`supervisor_for` picks one by the role's name):
+
+* slave: ``running`` -> ``safe_hold`` when no accepted sample has arrived for
+  ``timeout_s`` (a stale sample does not count as one), or the driver reports a
+  fault.  In safe hold the slave holds the position where it entered, with the
+  valve input limited to ``hold_force_limit_N / K_F``: the actuator cannot push
+  harder than that limit on whatever it touches.  Chosen for a patient inside
+  an MRI bore: the tool neither drifts (as it would with the valves vented
+  and the chambers at ambient pressure, free to be pushed by tissue or
+  gravity) nor presses beyond a set force (it yields above it).  It leaves
+  safe hold only on an explicit re-enable (``/slave/enable``), accepted
+  while fresh samples arrive, then ``resuming``: over ``resume_s`` the
+  reference moves from the hold position to the master's and the force
+  terms fade in, so the command does not jump; then ``running``.
+* master: ``running`` -> ``remote_lost`` after ``timeout_s`` without a slave
+  sample: the force feedback and the position coupling fade to zero over
+  ``fade_s``, leaving the operator a free master; when samples return they fade
+  back in over ``fade_s`` (``resuming``) with no action needed.  A fault of
+  the master's own driver puts it in ``safe_hold`` with its valve at 0 V
+  (null) until the node is restarted.
+
+All times are integer nanoseconds on the node's clock (the in-process
+simulator's: simulated time).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any, ClassVar
+
+from pneu_sim.control.four_channel import FourChannelGains, master_command, slave_command
+from pneu_sim.control.tdpa import PassivityParams, PassivityPort
+from pneu_sim.model.params import finite, positive
+
+REJECT_REASONS = ("malformed", "wrong_length", "wrong_peer", "not_finite", "out_of_range", "future", "stale",
+                  "out_of_order")
+SLAVE_MODES = ("running", "safe_hold", "resuming")
+MASTER_MODES = ("running", "remote_lost", "resuming", "safe_hold")
+NS_PER_S = 1_000_000_000
+
+
+@dataclass(frozen=True)
+class SafetyParams:
+    """Limits and times of the fault behaviour (``params/safety.yaml``).
+
+    Attributes
+    ----------
+    timeout_s : float
+        Watchdog: longest time without an accepted sample, s.
+    stale_margin_s : float
+        A sample older than the expected delay plus this is stale, s.
+    future_tolerance_s : float
+        A sample stamped more than this ahead of the local clock is rejected, s.
+    hold_force_limit_N : float
+        Static force the slave's actuator may exert in safe hold, N.
+    resume_s : float
+        Ramp from safe hold back to teleoperation, s.
+    fade_s : float
+        Master's fade of the force feedback, out and back in, s.
+    position_margin_m : float
+        Accepted positions are [-margin, stroke + margin], m.
+    max_speed_m_per_s : float
+        Largest accepted |velocity|, m/s.
+    max_force_N : float
+        Largest accepted |force|, N.
+    """
+
+    timeout_s: float
+    stale_margin_s: float
+    future_tolerance_s: float
+    hold_force_limit_N: float
+    resume_s: float
+    fade_s: float
+    position_margin_m: float
+    max_speed_m_per_s: float
+    max_force_N: float
+
+    def __post_init__(self) -> None:
+        positive(self, "timeout_s", "stale_margin_s", "future_tolerance_s", "hold_force_limit_N", "resume_s",
+                 "fade_s", "max_speed_m_per_s", "max_force_N")
+        finite(self, "position_margin_m")
+
+
+def check_sample(position_m: float, velocity_m_per_s: float, force_N: float, stamp_ns: int, now_ns: int,
+                 limits: SafetyParams, stroke_m: float, expected_delay_ns: int) -> str | None:
+    """Reason to reject one sample of the other side, or None to accept it."""
+    if not (math.isfinite(position_m) and math.isfinite(velocity_m_per_s) and math.isfinite(force_N)):
+        return "not_finite"
+    margin = limits.position_margin_m
+    if not (-margin <= position_m <= stroke_m + margin) or abs(velocity_m_per_s) > limits.max_speed_m_per_s \
+            or abs(force_N) > limits.max_force_N:
+        return "out_of_range"
+    if stamp_ns - now_ns > limits.future_tolerance_s * NS_PER_S:
+        return "future"
+    if now_ns - stamp_ns > expected_delay_ns + limits.stale_margin_s * NS_PER_S:
+        return "stale"
+    return None
+
+
+ENERGY_JOINT_SUFFIX = "_energy"
+"""With ``tdpa`` a side's JointState has a second joint, ``<role>_energy``: position = the
+energy the side has released to the other from what entered the channel at its port
+(``E_sent``, J), effort = the energy that left the channel at its port beyond what its own
+input covered (``E_out - E_reflected``, J), velocity 0 (see :mod:`pneu_sim.control.tdpa`).  The
+other side's observer is ``W = E_sent(received) - its own effort value``."""
+
+
+RemoteSample = tuple[int, float, float, float] | tuple[int, float, float, float, float, float]
+"""``(stamp_ns, position_m, velocity_m_per_s, effort_N)``, and with ``tdpa`` ``energy_in_J, energy_out_J``."""
+
+
+def remote_from_joint_state(msg: Any, peer: str, session: str, energy: bool = False) -> RemoteSample | str:
+    """The sample of a JointState from ``peer``, or a reason to reject it.
+
+    ``msg`` is a :class:`pneu_msgs_py.msg.JointState`, read by its fields (this layer sits below the messages').
+
+    Without ``energy``: ``(stamp_ns, position, velocity, effort)`` of a
+    one-joint JointState.  With ``energy`` (the ``tdpa`` architecture):
+    ``(stamp_ns, position, velocity, effort, energy_in_J, energy_out_J)`` of
+    a two-joint one, names ``[peer, peer + "_energy"]``, the energies its
+    second joint's position and effort.  Any other layout is
+    ``"wrong_length"``; another joint name or session ``"wrong_peer"``.
+    """
+    joints = 2 if energy else 1
+    if not (len(msg.name) == len(msg.position) == len(msg.velocity) == len(msg.effort) == joints):
+        return "wrong_length"
+    if msg.name[0] != peer or msg.header.frame_id != session or (
+            energy and msg.name[1] != peer + ENERGY_JOINT_SUFFIX):
+        return "wrong_peer"
+    sample = (msg.header.stamp.to_ns(), float(msg.position[0]), float(msg.velocity[0]), float(msg.effort[0]))
+    if energy:
+        return (*sample, float(msg.position[1]), float(msg.effort[1]))
+    return sample
+
+
+@dataclass
+class SupervisorState:
+    """What a side's supervisor reports on status."""
+
+    mode: str = "running"
+    reason: str = ""
+    entered_ns: int = 0
+    transitions: int = 0
+    rejected: dict[str, int] = field(default_factory=lambda: {r: 0 for r in REJECT_REASONS})
+    enable_requests: int = 0
+    enable_refused: int = 0
+
+
+def _clamp(u: float, limit: float) -> float:
+    """``u`` limited to ``±limit``; 0 V (the valve's null) for a NaN or an infinity."""
+    if not math.isfinite(u):
+        return 0.0
+    return limit if u > limit else (-limit if u < -limit else u)
+
+
+class Supervisor:
+    """Watchdog, mode and the command law of one side in every mode: what both roles share.
+
+    Use a role's class, :class:`SlaveSupervisor` or :class:`MasterSupervisor`
+    (or :func:`supervisor_for` with the role's name); each writes its own modes
+    and laws in :meth:`_command_4ch` and :meth:`_command_tdpa`.
+
+    Parameters
+    ----------
+    gains : FourChannelGains
+    limits : SafetyParams
+    stroke_m : float
+        Cylinder stroke (for the position check), m.
+    force_gain_N_per_V : float
+        K_F: static actuator force per volt, N/V (for the hold's force limit).
+    expected_delay_ns : int
+        One-way delay the channel is configured for, ns: the stale limit, and
+        the grace after the start before the first sample must have arrived.
+    passivity : PassivityParams, optional
+        Required when ``gains.passivity`` (``tdpa``): the passivity
+        controller's limits.
+    period_s : float, optional
+        Control period, s (required with ``passivity``).
+    velocity_noise_m_per_s : float, optional
+        RMS noise of the side's velocity reading, m/s (``tdpa``'s v_min).
+    """
+
+    role: ClassVar[str] = ""
+    """``master`` or ``slave``: the joint name of this side's samples."""
+
+    def __init__(self, gains: FourChannelGains, limits: SafetyParams, stroke_m: float,
+                 force_gain_N_per_V: float, expected_delay_ns: int = 0, *,
+                 passivity: PassivityParams | None = None, period_s: float | None = None,
+                 velocity_noise_m_per_s: float = 0.0) -> None:
+        if not self.role:
+            raise TypeError("Supervisor is the roles' base: use SlaveSupervisor, MasterSupervisor or supervisor_for")
+        if expected_delay_ns < 0:
+            raise ValueError("expected_delay_ns must be >= 0")
+        if gains.c1 != gains.cs:  # the resume ramp is jump-free only then (every preset has it)
+            raise ValueError("the supervisor's resume ramp needs C_1 == C_s")
+        self.port: PassivityPort | None = None
+        """The passivity observer/controller with ``tdpa`` (None otherwise)."""
+        if gains.passivity:
+            if passivity is None or period_s is None:
+                raise ValueError("tdpa needs the passivity parameters and the control period")
+            if not (gains.c2 == gains.c3 > 0.0 and gains.cm == -gains.c4 == gains.c1):
+                raise ValueError("tdpa needs the 4-channel position-force gains (C_2 = C_3 > 0, C_m = -C_4 = C_1)")
+            self.port = PassivityPort(passivity, period_s, force_gain_N_per_V * gains.saturation_V,
+                                      velocity_noise_m_per_s, energy_reflection=gains.energy_reflection)
+        self.gains = gains
+        self.limits = limits
+        self.stroke_m = stroke_m
+        self.expected_delay_ns = int(expected_delay_ns)
+        self.hold_limit_V = min(gains.saturation_V, limits.hold_force_limit_N / force_gain_N_per_V)
+        self.state = SupervisorState()
+        self._timeout_ns = int(round(limits.timeout_s * NS_PER_S))
+        self._last_fresh_ns: int | None = None  # written by the receiving thread only
+        self._last_stamp_ns: int | None = None
+        self._armed_ns: int | None = None       # first command: start of the start-up grace
+        self._last_fault_ns: int | None = None
+        self._hold_m = 0.0
+
+    @property
+    def mode(self) -> str:
+        return self.state.mode
+
+    def status_values(self) -> dict[str, str]:
+        """Key/values for ``/{master,slave}/status``: ``mode`` first, then the reason and the counters.
+
+        With ``tdpa`` also the passivity observer's energies (``tdpa_energy_in_J``,
+        ``tdpa_energy_out_J``, ``tdpa_observer_J``, ``tdpa_dissipated_J``) and
+        the controller's counts (``tdpa_active_periods``, ``tdpa_limited_periods``).
+        """
+        s = self.state
+        values = {"mode": s.mode, "mode_reason": s.reason, "mode_since_ns": str(s.entered_ns),
+                  "mode_changes": str(s.transitions),
+                  **{f"rejected_{k}": str(v) for k, v in s.rejected.items()},
+                  "enable_requests": str(s.enable_requests), "enable_refused": str(s.enable_refused)}
+        if self.port is not None:
+            values.update(self.port.status_values())
+        return values
+
+    @property
+    def energy_in_J(self) -> float:
+        """Energy released to the other side from what entered the channel at this port (0 without ``tdpa``), J.
+
+        What the side sends with its samples: :attr:`pneu_sim.control.tdpa.PassivityPort.energy_sent_J`.
+        """
+        return self.port.energy_sent_J if self.port is not None else 0.0
+
+    @property
+    def energy_out_J(self) -> float:
+        """Energy that left the channel at this side's port beyond what its own input covered, J.
+
+        :attr:`pneu_sim.control.tdpa.PassivityPort.energy_debit_J` (0 without ``tdpa``):
+        the observer is the other side's :attr:`energy_in_J` minus this.
+        """
+        return self.port.energy_debit_J if self.port is not None else 0.0
+
+    def _enter(self, mode: str, now_ns: int, reason: str = "") -> None:
+        s = self.state
+        if s.mode != mode:
+            s.mode, s.reason, s.entered_ns = mode, reason, now_ns
+            s.transitions += 1
+
+    def accept(self, position_m: float, velocity_m_per_s: float, force_N: float, stamp_ns: int,
+               now_ns: int) -> bool:
+        """Check a received sample; count it if rejected.  True: the controller may use it."""
+        why = check_sample(position_m, velocity_m_per_s, force_N, stamp_ns, now_ns, self.limits, self.stroke_m,
+                           self.expected_delay_ns)
+        if why is None and self._last_stamp_ns is not None and stamp_ns <= self._last_stamp_ns:
+            why = "out_of_order"
+        if why is not None:
+            self.reject(why)
+            return False
+        self._last_stamp_ns = stamp_ns
+        self._last_fresh_ns = now_ns
+        return True
+
+    def reject(self, reason: str) -> None:
+        """Count a sample rejected before :meth:`accept` (decoding, peer, length)."""
+        self.state.rejected[reason] += 1
+
+    def request_enable(self, now_ns: int) -> bool:
+        """Ask to leave safe hold: counted, and refused (only the slave has a re-enable)."""
+        self.state.enable_requests += 1
+        self.state.enable_refused += 1
+        return False
+
+    def fault(self, now_ns: int, position_m: float, reason: str) -> None:
+        """The driver failed: safe hold (the slave at ``position_m``, the master with its valve at null).
+
+        Also drops a re-enable not yet carried out: the operator must ask again once the driver works.
+        """
+        self._last_fault_ns = now_ns
+        self._fault_drops_enable()
+        if self.mode != "safe_hold":
+            if math.isfinite(position_m):
+                self._hold_m = position_m
+            self._enter("safe_hold", now_ns, reason)
+
+    def _fault_drops_enable(self) -> None:
+        """What a driver fault cancels besides the mode (the slave's pending re-enable)."""
+
+    def _fresh(self, now_ns: int) -> bool:
+        """An accepted sample within ``timeout_s``; before the first one, the start-up grace (a delay more)."""
+        if self._armed_ns is None:
+            self._armed_ns = now_ns
+        last = self._last_fresh_ns
+        if last is None:
+            return now_ns - self._armed_ns <= self.expected_delay_ns + self._timeout_ns
+        if self._last_stamp_ns is not None and now_ns - self._last_stamp_ns > (
+                self.expected_delay_ns + self.limits.stale_margin_s * NS_PER_S + self._timeout_ns):
+            return False  # the sample in use is too old, whatever the arrival times say
+        return now_ns - last <= self._timeout_ns
+
+    def command(self, now_ns: int, position_m: float, force_N: float, remote_position_m: float,
+                remote_force_N: float, velocity_m_per_s: float = 0.0, remote_energy_in_J: float = 0.0) -> float:
+        """Valve input (V, saturated) in the current mode, after the watchdog's check at ``now_ns``.
+
+        ``velocity_m_per_s`` (the side's velocity reading) and
+        ``remote_energy_in_J`` (the other side's energy in its latest accepted
+        sample) are used by ``tdpa`` only.
+        """
+        fresh = self._fresh(now_ns)
+        if self.port is not None:
+            v, e_r = velocity_m_per_s, remote_energy_in_J
+            if not (math.isfinite(v) and math.isfinite(e_r)):
+                v, e_r = 0.0, self.port.energy_debit_J  # a bad reading: no power, no credit (W = 0)
+            return self._command_tdpa(self.port, now_ns, fresh, position_m, force_N, remote_position_m,
+                                      remote_force_N, v, e_r)
+        return self._command_4ch(now_ns, fresh, position_m, force_N, remote_position_m, remote_force_N)
+
+    def _command_4ch(self, now_ns: int, fresh: bool, y: float, f: float, y_r: float, f_r: float) -> float:
+        """:meth:`command` of the 4-channel architectures (``4ch``, ``2ch``, ...): the role's modes and law."""
+        raise NotImplementedError
+
+    def _command_tdpa(self, port: PassivityPort, now_ns: int, fresh: bool, y: float, f: float, y_r: float,
+                      f_r: float, v: float, e_r: float) -> float:
+        """:meth:`command` of ``tdpa``: the same modes, the law in its force-reference form, the port's damping.
+
+        Each mode's law is written ``u = -+C_f F + local`` with ``F`` the force
+        reference (the remote terms over ``C_f = C_2 = C_3``); the port
+        books ``P = f_e v_s`` (slave) or ``-f_h v_m`` (master) and
+        the controller's ``alpha`` turns ``F`` into ``F -+ alpha v``.  Where a mode uses no
+        remote term (the slave's safe hold, the master's own fault) the port
+        sees no power.  The port power is the measured interaction's,
+        ``f_e v_s`` and ``-f_h v_m`` (the teleoperator's two ports:
+        :mod:`pneu_sim.control.tdpa`, "The port power").  Identical to :meth:`command` of ``4ch`` while the
+        controller does not act.  ``v`` and ``e_r`` are 0 and the own debit after a bad reading.
+        """
+        raise NotImplementedError
+
+
+class SlaveSupervisor(Supervisor):
+    """The slave's modes: ``running`` -> ``safe_hold`` (timeout or driver fault) -> re-enable -> ``resuming``
+    (the reference and the force terms ramp in over ``resume_s``) -> ``running`` (module docstring)."""
+
+    role = "slave"
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        super().__init__(*args, **kwargs)
+        self._enable_pending = False
+
+    def request_enable(self, now_ns: int) -> bool:
+        """Ask to leave safe hold.
+
+        Accepted only in safe hold, with real samples arriving (not the start-up
+        grace) and no driver fault for ``timeout_s``; a refused request is not kept.
+        """
+        self.state.enable_requests += 1
+        last = self._last_fresh_ns
+        driver_ok = self._last_fault_ns is None or now_ns - self._last_fault_ns > self._timeout_ns
+        if self.mode == "safe_hold" and last is not None and now_ns - last <= self._timeout_ns and driver_ok:
+            self._enable_pending = True
+            return True
+        self.state.enable_refused += 1
+        return False
+
+    def _fault_drops_enable(self) -> None:
+        self._enable_pending = False
+
+    def _update_mode(self, now_ns: int, fresh: bool, position_m: float) -> None:
+        """Hold on a timeout (where the rod is); leave the hold for ``resuming`` on a re-enable with fresh samples."""
+        if not fresh and self.mode != "safe_hold":
+            self._hold_m = position_m if math.isfinite(position_m) else self._hold_m
+            self._enable_pending = False
+            self._enter("safe_hold", now_ns, "timeout")
+        if self.mode == "safe_hold" and self._enable_pending and fresh:
+            self._enable_pending = False
+            self._enter("resuming", now_ns, "enabled")
+
+    def _resume_fraction(self, now_ns: int) -> float:
+        """How far ``resuming`` has come, 0..1; at 1 the slave is ``running`` again."""
+        beta = min(1.0, (now_ns - self.state.entered_ns) / (self.limits.resume_s * NS_PER_S))
+        if beta >= 1.0:
+            self._enter("running", now_ns, "resumed")
+        return beta
+
+    def _hold_command(self, y: float) -> float:
+        return _clamp(-self.gains.cs * (y - self._hold_m), self.hold_limit_V)
+
+    def _command_4ch(self, now_ns: int, fresh: bool, y: float, f: float, y_r: float, f_r: float) -> float:
+        g = self.gains
+        self._update_mode(now_ns, fresh, y)
+        if self.mode == "safe_hold":
+            return self._hold_command(y)
+        if self.mode == "resuming":
+            beta = self._resume_fraction(now_ns)
+            if beta < 1.0:
+                ref = self._hold_m + beta * (y_r - self._hold_m)
+                u = -g.cs * y + g.c1 * ref + beta * (g.c3 * f_r - g.c5 * f)
+                return _clamp(u, self.hold_limit_V + beta * (g.saturation_V - self.hold_limit_V))
+        return slave_command(g, y, f, y_r, f_r)
+
+    def _command_tdpa(self, port: PassivityPort, now_ns: int, fresh: bool, y: float, f: float, y_r: float,
+                      f_r: float, v: float, e_r: float) -> float:
+        g = self.gains
+        cf = g.c3
+        self._update_mode(now_ns, fresh, y)
+        if self.mode == "safe_hold":
+            port.step(0.0, v, e_r)
+            return self._hold_command(y)
+        beta, limit = 1.0, g.saturation_V
+        ref = y_r
+        if self.mode == "resuming":
+            beta = self._resume_fraction(now_ns)
+            if beta < 1.0:
+                ref = self._hold_m + beta * (y_r - self._hold_m)
+                limit = self.hold_limit_V + beta * (g.saturation_V - self.hold_limit_V)
+        force_ref = (g.c1 * ref - g.cs * y) / cf + beta * f_r
+        alpha = port.step(f * v, v, e_r)
+        u = cf * (force_ref - alpha * v) - beta * g.c5 * f
+        return _clamp(u, limit)
+
+
+class MasterSupervisor(Supervisor):
+    """The master's modes: ``running`` -> ``remote_lost`` (the coupling fades out over ``fade_s``) ->
+    ``resuming`` (fades back in) -> ``running``; ``safe_hold`` (valve at null) on its own driver's fault."""
+
+    role = "master"
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        super().__init__(*args, **kwargs)
+        self._alpha = 1.0          # coupling weight, 0..1
+        self._alpha_t_ns: int | None = None  # when alpha was last updated
+
+    def _fade(self, now_ns: int, fresh: bool) -> float:
+        """The coupling weight in [0, 1]: it fades out over ``fade_s`` while the slave's samples are
+        missing (``remote_lost``) and back in when they return (``resuming``, then ``running``)."""
+        rate = 1.0 / (self.limits.fade_s * NS_PER_S)
+        dt = 0 if self._alpha_t_ns is None else max(0, now_ns - self._alpha_t_ns)
+        self._alpha_t_ns = now_ns
+        if fresh:
+            self._alpha = min(1.0, self._alpha + rate * dt)
+            if self.mode == "remote_lost":
+                self._enter("resuming", now_ns, "samples back")
+            if self.mode == "resuming" and self._alpha >= 1.0:
+                self._enter("running", now_ns, "resumed")
+        else:
+            self._alpha = max(0.0, self._alpha - rate * dt)
+            self._enter("remote_lost", now_ns, "timeout")
+        return self._alpha
+
+    def _command_4ch(self, now_ns: int, fresh: bool, y: float, f: float, y_r: float, f_r: float) -> float:
+        if self.mode == "safe_hold":  # its own driver failed
+            return 0.0
+        g = self.gains
+        a = self._fade(now_ns, fresh)
+        if a >= 1.0:
+            return master_command(g, y, f, y_r, f_r)
+        return master_command(g, y, f, y + a * (y_r - y), a * f_r)
+
+    def _command_tdpa(self, port: PassivityPort, now_ns: int, fresh: bool, y: float, f: float, y_r: float,
+                      f_r: float, v: float, e_r: float) -> float:
+        if self.mode == "safe_hold":  # its own driver failed
+            port.step(0.0, v, e_r)
+            return 0.0
+        g = self.gains
+        cf = g.c3
+        a = self._fade(now_ns, fresh)
+        y_s = y_r if a >= 1.0 else y + a * (y_r - y)
+        force_ref = (g.cm * y + g.c4 * y_s) / cf + (f_r if a >= 1.0 else a * f_r)
+        alpha = port.step(-f * v, v, e_r)
+        return _clamp(-cf * (force_ref + alpha * v) + g.c6 * f, g.saturation_V)
+
+
+SUPERVISORS: dict[str, type[Supervisor]] = {"master": MasterSupervisor, "slave": SlaveSupervisor}
+"""Each role's supervisor class, by the role's name."""
+
+
+def supervisor_for(role: str, *args: Any, **kwargs: Any) -> Supervisor:
+    """The supervisor of ``role`` (``master`` or ``slave``), with :class:`Supervisor`'s parameters."""
+    try:
+        cls = SUPERVISORS[role]
+    except KeyError:
+        raise ValueError("role must be master or slave") from None
+    return cls(*args, **kwargs)

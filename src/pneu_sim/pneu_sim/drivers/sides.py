@@ -1,0 +1,390 @@
+"""One side of the teleoperator: its driver and its half of the 4-channel law.
+
+Used unchanged by the in-process simulator and by the master and slave nodes,
+so both run the same model and controller code.  A *driver* is anything with
+``read(t_ns) -> Sensors``, ``write(u_V) -> applied_V`` and, for simulated
+plants, ``advance(t0_ns, t1_ns)`` (:class:`~pneu_sim.drivers.sim_plant.SimulatedCylinder`).
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+
+from pneu_msgs_py import cdr
+from pneu_msgs_py.msg import JointState
+from pneu_sim.control.safety import Supervisor, remote_from_joint_state, supervisor_for
+from pneu_sim.control.scenario import Model
+from pneu_sim.drivers.driver import DriverFault, Sensors
+from pneu_sim.drivers.sim_plant import SimulatedCylinder
+from pneu_sim.model.hand import IntendedMotion
+from pneu_sim.model.rig import (
+    PLANTS,
+    ROLES,
+    HoseLengths,
+    check_hose,
+    check_supply,
+    cylinder_options,
+    plant_parts,
+    side_hose,
+)
+
+DRIVER_RETRY_S = 0.1
+"""After a driver fault, the driver is tried again at most this often, s."""
+
+
+@dataclass(frozen=True)
+class Remote:
+    """A state sample of the other side as received: stamp (ns), position (m), velocity (m/s), force (N).
+
+    With ``tdpa`` it also carries the sender's passivity-observer energies:
+    ``energy_in_J`` entered the channel at its port, ``energy_out_J`` left it
+    there (J; 0 otherwise).
+    """
+
+    stamp_ns: int
+    position_m: float
+    velocity_m_per_s: float
+    force_N: float
+    energy_in_J: float = 0.0
+    energy_out_J: float = 0.0
+
+
+class ControlSide:
+    """Latest accepted sample from the other side, the supervisor, and the local valve command.
+
+    Parameters
+    ----------
+    role : str
+        ``master`` or ``slave``.
+    supervisor : pneu_sim.control.safety.Supervisor
+        Sample checks, watchdog, modes and the law of each mode.
+    rest_position_m : float
+        Until the first sample arrives the other side is taken at rest there
+        (both devices start at rest at the same position).
+    attempt_clock_ns : callable, optional
+        Clock (ns) that times a failed driver attempt, whose duration is added
+        to the retry interval: the wall clock in a node; the in-process
+        simulator passes a constant, so that its runs stay deterministic.
+    """
+
+    def __init__(self, role: str, supervisor: Supervisor, rest_position_m: float, *,
+                 attempt_clock_ns: Callable[[], int] = time.monotonic_ns) -> None:
+        if role not in ROLES:
+            raise ValueError(f"role must be one of {ROLES}")
+        self.role = role
+        self.supervisor = supervisor
+        self.energy = supervisor.port is not None
+        """``tdpa``: samples carry energies (two-joint JointState, :func:`pneu_sim.control.safety.remote_from_joint_state`)."""
+        self.remote = Remote(0, rest_position_m, 0.0, 0.0)
+        self.received = 0
+        self.last_position_m = rest_position_m
+        self._driver_retry_ns: int | None = None
+        self._clock_ns = attempt_clock_ns
+        self._began_ns = 0
+        self._applied_after_fault: float | None = None
+        self._reader_session: str | None = None
+        self._reader = None
+
+    @property
+    def mode(self) -> str:
+        return self.supervisor.mode
+
+    @property
+    def gains(self):
+        """The controller gains (the supervisor's)."""
+        return self.supervisor.gains
+
+    def status_values(self) -> dict[str, str]:
+        """The supervisor's status values (its ``mode`` goes in the status's own field) and the samples received."""
+        values = self.supervisor.status_values()
+        del values["mode"]
+        return {**values, "received": str(self.received)}
+
+    def receive(self, remote: Remote, now_ns: int) -> bool:
+        """Offer a sample from the other side at local time ``now_ns``; True if accepted.
+
+        Only a sample newer than the one in use is accepted (see :mod:`pneu_sim.control.safety`).
+        """
+        if not self.supervisor.accept(remote.position_m, remote.velocity_m_per_s, remote.force_N,
+                                      remote.stamp_ns, now_ns):
+            return False
+        self.remote = remote
+        self.received += 1
+        return True
+
+    def receive_bytes(self, data: bytes, now_ns: int, session: str) -> bool:
+        """Offer the CDR bytes of a JointState as the middleware delivered them (the nodes' input path).
+
+        Bytes laid out exactly as the peer's serializer makes them (its name,
+        this session) are read in one ``struct.unpack``
+        (:func:`pneu_msgs_py.cdr.joint_state_reader`, with ``tdpa``
+        :func:`pneu_msgs_py.cdr.joint_state_energy_reader`); anything else goes
+        through the general decoder, which names what is wrong.
+        """
+        if session != self._reader_session:
+            peer = "slave" if self.role == "master" else "master"
+            self._reader = (cdr.joint_state_energy_reader(peer, session) if self.energy
+                            else cdr.joint_state_reader(peer, session))
+            self._reader_session = session
+        got = self._reader(data)
+        if got is not None:
+            return self.receive(Remote(*got), now_ns)
+        try:
+            msg = cdr.deserialize(data, JointState.ROS_TYPE)
+        except (cdr.CdrError, ValueError, OverflowError):
+            self.supervisor.reject("malformed")
+            return False
+        return self.receive_joint_state(msg, now_ns, session)
+
+    def receive_joint_state(self, msg, now_ns: int, session: str) -> bool:
+        """Offer a decoded JointState from the other side (checked for its length and peer first)."""
+        peer = "slave" if self.role == "master" else "master"
+        got = remote_from_joint_state(msg, peer, session, self.energy)
+        if isinstance(got, str):
+            self.supervisor.reject(got)
+            return False
+        return self.receive(Remote(*got), now_ns)
+
+    def command(self, local: Sensors, now_ns: int) -> float:
+        """Valve input (V, saturated) from the local sensors and the latest accepted remote sample."""
+        r = self.remote
+        self.last_position_m = local.position_m
+        if self.energy:
+            return self.supervisor.command(now_ns, local.position_m, local.force_N, r.position_m, r.force_N,
+                                           local.velocity_m_per_s, r.energy_in_J)
+        return self.supervisor.command(now_ns, local.position_m, local.force_N, r.position_m, r.force_N)
+
+    @property
+    def energy_in_J(self) -> float:
+        """Energy that entered the channel at this side's port (``tdpa``; 0 otherwise), J: sent with each sample."""
+        return self.supervisor.energy_in_J
+
+    @property
+    def energy_out_J(self) -> float:
+        """Energy that left the channel at this side's port, net of the passivity controller (``tdpa``), J."""
+        return self.supervisor.energy_out_J
+
+    def sample(self, stamp_ns: int, s: Sensors) -> Remote:
+        """The state sample this side publishes for the reading ``s``, stamped ``stamp_ns``.
+
+        With ``tdpa`` it carries :attr:`energy_in_J` and :attr:`energy_out_J`
+        as they are when it is taken (before the period's command).
+        """
+        if self.energy:
+            return Remote(stamp_ns, s.position_m, s.velocity_m_per_s, s.force_N, self.energy_in_J,
+                          self.energy_out_J)
+        return Remote(stamp_ns, s.position_m, s.velocity_m_per_s, s.force_N)
+
+    def sample_serializer(self, session: str = "") -> Callable[[Remote], bytes]:
+        """The CDR of this side's samples (``/<role>/state``, and the other side's ``/<peer>/<role>_state``).
+
+        One joint (:func:`pneu_msgs_py.cdr.joint_state_serializer`); with
+        ``tdpa`` two, the second carrying the sample's energies
+        (:func:`pneu_msgs_py.cdr.joint_state_energy_serializer`).  The one
+        choice of serializer, for the nodes and the in-process simulator.
+        """
+        if self.energy:
+            two = cdr.joint_state_energy_serializer(self.role, session)
+
+            def with_energy(r: Remote) -> bytes:
+                return two(r.stamp_ns, r.position_m, r.velocity_m_per_s, r.force_N, r.energy_in_J, r.energy_out_J)
+
+            return with_energy
+        one = cdr.joint_state_serializer(self.role, session)
+
+        def without(r: Remote) -> bytes:
+            return one(r.stamp_ns, r.position_m, r.velocity_m_per_s, r.force_N)
+
+        return without
+
+    def step(self, driver, now_ns: int, sim_t_ns: int,
+             after_read: Callable[[Sensors], None] | None = None) -> tuple[Sensors | None, float | None]:
+        """One control period of a node: read the driver, command, write; ``(sensors, applied_V)``.
+
+        :meth:`read`, then ``after_read(sensors)`` if given and the reading
+        came, then :meth:`act`.  A node publishes its state in ``after_read``
+        (the sample goes out before the command is computed) and takes the
+        other side's samples; the in-process simulator calls :meth:`read` and
+        :meth:`act` itself, both sides' reads before both sides' commands,
+        with its delay lines in between.
+        """
+        s = self.read(driver, now_ns, sim_t_ns)
+        if s is not None and after_read is not None:
+            after_read(s)
+        return s, self.act(driver, s, now_ns)
+
+    def read(self, driver, now_ns: int, sim_t_ns: int) -> Sensors | None:
+        """The period's first half: the driver's reading at ``sim_t_ns``, or None.
+
+        A :class:`pneu_sim.drivers.driver.DriverFault` (or a non-finite reading) puts
+        the side in safe hold (reason ``driver: ...``) and, best effort, the
+        valve at 0 V; the reading is None.  After a fault the driver is tried
+        again only every ``DRIVER_RETRY_S`` (a dead board would otherwise cost
+        its timeout every period); in between nothing is read or written (the
+        board's own watchdog holds its valve at null) and the reading is None.
+        """
+        self._applied_after_fault = None
+        if self._driver_retry_ns is not None and now_ns < self._driver_retry_ns:
+            return None
+        self._driver_retry_ns = None
+        self._began_ns = self._clock_ns()  # a failed attempt's own duration is added to the retry time
+        try:
+            s = driver.read(sim_t_ns)
+            if not (math.isfinite(s.position_m) and math.isfinite(s.velocity_m_per_s) and math.isfinite(s.force_N)):
+                raise DriverFault("garbage: non-finite reading")
+        except DriverFault as exc:
+            self.supervisor.fault(now_ns, self.last_position_m, f"driver: {exc}")
+            try:
+                self._applied_after_fault = driver.write(0.0)
+            except DriverFault:
+                pass
+            finally:
+                self._retry_after_fault(now_ns)
+            return None
+        return s
+
+    def act(self, driver, s: Sensors | None, now_ns: int) -> float | None:
+        """The period's second half: command from the reading ``s`` and the latest remote sample, and write it.
+
+        Returns the input the driver applied (V), or None when nothing was
+        written; without a reading (``s`` None) the 0 V written after a read
+        fault, if that write succeeded.  A fault on the write puts the side in
+        safe hold as in :meth:`read`.
+        """
+        if s is None:
+            return self._applied_after_fault
+        u = self.command(s, now_ns)
+        try:
+            return driver.write(u)
+        except DriverFault as exc:
+            self.supervisor.fault(now_ns, s.position_m, f"driver: {exc}")
+            self._retry_after_fault(now_ns)
+            return None
+
+    def _retry_after_fault(self, now_ns: int) -> None:
+        self._driver_retry_ns = now_ns + (self._clock_ns() - self._began_ns) + int(DRIVER_RETRY_S * 1e9)
+
+
+def master_driver(model: Model, *, plant: str = "paper", hose_m: float | HoseLengths | None = None,
+                  seed: int = 0, supply_Pa: float | None = None) -> SimulatedCylinder:
+    """Simulated master cylinder with the operator's hand on its rod.
+
+    ``plant``, ``hose_m``, ``seed`` and ``supply_Pa`` as in :func:`build_side`.
+    """
+    return SimulatedCylinder(*plant_parts(model, supply_Pa), model.hand.start_m, hand=model.hand,
+                             reference=IntendedMotion(model.hand), substeps=model.substeps,
+                             **cylinder_options(model, plant, hose_m, "master", seed))
+
+
+def slave_driver(model: Model, environment: str, *, plant: str = "paper",
+                 hose_m: float | HoseLengths | None = None,
+                 seed: int = 0, supply_Pa: float | None = None) -> SimulatedCylinder:
+    """Simulated slave cylinder in front of the named environment (``plant``, ... as in :func:`build_side`)."""
+    return SimulatedCylinder(*plant_parts(model, supply_Pa), model.hand.start_m,
+                             environment=model.environments[environment], substeps=model.substeps,
+                             **cylinder_options(model, plant, hose_m, "slave", seed))
+
+
+def open_driver(spec: str, timeout_s: float = 0.005, saturation_V: float = 10.0):
+    """The driver a node's ``driver`` parameter names: ``sim`` (None: the simulated cylinder) or ``serial:PORT``.
+
+    Raises
+    ------
+    pneu_sim.base.errors.ScenarioError
+        An unknown kind, or a port that cannot be opened (naming ``driver``).
+    """
+    from pneu_sim.base.errors import ScenarioError
+
+    if spec == "sim":
+        return None
+    if spec.startswith("serial:") and len(spec) > 7:
+        from pneu_sim.drivers.driver import DriverFault, SerialBoardDriver
+
+        try:
+            drv = SerialBoardDriver(spec[7:], timeout_s, saturation_V=saturation_V)
+            drv.warm_up()
+        except (OSError, DriverFault, ValueError) as exc:
+            raise ScenarioError("driver", f"{spec}: {exc}") from None
+        except Exception as exc:  # serial.SerialException is not an OSError in every pyserial version
+            raise ScenarioError("driver", f"{spec}: {exc}") from None
+        return drv
+    raise ScenarioError("driver", f"{spec!r}: choose sim or serial:PORT")
+
+
+def reading_velocity_noise(model: Model, plant: str, period_s: float) -> float:
+    """RMS noise of the velocity the controller reads, m/s: the rig's sensors' with ``plant=rig``
+    (:func:`pneu_sim.model.rig_sensors.velocity_noise_m_per_s`), 0 with the paper's exact readings."""
+    from pneu_sim.model.rig_sensors import velocity_noise_m_per_s
+
+    return velocity_noise_m_per_s(model.rig.sensors, period_s) if plant == "rig" else 0.0
+
+
+def build_side(model: Model, role: str, gains: str, architecture: str,
+               environment: str | None = None, *, driver: SimulatedCylinder | None = None,
+               rest_position_m: float | None = None, expected_delay_ns: int = 0,
+               plant: str = "paper", hose_m: float | HoseLengths | None = None,
+               seed: int = 0, supply_Pa: float | None = None,
+               attempt_clock_ns: Callable[[], int] = time.monotonic_ns) -> tuple[SimulatedCylinder, ControlSide]:
+    """The simulated driver and the controller side of ``role``, as a node or the simulator runs them.
+
+    ``driver`` replaces the scenario's simulated cylinder (a test rig's, with
+    its own load); ``rest_position_m`` (default: the hand's start) is where the
+    controller takes the other side before its first sample; ``expected_delay_ns`` the one-way delay
+    the channel is set to (the supervisor's stale limit and start-up grace).
+
+    ``plant`` (``paper`` or ``rig``, :mod:`pneu_sim.model.rig`), ``hose_m`` (the
+    hoses' length, m, of both sides or per side as a
+    :class:`pneu_sim.model.rig.HoseLengths`; None: ``lines.yaml``'s) and ``seed`` (the scenario's:
+    the rig's sensor noise of ``role`` is drawn from a stream derived from
+    it) and ``supply_Pa`` (Pa absolute, the valve refitted at it,
+    :func:`pneu_sim.model.rig.plant_parts`; None: ``plant.yaml``'s) choose the
+    simulated cylinder; they are ignored when ``driver`` is given.
+``attempt_clock_ns`` as in :class:`ControlSide`.
+
+    Raises
+    ------
+    pneu_sim.base.errors.ScenarioError
+        Unknown gain set, architecture or plant, or a bad hose length (naming the argument).
+    """
+    from pneu_sim.base.errors import ScenarioError
+    from pneu_sim.control.four_channel import ARCHITECTURES, FourChannelGains
+
+    if gains not in model.gain_sets:
+        raise ScenarioError("gains", f"unknown gain set {gains!r}; choose one of {', '.join(sorted(model.gain_sets))}")
+    if architecture not in ARCHITECTURES:
+        raise ScenarioError("arch", f"unknown architecture {architecture!r}; choose one of {', '.join(ARCHITECTURES)}")
+    if plant not in PLANTS:
+        raise ScenarioError("plant", f"unknown plant {plant!r}; choose one of {', '.join(PLANTS)}")
+    problem = check_hose(hose_m)
+    if problem:
+        raise ScenarioError("hose", problem)
+    problem = check_supply(supply_Pa)
+    if problem:
+        raise ScenarioError("supply", problem)
+    length = side_hose(hose_m, role)
+    if length is not None and length > 0.0:
+        from pneu_sim.model.lines import loss_rate_problem
+
+        line = dataclasses.replace(model.lines.p, length_m=float(length))
+        problem = loss_rate_problem(line, model.lines.gas, model.cylinder, model.period_ns / 1e9 / model.substeps)
+        if problem:
+            raise ScenarioError("hose", problem)
+    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+        raise ScenarioError("seed", f"must be an integer >= 0, got {seed!r}")
+    g = FourChannelGains.preset(architecture, model.gain_sets[gains], model.valve.rated_input_V,
+                                model.force_gain_N_per_V)
+    if driver is None and role == "master":
+        driver = master_driver(model, plant=plant, hose_m=hose_m, seed=seed, supply_Pa=supply_Pa)
+    elif driver is None:
+        if environment is None:
+            raise ValueError("the slave needs an environment")
+        driver = slave_driver(model, environment, plant=plant, hose_m=hose_m, seed=seed, supply_Pa=supply_Pa)
+    rest = model.hand.start_m if rest_position_m is None else rest_position_m
+    period_s = model.period_ns / 1e9
+    sup = supervisor_for(role, g, model.safety, model.cylinder.stroke_m, model.force_gain_N_per_V, expected_delay_ns,
+                     passivity=model.passivity, period_s=period_s,
+                     velocity_noise_m_per_s=reading_velocity_noise(model, plant, period_s))
+    return driver, ControlSide(role, sup, rest, attempt_clock_ns=attempt_clock_ns)

@@ -1,0 +1,880 @@
+"""Pneumatic transmission line (hose) between a valve port and a cylinder chamber.
+
+On the MRI rig the servovalves stay outside the scanner room and drive the
+cylinder through hoses several metres long (Yang, Tan, McMillan, Gullapalli,
+Desai, "Design and control of a 1-DOF MRI compatible pneumatically actuated
+robot with long transmission lines", IEEE/ASME Trans. Mechatronics 16(6),
+1040-1048, 2011, PMC3205926).  A hose delays and filters what the valve does:
+a pressure wave needs ``L / c`` to reach the chamber, the line rings at its
+quarter-wave frequency ``c / (4 L)`` when the chamber end is (nearly)
+closed, and its volume adds to the chamber's.
+
+Model
+-----
+One-dimensional acoustic (small Mach number) flow in a rigid tube of length
+``L`` and inner diameter ``d`` (area ``A = pi d^2 / 4``), written for the
+pressure ``p(x, t)`` and the mass flow ``q(x, t)``::
+
+    dp/dt = -(c^2 / A) dq/dx
+    dq/dt = -A dp/dx - R(p, q) q,      R = 32 mu r T phi(Re) / (p d^2)
+
+with ``c^2 = k_L r T`` (``k_L`` the line's polytropic index, see
+:class:`LineGas`), ``32 mu / d^2`` the Hagen-Poiseuille resistance per unit
+length (laminar, ``phi = 1``) and the Blasius correction
+``phi = max(1, 0.3164 Re^(3/4) / 64)`` above ``Re ~ 1.2e3`` (the two laws
+meet there, so ``R`` stays continuous), as in the line of Richer and
+Hurmuzlu ("A high performance pneumatic force actuator system: Part I -
+nonlinear mathematical model", ASME J. Dyn. Syst. Meas. Control 122(3),
+416-425, 2000) and the telegraph equation of Yang et al. (2011).  The
+convective term is dropped (``u / c < 0.15`` at the valve's largest flow in
+a 4 mm hose).
+
+Frequency-dependent losses (``losses: frequency-dependent``, the default of
+``params/lines.yaml``).  Quasi-steady friction and a fixed ``k_L`` miss what
+the boundary layers do at the line's resonances (Womersley number ~ 10 at
+30 Hz in a 4 mm hose): against the exact laminar line
+(:mod:`pneu_sim.model.line_exact`) the first mode of a 5 m hose is 9-18 % too
+high and 1.8-3.4x too little damped, and heat exchange with the wall (about
+30 % of the damping) makes slow filling isothermal.  Two states per segment
+are added, with ``a_v = mu r T / (p R^2)`` (``nu / R^2`` at the local
+pressure, ``R = d / 2``)::
+
+    dq_i/dt = (A / dx)(p_i - p_{i+1}) - a_v [8 phi q_i + 4 (m q_i - w_i)]     link i (unsteady wall shear)
+    dw_i/dt = n a_v (m q_i - w_i)
+    dp_j/dt = gamma r T / (A dx) (q_{j-1} - q_j) - (gamma - 1) a (a_v / Pr) (p_j - theta_j)    node j
+    dtheta_j/dt = a (a_v / Pr) (p_j - theta_j)                                   (heat exchange)
+
+(``gamma = k_L``, node 0 with twice the flow term: the half cell).  At
+steady state ``w = m q`` (Poiseuille) and ``theta = p`` (isothermal
+compliance ``A dx / (r T)``); at high frequency the lossless adiabatic line.
+Each node's mass ``A dx (p + (gamma - 1) theta) / (gamma r T)`` is conserved
+exactly.  ``m``, ``n``, ``a`` (:data:`UNSTEADY_FRICTION_M`,
+:data:`UNSTEADY_FRICTION_N`, :data:`THERMAL_RATE_A`) are dimensionless in
+``omega R^2 / nu``, so they hold at any pressure; they were fitted to the
+exact line's first three modes (2-10 m, 1-5 bar, blocked and open), which
+the model meets within 1.96 % in frequency and 14 % in decay rate; its
+pressure response is within 20.4 % up to 200 Hz (the segmented ladder's own
+dispersion is 11-24 % near 200 Hz).  More segments do not help: at 2x and 4x
+(substeps of 0.25 and 0.125 ms) the response is off by up to 34 % and 41 %,
+worst at 5 bar.  The single relaxation state per link and per node, fitted
+at ~6 segments per metre, partly offsets that ladder's dispersion, and it
+cannot follow the wall shear's growth with frequency (~ sqrt(omega) in the
+exact line).  What the 10 % would take was measured in the frequency domain
+(the ladder's transfer function with given per-metre impedance and
+admittance): the ladder's dispersion falls to 1-2.5 % with the exact
+impedances when each node's capacitance is the mean of the lumped and the
+consistent (finite-element) one, a tridiagonal solve per evaluation, 22 %
+fewer segments for the same RK4 limit; the losses then need relaxation rates
+fixed in 1/s (up to the RK4 limit) with weights that change with the local
+pressure, and the heat exchange written on the node's mass so that mass is
+still conserved: 3 friction and 4 heat-exchange states per segment reach
+8.8 %, 3 + 3 reach 14.9 %.  That is 9 states per segment instead of 4 (1.8x
+the line states after the 22 %, and the lines dominate a hosed run): the
+10 m rig's 16x real time would fall to about 9x, below the 10x it must keep,
+so it was not built.  The loss states relax at up to
+``619 a_v`` (2.6e3 1/s at 0.9 bar in 4 mm): :func:`pack_line` refuses a hose
+so narrow that RK4 could not integrate them.
+
+Discretization: a segmented lumped line (the control-volume R-C-I model of
+"A simplified lumped parameter model for pneumatic tubes", Math. Comput.
+Model. Dyn. Syst. 23(5), 523-535, 2017, doi:10.1080/13873954.2017.1280512)
+on a staggered grid: ``N`` equal reaches of length ``dx = L / N``, pressure
+nodes at ``x_j = j dx`` (capacitance ``A dx / c^2``, half of it at the two
+ends) and mass-flow links between them (inertance ``dx / A``, resistance
+``R dx``).  Node 0 is the valve port (the valve's flow enters it, its
+pressure is what the valve sees); node N is the chamber itself, which takes
+the line's last half cell ``A dx / 2`` into its volume
+(:func:`added_volume_m3`, scaled by ``k / k_L`` so that the chamber's
+Eq. (1) gives it the capacitance of hose air); link ``N - 1`` delivers into
+it::
+
+    valve -> [p_0] -q_0-> [p_1] -q_1-> ... [p_{N-1}] -q_{N-1}-> chamber (P, V + A dx k / (2 k_L))
+
+    dp_0/dt = 2 c^2 / (A dx) (q_valve - q_0)
+    dp_i/dt =   c^2 / (A dx) (q_{i-1} - q_i),          0 < i < N
+    dq_i/dt = A / dx (p_i - p_{i+1}) - R_i q_i,        p_N = P_chamber
+
+N links of ``dx / c`` each give the wave travel time ``L / c`` exactly in the
+low-frequency limit, the total volume and inertance are the hose's, and both
+ends sit exactly at ``x = 0`` and ``x = L`` (second-order accurate in ``dx``).
+
+Segment rule (:func:`auto_segments`): the explicit RK4 of the kernel is
+stable for eigenvalues with ``|lambda| h <= 2.83`` on the imaginary axis.
+The stiffest mode of the ladder is the cell-to-cell oscillation,
+``|lambda| ~ 2 c / dx``, plus the last link ringing into the chamber at its
+smallest volume (``V_0`` and the half cell).  The rule takes the largest
+``N <= L / (c h)`` whose lossless linearized line + chamber has spectral radius
+``<= RK4_SPECTRAL_MARGIN / h`` (2.0, a 30 % margin for the valve's
+pressure-flow coupling and the friction's variation).  Friction only damps:
+an underdamped pair keeps ``|lambda| = omega``.  With ``h = 0.5 ms`` and
+``c = 343 m/s`` this is ``dx ~ c h ~ 0.17 m`` (5.8 segments per metre): 8
+nodes per wavelength at the 250 Hz Nyquist frequency of the 500 Hz
+controller (phase-speed error 2.6 % there, negligible at the line's first
+resonances).  A line shorter than about ``c h`` (its quarter wave above
+500 Hz, beyond what the controller can see) gets ``N = 0``: no line dynamics,
+its volume (:func:`added_volume_m3`, ``A L k / k_L``) is added to the
+chamber's dead volume; that is also the "added volume" model the validation
+compares with.
+Length 0 is exactly "no line": no states, no added volume, the valve sees
+the chamber pressure and the chamber receives the valve flow.
+
+Kernel interface: :func:`port_pressure` (what the valve sees) and
+:func:`line_rhs` on a packed parameter array (:func:`pack_line`) and a slice
+``x[offset : offset + line_states]`` of the state (``[p_0 .. p_{N-1},
+q_0 .. q_{N-1}]``, then ``[w_0 .. w_{N-1}, theta_0 .. theta_{N-1}]`` with
+frequency-dependent losses).
+``line_rhs`` takes the valve's flow and the chamber pressure and returns the
+port pressure and the mass flow into the chamber; the chamber's volume gains
+``line[L_ADDED_VOLUME]``.  Everything else here (analytic references,
+the simulation helper and the method-of-characteristics reference) is plain
+Python for validation.
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from pneu_sim.base.jit import _jit
+from pneu_sim.model.params import InvalidField, build_section, non_negative, positive, read_parameter_file
+from pneu_sim.model.plant import CylinderParams
+
+RK4_SPECTRAL_MARGIN = 2.0
+"""Largest ``|lambda| h`` :func:`auto_segments` allows (RK4's limit is 2.83 on the imaginary axis)."""
+LAMINAR_FRICTION_CONSTANT = 64.0
+"""Darcy friction factor of laminar pipe flow times Re (Hagen-Poiseuille), dimensionless."""
+LAMINAR_RESISTANCE_CONSTANT = 32.0
+"""Hagen-Poiseuille: pressure gradient ``32 mu u / d^2`` of laminar pipe flow, dimensionless."""
+BLASIUS_COEFFICIENT = 0.3164
+"""Blasius smooth-pipe friction factor ``f = 0.3164 Re^-1/4``, dimensionless."""
+BLASIUS_EXPONENT = 0.75
+"""Exponent of Re in the Blasius-to-laminar friction ratio."""
+LAMINAR_REYNOLDS_BOUND = 1000.0
+"""Re below which ``0.3164 Re^0.75 / 64 < 1`` (it reaches 1 at Re = 1198): the friction is Poiseuille's."""
+
+UNSTEADY_FRICTION_M = 15.19
+"""m of the unsteady wall-friction state (module docstring), dimensionless."""
+UNSTEADY_FRICTION_N = 557.3
+"""n of the unsteady wall-friction state: its rate is ``n a_v``, dimensionless."""
+THERMAL_RATE_A = 32.04
+"""a of the heat-exchange state: its rate is ``a a_v / Pr``, dimensionless.  m, n and a were fitted (least
+squares, then minimax) to the first three modes of the exact laminar line (:mod:`pneu_sim.model.line_exact`) of
+2, 5 and 10 m x 4 mm hoses at 1-5 bar, blocked and open; being dimensionless in ``omega R^2 / nu`` they hold at
+every pressure."""
+LOWEST_PRESSURE_FRACTION = 0.9
+"""The loss states' rates are checked against RK4's limit down to this fraction of the exhaust pressure (the
+rates grow as 1/p; the valve's balance pressure at full negative input is 0.97 P_e)."""
+LOSS_MODELS = ("frequency-dependent", "quasi-steady")
+"""``lines.gas.losses``: the wall friction and heat exchange of the exact line, or steady Poiseuille friction
+with a fixed polytropic index."""
+
+# Packed parameter layout (see pack_line).
+(L_SEGMENTS, L_C2, L_AREA, L_DX, L_FRICTION, L_REYNOLDS, L_TURBULENT, L_ADDED_VOLUME, L_UNSTEADY, L_M, L_N,
+ L_THERMAL, L_GAMMA_MINUS_1) = range(13)
+LINE_PACK_SIZE = 13
+
+
+@dataclass(frozen=True)
+class LineGas:
+    """Gas properties of the air in the hoses (shared by both lines).
+
+    Attributes
+    ----------
+    dynamic_viscosity_Pa_s : float
+        mu of air at the supply temperature, Pa s.
+    polytropic_index : float
+        k_L of the pressure waves in the hose, ``c = sqrt(k_L r T)``; 1 is
+        isothermal (``sqrt(r T)``, 290 m/s at 293 K), 1.4 adiabatic (343 m/s).
+        With frequency-dependent losses it is the ratio of specific heats
+        ``gamma``, the high-frequency limit; the heat-exchange state takes
+        the compliance to isothermal at low frequency.
+    losses : str
+        ``frequency-dependent`` or ``quasi-steady`` (:data:`LOSS_MODELS`).
+    prandtl_number : float
+        Pr of the gas (heat exchange with the wall), dimensionless.
+    """
+
+    dynamic_viscosity_Pa_s: float
+    polytropic_index: float
+    losses: str = "quasi-steady"
+    prandtl_number: float = 0.71
+
+    def __post_init__(self) -> None:
+        positive(self, "dynamic_viscosity_Pa_s", "polytropic_index", "prandtl_number")
+        if not 1.0 <= self.polytropic_index <= 1.4:
+            raise InvalidField("polytropic_index", "must lie in [1, 1.4] (isothermal to adiabatic air)")
+        if self.losses not in LOSS_MODELS:
+            raise InvalidField("losses", f"must be one of {', '.join(LOSS_MODELS)}, got {self.losses!r}")
+
+    @property
+    def frequency_dependent(self) -> bool:
+        return self.losses == "frequency-dependent"
+
+
+@dataclass(frozen=True)
+class LineParams:
+    """One hose between a valve port and a chamber.
+
+    Attributes
+    ----------
+    length_m : float
+        L, m; 0 means no hose (the valve sits on the chamber).
+    inner_diameter_m : float
+        d, inner diameter, m.
+    segments : int
+        N; 0 chooses it with :func:`auto_segments` for the kernel's substep.
+    """
+
+    length_m: float
+    inner_diameter_m: float
+    segments: int = 0
+
+    def __post_init__(self) -> None:
+        non_negative(self, "length_m")
+        positive(self, "inner_diameter_m")
+        if isinstance(self.segments, bool) or not isinstance(self.segments, int) or self.segments < 0:
+            raise InvalidField("segments", f"must be an integer >= 0 (0: automatic), got {self.segments!r}")
+
+    @property
+    def area_m2(self) -> float:
+        """A, bore area of the hose, m^2."""
+        return math.pi * self.inner_diameter_m ** 2 / 4.0
+
+    @property
+    def volume_m3(self) -> float:
+        """A L, the air the hose holds, m^3."""
+        return self.area_m2 * self.length_m
+
+
+@dataclass(frozen=True)
+class Lines:
+    """The gas and the two hoses, as read from ``params/lines.yaml``."""
+
+    gas: LineGas
+    p: LineParams
+    n: LineParams
+
+
+def load_lines(file: str | Path) -> Lines:
+    """Read ``lines.gas``, ``lines.p`` and ``lines.n`` from a parameter file.
+
+    Raises
+    ------
+    ParameterError
+        Naming the file and the dotted key.
+    """
+    src = str(file)
+    params = read_parameter_file(file)
+    return Lines(build_section(LineGas, params, "lines.gas", src), build_section(LineParams, params, "lines.p", src),
+                 build_section(LineParams, params, "lines.n", src))
+
+
+# --------------------------------------------------------------------------
+# Analytic references
+# --------------------------------------------------------------------------
+
+def wave_speed_m_per_s(gas: LineGas, cylinder: CylinderParams) -> float:
+    """c = sqrt(k_L r T), speed of pressure waves in the hose, m/s."""
+    return math.sqrt(gas.polytropic_index * cylinder.gas_constant_J_per_kgK * cylinder.temperature_K)
+
+
+def travel_time_s(line: LineParams, gas: LineGas, cylinder: CylinderParams) -> float:
+    """L / c: time a pressure front needs from one end of the hose to the other, s."""
+    return line.length_m / wave_speed_m_per_s(gas, cylinder)
+
+
+def laminar_damping_per_s(line: LineParams, gas: LineGas, cylinder: CylinderParams,
+                          pressure_Pa: float) -> float:
+    """alpha = 32 mu r T / (p d^2): decay rate of the laminar friction term at ``pressure_Pa``, 1/s."""
+    rt = cylinder.gas_constant_J_per_kgK * cylinder.temperature_K
+    return LAMINAR_RESISTANCE_CONSTANT * gas.dynamic_viscosity_Pa_s * rt / (pressure_Pa * line.inner_diameter_m ** 2)
+
+
+def end_volume_lag_s(line: LineParams, gas: LineGas, cylinder: CylinderParams, end_volume_m3: float) -> float:
+    """tau = Z_c V / (k r T): a volume at the end of a lossless hose fills with this time constant, s.
+
+    ``Z_c = c / A`` is the characteristic impedance of the hose (Pa per kg/s)
+    and ``V / (k r T)`` the capacitance of the chamber (Eq. 1).  A front of
+    amplitude ``dp`` arriving at the chamber raises it as
+    ``2 dp (1 - exp(-t / tau))``: its half-rise comes ``tau ln 2`` after ``L / c``.
+    """
+    return wave_speed_m_per_s(gas, cylinder) * end_volume_m3 / (line.area_m2 * cylinder.krT)
+
+
+def blocked_resonance_Hz(line: LineParams, gas: LineGas, cylinder: CylinderParams,
+                         mean_pressure_Pa: float | None = None, end_volume_m3: float = 0.0) -> float:
+    """First resonance of a hose driven in pressure at the valve end and closed at the other, Hz.
+
+    Distributed line with steady laminar friction, terminated by a chamber of
+    volume ``end_volume_m3`` (0: blocked).  The characteristic equation
+    ``cosh(g L / c) + (c V / (A k r T)) g sinh(g L / c) = 0``,
+    ``g^2 = s (s + alpha)``, has the roots ``g L / c = j theta`` with
+    ``theta tan(theta) = A L k r T / (c^2 V)`` (``theta = pi / 2``: the
+    quarter wave ``c / (4 L)`` when ``V = 0``); the first pole is
+    ``s = -alpha / 2 + j sqrt((c theta / L)^2 - alpha^2 / 4)``.  Returned: its
+    damped natural frequency, the ringing frequency of a step response.
+
+    Parameters
+    ----------
+    mean_pressure_Pa : float, optional
+        Pressure at which the laminar damping ``alpha`` is taken; None: lossless.
+    end_volume_m3 : float
+        Volume closing the chamber end, m^3 (the chamber's, polytropic index of the cylinder).
+    """
+    from scipy.optimize import brentq
+
+    if line.length_m <= 0.0:
+        raise ValueError("a hose of length 0 has no resonance")
+    c = wave_speed_m_per_s(gas, cylinder)
+    if end_volume_m3 > 0.0:
+        rhs = line.volume_m3 * cylinder.krT / (c * c * end_volume_m3)
+        theta = brentq(lambda th: th * math.tan(th) - rhs, 1e-12, math.pi / 2.0 - 1e-12, xtol=1e-14)
+    else:
+        theta = math.pi / 2.0
+    omega = c * theta / line.length_m
+    alpha = 0.0 if mean_pressure_Pa is None else laminar_damping_per_s(line, gas, cylinder, mean_pressure_Pa)
+    if alpha >= 2.0 * omega:
+        return 0.0
+    return math.sqrt(omega * omega - alpha * alpha / 4.0) / (2.0 * math.pi)
+
+
+def added_volume_m3(line: LineParams, gas: LineGas, cylinder: CylinderParams, segments: int) -> float:
+    """Volume the chamber must add to its dead volume for this line, m^3.
+
+    The air of the hose that shares the chamber's pressure: all of it,
+    ``A L``, when the line is modelled without dynamics (``segments == 0``,
+    the simpler model and the fallback for hoses too short to resolve); the
+    last half cell ``A L / (2 N)`` when it has ``N`` segments (node N of the
+    staggered grid is the chamber); nothing for length 0.  Scaled by
+    ``k / k_L`` so that the chamber's Eq. (1), which compresses its gas with
+    the cylinder's ``k``, holds the capacitance ``V / (k_L r T)`` of hose air.
+    """
+    share = 1.0 if segments == 0 else 0.5 / segments
+    return share * line.volume_m3 * cylinder.polytropic_index / gas.polytropic_index
+
+
+# --------------------------------------------------------------------------
+# Segment rule and packing
+# --------------------------------------------------------------------------
+
+def _ladder_matrix(n: int, line: LineParams, c2: float, chamber_krt: float, end_volume_m3: float,
+                   added_m3: float) -> np.ndarray:
+    """Lossless linearized ladder + chamber, valve closed: ``[p_0..p_{N-1}, q_0..q_{N-1}, P]``."""
+    dx = line.length_m / n
+    a = line.area_m2
+    m = np.zeros((2 * n + 1, 2 * n + 1))
+    for i in range(n):
+        cap = 2.0 if i == 0 else 1.0
+        if i > 0:
+            m[i, n + i - 1] = c2 / (a * dx)
+        m[i, n + i] = -cap * c2 / (a * dx)
+        m[n + i, i] = a / dx
+        m[n + i, i + 1 if i < n - 1 else 2 * n] = -a / dx
+    m[2 * n, 2 * n - 1] = chamber_krt / (end_volume_m3 + added_m3)
+    return m
+
+
+def spectral_radius_per_s(line: LineParams, gas: LineGas, cylinder: CylinderParams, segments: int,
+                          end_volume_m3: float | None = None) -> float:
+    """Largest ``|lambda|`` of the lossless linearized line with ``segments`` and its chamber, 1/s.
+
+    The chamber is closed (piston held) with volume ``end_volume_m3``
+    (default: the cylinder's dead volume, its smallest).
+    """
+    v_end = cylinder.dead_volume_m3 if end_volume_m3 is None else end_volume_m3
+    c = wave_speed_m_per_s(gas, cylinder)
+    m = _ladder_matrix(segments, line, c * c, cylinder.krT, v_end, added_volume_m3(line, gas, cylinder, segments))
+    return float(np.max(np.abs(np.linalg.eigvals(m))))
+
+
+def auto_segments(line: LineParams, gas: LineGas, cylinder: CylinderParams, substep_s: float) -> int:
+    """Segments for the kernel's fixed-step RK4 with substep ``substep_s`` (module docstring).
+
+    The largest ``N <= L / (c h)`` with ``spectral radius * h <= RK4_SPECTRAL_MARGIN``
+    (chamber at its dead volume); 0 for length 0 or a hose too short to resolve.
+    """
+    if line.length_m == 0.0:
+        return 0
+    c = wave_speed_m_per_s(gas, cylinder)
+    n = int(math.floor(line.length_m / (c * substep_s)))
+    while n >= 1:
+        if spectral_radius_per_s(line, gas, cylinder, n) * substep_s <= RK4_SPECTRAL_MARGIN:
+            return n
+        n -= 1
+    return 0
+
+
+def pack_line(line: LineParams, gas: LineGas, cylinder: CylinderParams, substep_s: float | None = None,
+              *, turbulent: bool = True, segments: int | None = None) -> np.ndarray:
+    """Packed parameter array of :func:`line_rhs`.
+
+    ``[N, c^2, A, dx, 32 mu r T / d^2, 4 / (pi d mu), Blasius ratio coefficient, added volume,
+    frequency-dependent (0|1), m, n, a / Pr, gamma - 1]``.
+
+    Parameters
+    ----------
+    substep_s : float, optional
+        RK4 substep the line will be integrated with, s; needed when the
+        number of segments is automatic, and used to refuse an unstable one.
+    turbulent : bool
+        Blasius correction of the friction above Re ~ 1.2e3 (False: laminar only).
+    segments : int, optional
+        Overrides ``line.segments`` (e.g. 0 for the added-volume model).
+
+    Raises
+    ------
+    ValueError
+        If a fixed number of segments makes RK4 unstable at ``substep_s``.
+    """
+    n = line.segments if segments is None else segments
+    if line.length_m == 0.0:
+        n = 0
+    elif segments is None and line.segments == 0:
+        if substep_s is None:
+            raise ValueError("automatic segments need the RK4 substep")
+        n = auto_segments(line, gas, cylinder, substep_s)
+    elif n > 0 and substep_s is not None:
+        rho = spectral_radius_per_s(line, gas, cylinder, n) * substep_s
+        if rho > RK4_SPECTRAL_MARGIN:
+            raise ValueError(f"{n} segments are unstable with RK4 at {substep_s} s "
+                             f"(|lambda| h = {rho:.2f} > {RK4_SPECTRAL_MARGIN}); use fewer or a smaller substep")
+    c = wave_speed_m_per_s(gas, cylinder)
+    mu = gas.dynamic_viscosity_Pa_s
+    d = line.inner_diameter_m
+    rt = cylinder.gas_constant_J_per_kgK * cylinder.temperature_K
+    out = np.zeros(LINE_PACK_SIZE, dtype=np.float64)
+    out[L_SEGMENTS] = float(n)
+    out[L_C2] = c * c
+    out[L_AREA] = line.area_m2
+    out[L_DX] = line.length_m / n if n > 0 else 0.0
+    out[L_FRICTION] = LAMINAR_RESISTANCE_CONSTANT * mu * rt / (d * d)
+    out[L_REYNOLDS] = 4.0 / (math.pi * d * mu)
+    out[L_TURBULENT] = BLASIUS_COEFFICIENT / LAMINAR_FRICTION_CONSTANT if turbulent else 0.0
+    out[L_ADDED_VOLUME] = added_volume_m3(line, gas, cylinder, n) if line.length_m > 0.0 else 0.0
+    if gas.frequency_dependent:
+        out[L_UNSTEADY] = 1.0
+        out[L_M] = UNSTEADY_FRICTION_M
+        out[L_N] = UNSTEADY_FRICTION_N
+        out[L_THERMAL] = THERMAL_RATE_A / gas.prandtl_number
+        out[L_GAMMA_MINUS_1] = gas.polytropic_index - 1.0
+        if n > 0 and substep_s is not None:
+            problem = loss_rate_problem(line, gas, cylinder, substep_s)
+            if problem:
+                raise ValueError(problem)
+    return out
+
+
+def loss_rate_problem(line: LineParams, gas: LineGas, cylinder: CylinderParams, substep_s: float) -> str | None:
+    """Why RK4 at ``substep_s`` cannot integrate this hose's loss states, or None.
+
+    They relax at up to 619 ``a_v`` (:func:`loss_rate_per_s`), ``a_v = mu r T / (p R^2)``, fastest at the lowest
+    pressure a hose sees (the
+    valve's balance at full negative input is 0.97 P_e; checked at :data:`LOWEST_PRESSURE_FRACTION` P_e).
+    Independent of the length.
+    """
+    if not gas.frequency_dependent:
+        return None
+    probe = dataclasses.replace(line, length_m=max(line.length_m, 1.0), segments=1)
+    packed = pack_line(probe, dataclasses.replace(gas, losses="quasi-steady"), cylinder, None)
+    packed[L_UNSTEADY], packed[L_N] = 1.0, UNSTEADY_FRICTION_N
+    packed[L_THERMAL], packed[L_GAMMA_MINUS_1] = THERMAL_RATE_A / gas.prandtl_number, gas.polytropic_index - 1.0
+    rate = loss_rate_per_s(packed, LOWEST_PRESSURE_FRACTION * cylinder.exhaust_pressure_Pa)
+    if rate * substep_s <= RK4_SPECTRAL_MARGIN:
+        return None
+    return (f"a {line.inner_diameter_m:g} m hose's wall-friction state relaxes at {rate:.0f} 1/s at "
+            f"{LOWEST_PRESSURE_FRACTION:g} x the exhaust pressure: |lambda| h = {rate * substep_s:.2f} > "
+            f"{RK4_SPECTRAL_MARGIN} at the {substep_s:g} s RK4 substep (a wider hose, more substeps, or "
+            "losses: quasi-steady)")
+
+
+def loss_rate_per_s(packed: np.ndarray, pressure_Pa: float) -> float:
+    """Fastest relaxation of the frequency-dependent loss states at ``pressure_Pa``, 1/s (0 quasi-steady).
+
+    With ``a_v = mu r T / (p R^2)``: the link's flow and its wall-friction state form the pair
+    ``[[-(8 + 4 m) a_v, 4 a_v], [n m a_v, -n a_v]]`` (laminar), whose faster root is the larger of
+    ``lambda^2 + (8 + 4 m + n) a_v lambda + 8 n a_v^2 = 0`` (619 a_v); the heat exchange relaxes at
+    ``gamma a a_v / Pr`` (63 a_v).
+    """
+    if packed[L_UNSTEADY] < 0.5:
+        return 0.0
+    a_v = packed[L_FRICTION] / (8.0 * pressure_Pa)
+    b = 8.0 + 4.0 * packed[L_M] + packed[L_N]
+    friction_pair = 0.5 * (b + math.sqrt(b * b - 32.0 * packed[L_N]))
+    return a_v * max(friction_pair, (1.0 + packed[L_GAMMA_MINUS_1]) * packed[L_THERMAL])
+
+
+@_jit
+def line_states(line):
+    """States the line adds to the kernel: ``2 N`` (pressures, flows), ``4 N`` with frequency-dependent losses
+    (and the wall-friction and heat-exchange states)."""
+    n = int(line[0])
+    return 4 * n if line[8] > 0.5 else 2 * n
+
+
+def line_state_size(packed: np.ndarray) -> int:
+    """States the line adds to the kernel (:func:`line_states`)."""
+    return int(line_states(packed))
+
+
+def flow_states(packed: np.ndarray) -> np.ndarray:
+    """Which of the line's states are mass flows (kg/s) rather than pressures (Pa): ``q`` and ``w``."""
+    n = int(packed[L_SEGMENTS])
+    mask = np.zeros(line_state_size(packed), dtype=bool)
+    mask[n:2 * n] = True
+    if packed[L_UNSTEADY] > 0.5:
+        mask[2 * n:3 * n] = True
+    return mask
+
+
+def line_initial_state(packed: np.ndarray, pressure_Pa: float) -> np.ndarray:
+    """Line at rest at ``pressure_Pa``: ``[p = P, q = 0]``, and ``[w = 0, theta = P]`` with frequency-dependent
+    losses."""
+    n = int(packed[L_SEGMENTS])
+    x = np.zeros(line_state_size(packed), dtype=np.float64)
+    x[:n] = pressure_Pa
+    if packed[L_UNSTEADY] > 0.5:
+        x[3 * n:] = pressure_Pa
+    return x
+
+
+# --------------------------------------------------------------------------
+# Kernel function
+# --------------------------------------------------------------------------
+
+@_jit
+def port_pressure(line, x, offset, p_chamber):
+    """Pressure at the valve port, Pa: node 0 of the line, or the chamber's when N = 0.
+
+    The kernel evaluates the valve's flow ``q(u, p_port)`` with it before
+    calling :func:`line_rhs`.
+    """
+    if int(line[0]) == 0:
+        return p_chamber
+    return x[offset]
+
+
+@_jit
+def line_rhs(line, x, offset, q_valve, p_chamber, out):
+    """Time derivative of a segmented line, for the kernel's ``rhs``.
+
+    Parameters
+    ----------
+    line : float64[LINE_PACK_SIZE]
+        Packed parameters (:func:`pack_line`).
+    x : float64[:]
+        State vector holding the line at ``x[offset : offset + line_states]`` as
+        ``[p_0 .. p_{N-1} (Pa), q_0 .. q_{N-1} (kg/s)]`` and, with
+        frequency-dependent losses, ``[w_0 .. w_{N-1} (kg/s), theta_0 ..
+        theta_{N-1} (Pa)]``; node 0 is the valve port, link ``N - 1`` feeds
+        the chamber.
+    offset : int
+        Index of ``p_0`` in ``x`` (and of its derivative in ``out``).
+    q_valve : float
+        Mass flow from the valve into the line's valve end, kg/s.
+    p_chamber : float
+        Pressure of the chamber at the other end, Pa (its volume must
+        include ``line[7]``, :func:`added_volume_m3`).
+    out : float64[:]
+        Derivatives, written at ``out[offset : offset + line_states]``;
+        nothing is written when N = 0.
+
+    Returns
+    -------
+    p_port : float
+        Pressure at the valve port, Pa (the valve's flow is a function of it).
+    q_chamber : float
+        Mass flow delivered into the chamber, kg/s.
+
+    With N = 0 (no hose, or a hose reduced to its volume) this returns
+    ``(p_chamber, q_valve)`` unchanged.
+    """
+    n = int(line[0])
+    if n == 0:
+        return p_chamber, q_valve
+    k_p = line[1] / (line[2] * line[3])
+    k_q = line[2] / line[3]
+    friction = line[4]
+    reynolds = line[5]
+    blasius = line[6]
+    unsteady = line[8] > 0.5
+    q_in = q_valve
+    for i in range(n):
+        p_i = x[offset + i]
+        q_i = x[offset + n + i]
+        if i < n - 1:
+            p_next = x[offset + i + 1]
+        else:
+            p_next = p_chamber
+        if i == 0:
+            out[offset] = 2.0 * k_p * (q_in - q_i)
+        else:
+            out[offset + i] = k_p * (q_in - q_i)
+        phi = 1.0
+        if blasius > 0.0:
+            re = reynolds * abs(q_i)
+            if re > LAMINAR_REYNOLDS_BOUND:  # below it Blasius is under Poiseuille: skip the power
+                turb = blasius * re ** BLASIUS_EXPONENT
+                if turb > phi:
+                    phi = turb
+        per_p = friction / (0.5 * (p_i + p_next))   # 8 a_v at the link's mean pressure
+        drag = per_p * phi * q_i
+        if unsteady:
+            # unsteady wall shear: w_i relaxes towards m q_i at n a_v; the lag adds 4 a_v (m q_i - w_i)
+            lag = line[9] * q_i - x[offset + 2 * n + i]
+            drag += 0.5 * per_p * lag
+            out[offset + 2 * n + i] = 0.125 * line[10] * per_p * lag
+            # heat exchange with the wall: theta_i (the isothermal-equivalent pressure) relaxes towards p_i
+            exchange = 0.125 * line[11] * friction / p_i * (p_i - x[offset + 3 * n + i])
+            out[offset + i] -= line[12] * exchange
+            out[offset + 3 * n + i] = exchange
+        out[offset + n + i] = k_q * (p_i - p_next) - drag
+        q_in = q_i
+    return x[offset], x[offset + 2 * n - 1]
+
+
+# --------------------------------------------------------------------------
+# Validation helpers (plain Python)
+# --------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class LineRun:
+    """Time series of a hose feeding a rigid chamber.
+
+    Attributes
+    ----------
+    time_s : numpy.ndarray
+        Sample times, s.
+    port_pressure_Pa : numpy.ndarray
+        Pressure at the valve port, Pa.
+    chamber_pressure_Pa : numpy.ndarray
+        Chamber pressure, Pa.
+    chamber_flow_kg_per_s : numpy.ndarray
+        Mass flow into the chamber, kg/s.
+    """
+
+    time_s: np.ndarray
+    port_pressure_Pa: np.ndarray
+    chamber_pressure_Pa: np.ndarray
+    chamber_flow_kg_per_s: np.ndarray
+
+
+InletFlow = Callable[[float, float], float]
+"""``q(t, p_port)``: mass flow (kg/s) the valve delivers into the hose at time t (s)."""
+InletPressure = Callable[[float], float]
+"""``p(t)``: pressure (Pa) imposed at the valve port at time t (s)."""
+
+
+def simulate_line(packed: np.ndarray, cylinder: CylinderParams, chamber_volume_m3: float,
+                  initial_pressure_Pa: float, duration_s: float, substep_s: float, *,
+                  inlet_flow: InletFlow | None = None, inlet_pressure: InletPressure | None = None) -> LineRun:
+    """Integrate a hose and a rigid chamber with the kernel's fixed-step RK4.
+
+    The chamber follows Eq. (1) with the piston held:
+    ``dP/dt = k r T q_chamber / (V + added volume)``.  The valve end is driven
+    either by a flow ``inlet_flow(t, p_port)`` (a valve) or by an imposed
+    pressure ``inlet_pressure(t)`` (an ideal source: node 0 follows it).
+    Samples are taken at every substep (``t = 0, h, 2h, ...``).
+    """
+    if (inlet_flow is None) == (inlet_pressure is None):
+        raise ValueError("give exactly one of inlet_flow and inlet_pressure")
+    n = int(packed[L_SEGMENTS])
+    ns = line_state_size(packed)
+    size = ns + 1
+    volume = chamber_volume_m3 + packed[L_ADDED_VOLUME]
+    krt = cylinder.krT
+    steps = int(round(duration_s / substep_s))
+    x = np.empty(size, dtype=np.float64)
+    x[:ns] = line_initial_state(packed, initial_pressure_Pa)
+    x[ns] = initial_pressure_Pa
+    ks = [np.zeros(size) for _ in range(4)]
+    tmp = np.empty(size)
+    t_out = np.arange(steps + 1) * substep_s
+    p_port = np.empty(steps + 1)
+    p_ch = np.empty(steps + 1)
+    q_ch = np.empty(steps + 1)
+
+    def deriv(state: np.ndarray, t: float, out: np.ndarray) -> tuple[float, float]:
+        if inlet_pressure is not None:
+            if n > 0:
+                state[0] = inlet_pressure(t)
+            else:
+                state[ns] = inlet_pressure(t)
+            qv = 0.0
+        else:
+            qv = inlet_flow(t, port_pressure(packed, state, 0, state[ns]))
+        port, qc = line_rhs(packed, state, 0, qv, state[ns], out)
+        out[ns] = krt * qc / volume
+        if inlet_pressure is not None:
+            out[0 if n > 0 else ns] = 0.0
+        return port, qc
+
+    def sample(k: int) -> None:
+        port, qc = deriv(x, t_out[k], ks[0])
+        p_port[k] = port
+        p_ch[k] = x[ns]
+        q_ch[k] = qc
+
+    sample(0)
+    h = substep_s
+    for k in range(steps):
+        t = k * h
+        deriv(x, t, ks[0])
+        np.add(x, 0.5 * h * ks[0], out=tmp)
+        deriv(tmp, t + 0.5 * h, ks[1])
+        np.add(x, 0.5 * h * ks[1], out=tmp)
+        deriv(tmp, t + 0.5 * h, ks[2])
+        np.add(x, h * ks[2], out=tmp)
+        deriv(tmp, t + h, ks[3])
+        x += h / 6.0 * (ks[0] + 2.0 * ks[1] + 2.0 * ks[2] + ks[3])
+        sample(k + 1)
+    return LineRun(t_out, p_port, p_ch, q_ch)
+
+
+def characteristics_reference(line: LineParams, gas: LineGas, cylinder: CylinderParams,
+                              chamber_volume_m3: float, initial_pressure_Pa: float, duration_s: float,
+                              reaches: int, *, inlet_flow: InletFlow | None = None,
+                              inlet_pressure: InletPressure | None = None, turbulent: bool = True) -> LineRun:
+    """Method-of-characteristics solution of the same distributed hose, for reference.
+
+    The acoustic equations of the module docstring along ``dx/dt = +-c``,
+    ``dp +- (c/A) dq = -+(c/A) R q dt``, on ``reaches`` reaches with
+    ``dt = dx / c`` (Courant number 1: exact for the lossless wave equation;
+    friction first order, explicit).  The valve end solves
+    ``p = C_M + (c/A) q(t, p)`` by bisection (``q`` falls with ``p``); the
+    chamber end ``p_N = P`` integrates Eq. (1) with the trapezoidal rule
+    (``chamber_volume_m3 = 0``: a blocked end, ``q_N = 0``).
+    Independent of :func:`line_rhs`: no lumping, no RK4.
+    """
+    from scipy.optimize import brentq
+
+    if (inlet_flow is None) == (inlet_pressure is None):
+        raise ValueError("give exactly one of inlet_flow and inlet_pressure")
+    c = wave_speed_m_per_s(gas, cylinder)
+    a = line.area_m2
+    b = c / a
+    dx = line.length_m / reaches
+    dt = dx / c
+    rt = cylinder.gas_constant_J_per_kgK * cylinder.temperature_K
+    fr = LAMINAR_RESISTANCE_CONSTANT * gas.dynamic_viscosity_Pa_s * rt / line.inner_diameter_m ** 2
+    re_coef = 4.0 / (math.pi * line.inner_diameter_m * gas.dynamic_viscosity_Pa_s)
+    blasius = BLASIUS_COEFFICIENT / LAMINAR_FRICTION_CONSTANT if turbulent else 0.0
+    kv = cylinder.krT / chamber_volume_m3 if chamber_volume_m3 > 0.0 else 0.0
+    p = np.full(reaches + 1, initial_pressure_Pa)
+    q = np.zeros(reaches + 1)
+    steps = int(math.ceil(duration_s / dt))
+    t_out = np.arange(steps + 1) * dt
+    p_port = np.empty(steps + 1)
+    p_ch = np.empty(steps + 1)
+    q_ch = np.empty(steps + 1)
+
+    def valve_end(t: float, cm: float) -> tuple[float, float]:
+        if inlet_pressure is not None:
+            p0 = inlet_pressure(t)
+            return p0, (p0 - cm) / b
+        g = lambda pp: pp - cm - b * inlet_flow(t, pp)  # noqa: E731 - increasing in pp
+        lo, hi = cm, cm
+        step = max(1.0, abs(b * inlet_flow(t, cm)))
+        while g(lo) > 0.0:
+            lo -= step
+            step *= 2.0
+        step = max(1.0, abs(b * inlet_flow(t, cm)))
+        while g(hi) < 0.0:
+            hi += step
+            step *= 2.0
+        p0 = brentq(g, lo, hi, xtol=1e-9, rtol=1e-15) if lo < hi else lo
+        return p0, inlet_flow(t, p0)
+
+    if inlet_pressure is not None:
+        p[0] = inlet_pressure(0.0)
+    else:
+        p[0], q[0] = valve_end(0.0, p[1] - b * q[1])
+    p_port[0], p_ch[0], q_ch[0] = p[0], p[-1], q[-1]
+    for k in range(steps):
+        t1 = (k + 1) * dt
+        phi = np.ones_like(q)
+        if blasius > 0.0:
+            phi = np.maximum(1.0, blasius * (re_coef * np.abs(q)) ** BLASIUS_EXPONENT)
+        f = fr * phi / p * q  # R q, kg/s^2
+        cp = p[:-1] + b * q[:-1] - b * f[:-1] * dt   # arriving from the left at nodes 1..N
+        cm = p[1:] - b * q[1:] + b * f[1:] * dt      # arriving from the right at nodes 0..N-1
+        pn = np.empty_like(p)
+        qn = np.empty_like(q)
+        pn[1:-1] = 0.5 * (cp[:-1] + cm[1:])
+        qn[1:-1] = (cp[:-1] - cm[1:]) / (2.0 * b)
+        pn[0], qn[0] = valve_end(t1, cm[0])
+        # chamber: P' = kv q_N, q_N = (C_P - P) / b, trapezoidal in time
+        cpl = cp[-1]
+        if kv > 0.0:
+            pn[-1] = (p[-1] + 0.5 * dt * kv * (q[-1] + cpl / b)) / (1.0 + 0.5 * dt * kv / b)
+            qn[-1] = (cpl - pn[-1]) / b
+        else:  # blocked end
+            pn[-1] = cpl
+            qn[-1] = 0.0
+        p, q = pn, qn
+        p_port[k + 1], p_ch[k + 1], q_ch[k + 1] = p[0], p[-1], q[-1]
+    return LineRun(t_out, p_port, p_ch, q_ch)
+
+
+def linearized_line(packed: np.ndarray, cylinder: CylinderParams, end_volume_m3: float,
+                    pressure_Pa: float) -> np.ndarray:
+    """Jacobian of the lumped line + chamber at rest at ``pressure_Pa`` (valve end closed), 1/s.
+
+    States ``[line states (:func:`line_initial_state`'s order), P]``; central
+    differences of :func:`line_rhs` (the kernel's equations, laminar at rest).
+    """
+    n = int(packed[L_SEGMENTS])
+    if n == 0:
+        return np.zeros((1, 1))
+    ns = line_state_size(packed)
+    size = ns + 1
+    flows = flow_states(packed)
+    x0 = np.concatenate([line_initial_state(packed, pressure_Pa), [pressure_Pa]])
+    krt_v = cylinder.krT / (end_volume_m3 + packed[L_ADDED_VOLUME])
+
+    def f(x: np.ndarray) -> np.ndarray:
+        out = np.zeros(size)
+        _, qc = line_rhs(packed, x, 0, 0.0, x[ns], out)
+        out[ns] = krt_v * qc
+        return out
+
+    jac = np.empty((size, size))
+    for j in range(size):
+        dxj = 1e-9 if j < ns and flows[j] else 1e-3
+        e = np.zeros(size)
+        e[j] = dxj
+        jac[:, j] = (f(x0 + e) - f(x0 - e)) / (2.0 * dxj)
+    return jac
+
+
+def linearized_line_poles(packed: np.ndarray, cylinder: CylinderParams, end_volume_m3: float,
+                          pressure_Pa: float, *, pressure_inlet: bool = True) -> np.ndarray:
+    """Eigenvalues of the lumped line + chamber linearized at rest at ``pressure_Pa``, 1/s.
+
+    :func:`linearized_line`; ``pressure_inlet``: node 0 held (ideal pressure
+    source), else the valve end is closed.  Sorted by frequency.
+    """
+    if int(packed[L_SEGMENTS]) == 0:
+        return np.zeros(0, dtype=complex)
+    jac = linearized_line(packed, cylinder, end_volume_m3, pressure_Pa)
+    if pressure_inlet:
+        keep = list(range(1, jac.shape[0]))
+        jac = jac[np.ix_(keep, keep)]
+    ev = np.linalg.eigvals(jac)
+    return ev[np.argsort(np.abs(ev.imag))]
+
+
+def line_frequency_response(packed: np.ndarray, cylinder: CylinderParams, end_volume_m3: float,
+                            pressure_Pa: float, frequency_Hz: np.ndarray) -> np.ndarray:
+    """``P / p_0``: the chamber's pressure over the valve port's, driven in pressure at the port (the lumped
+    line linearized at ``pressure_Pa``), complex, at each of ``frequency_Hz``."""
+    jac = linearized_line(packed, cylinder, end_volume_m3, pressure_Pa)
+    a = jac[1:, 1:]
+    b = jac[1:, 0]
+    out = np.empty(len(frequency_Hz), dtype=complex)
+    for k, f in enumerate(np.asarray(frequency_Hz, dtype=float)):
+        out[k] = np.linalg.solve(2j * math.pi * f * np.eye(a.shape[0]) - a, b)[-1]
+    return out

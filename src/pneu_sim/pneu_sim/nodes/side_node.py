@@ -1,0 +1,249 @@
+"""What the master and slave nodes share: parameters, topics, the period's work.
+
+The nodes (:mod:`pneu_master.node`, :mod:`pneu_slave.node`) subclass
+:class:`SideNode`; physics and control stay in :mod:`pneu_sim.drivers.sides` and below,
+the ROS 2 part in :mod:`pneu_msgs_py.middleware`.  This module only wires them:
+each period the node takes the samples that arrived from the other side
+(with the middleware's reception times), steps its side (read the driver,
+compute the 4-channel law, write the valve), publishes its state, pressures
+and applied valve input as pre-serialized CDR, and advances the simulated
+plant.  One Python thread does all of it (:func:`pneu_msgs_py.node_runtime.periodic_run`).
+"""
+from __future__ import annotations
+
+import struct
+import threading
+import time
+
+from pneu_msgs_py import cdr
+from pneu_msgs_py import topics as T
+from pneu_msgs_py.middleware import ParamSpec, create_node, publish_report
+from pneu_msgs_py.node_runtime import (
+    DelayStats,
+    LatencyTrace,
+    LoopClock,
+    NodeArgumentError,
+    Parameters,
+    StartGate,
+    periodic_run,
+    set_priorities,
+    status_message,
+)
+from pneu_sim.control.four_channel import ARCHITECTURES
+from pneu_sim.control.scenario import load_model
+from pneu_sim.drivers.sides import build_side, open_driver
+from pneu_sim.model.rig import MAX_HOSE_M, MAX_SUPPLY_PA, MIN_SUPPLY_PA, PLANTS
+
+_STAMP = struct.Struct("<iI")  # header.stamp right after the 4-byte CDR encapsulation header
+
+SIDE_PARAMETERS: tuple[ParamSpec, ...] = (
+    ParamSpec("params_dir", "", "model parameter directory ('' = the project's params/)"),
+    ParamSpec("gains", "sim", "gain set of control.yaml (sim: C_y = 800 V/m, C_f = 4 V/N; exp: 500 V/m, 0.5 V/N)"),
+    ParamSpec("arch", "4ch", "controller architecture", choices=tuple(ARCHITECTURES)),
+    ParamSpec("duration_s", 0.0, "run length, s (0: until stopped)", low=0.0, high=1e6),
+    ParamSpec("start", "auto", "auto: when the peers are matched; stdin: READY / START <t0_ns> (orchestrator)",
+              choices=("auto", "stdin")),
+    ParamSpec("rt_priority", 0, "SCHED_FIFO priority of the loop (middleware threads one above; 0: normal "
+              "scheduler)", low=0, high=98),
+    ParamSpec("expected_delay_s", 0.0, "one-way delay of the channel, s: samples older than this + "
+              "safety.stale_margin_s are stale", low=0.0, high=60.0),
+    ParamSpec("session", "", "the run's id (header.frame_id); samples of another session are rejected"),
+    ParamSpec("driver", "sim", "sim (the simulated cylinder) or serial:PORT (an analog I/O board)"),
+    ParamSpec("driver_timeout_s", 0.005, "longest wait for the board's reply, s; beyond it: driver fault, safe hold",
+              low=1e-4, high=1.0),
+    ParamSpec("plant", "paper", "simulated plant: paper (the paper's model) or rig (friction, leakage, sensors of "
+              "rig.yaml)", choices=PLANTS),
+    ParamSpec("hose_m", -1.0, f"length of this side's two hoses valve-chamber (simulated plant), m, in [0, {MAX_HOSE_M:g}] "
+              "(-1: the lengths of lines.yaml)", low=-1.0, high=MAX_HOSE_M),
+    ParamSpec("supply_Pa", -1.0, f"supply pressure of the simulated plant, Pa absolute, in [{MIN_SUPPLY_PA:g}, "
+              f"{MAX_SUPPLY_PA:g}], the valve refitted at it (-1: plant.yaml's)", low=-1.0, high=MAX_SUPPLY_PA),
+    ParamSpec("seed", 0, "the scenario's seed (the rig's sensor noise of this side is drawn from it)", low=0),
+)
+"""Parameters of both side nodes (all read-only: they cannot change while running)."""
+
+
+def _topics(role: str) -> dict[str, str]:
+    other = "slave" if role == "master" else "master"
+    return {"state": f"/{role}/state", "pressure_p": f"/{role}/pressure_p", "pressure_n": f"/{role}/pressure_n",
+            "valve_cmd": f"/{role}/valve_cmd", "status": f"/{role}/status", "remote": f"/{role}/{other}_state"}
+
+
+class SideNode:
+    """One side's process: parameters, driver, controller side and topics.
+
+    Subclasses set :attr:`role` and may add parameters
+    (:attr:`extra_parameters`), publishers and subscriptions
+    (:meth:`_setup_extra`), work per period (:meth:`_before_step`,
+    :meth:`_publish_extra`) and status values (:meth:`_status_extra`).
+    """
+
+    role = "master"
+    extra_parameters: tuple[ParamSpec, ...] = ()
+
+    def __init__(self, argv: list[str]) -> None:
+        self.node = create_node(f"pneu_{self.role}", argv, SIDE_PARAMETERS + self.extra_parameters)
+        try:
+            self._setup(Parameters(self.node.name, self.node.parameters, self.node.specs))
+        except BaseException:
+            self.node.close()
+            raise
+
+    def _setup(self, p: Parameters) -> None:
+        node = self.node
+        self.name = node.name
+        model = load_model(p.str("params_dir") or None)
+        self.duration_s = p.float("duration_s")
+        self.period_ns = model.period_ns
+        self.session = p.str("session")
+        self.start_mode = p.str("start")
+        environment = p.str("environment") if "environment" in p.values else None
+        hose = p.float("hose_m")
+        if -1.0 < hose < 0.0:
+            raise NodeArgumentError(f"{self.name}: parameter hose_m: -1 (lines.yaml) or a length in "
+                                    f"[0, {MAX_HOSE_M:g}] m, got {hose!r}")
+        supply = p.float("supply_Pa")
+        if supply != -1.0 and supply < MIN_SUPPLY_PA:
+            raise NodeArgumentError(f"{self.name}: parameter supply_Pa: -1 (plant.yaml) or a pressure in "
+                                    f"[{MIN_SUPPLY_PA:g}, {MAX_SUPPLY_PA:g}] Pa, got {supply!r}")
+        self.driver, self.side = build_side(
+            model, self.role, p.str("gains", sorted(model.gain_sets)), p.str("arch"), environment,
+            expected_delay_ns=int(round(p.float("expected_delay_s") * 1e9)),
+            driver=open_driver(p.str("driver"), p.float("driver_timeout_s"), model.valve.rated_input_V),
+            plant=p.str("plant"), hose_m=None if hose < 0 else hose, seed=p.int("seed"),
+            supply_Pa=None if supply == -1.0 else supply)
+        self.driver.warm_up()
+        self.stop = threading.Event()
+        self.delays = DelayStats()
+        names = _topics(self.role)
+        self.pub_state = node.publisher(T.TOPICS[names["state"]])
+        self.pub_pp = node.publisher(T.TOPICS[names["pressure_p"]])
+        self.pub_pn = node.publisher(T.TOPICS[names["pressure_n"]])
+        self.pub_u = node.publisher(T.TOPICS[names["valve_cmd"]])
+        self.pub_status = node.publisher(T.TOPICS[names["status"]])
+        self.publishers = [self.pub_state, self.pub_pp, self.pub_pn, self.pub_u, self.pub_status]
+        """Every publisher of the node (a subclass adds its own)."""
+        self.sub = node.subscription(T.TOPICS[names["remote"]])
+        self.trace = LatencyTrace.from_env(self.name)
+        self._pending: list[tuple[bytes, int]] = []
+        self._now = 0
+        self.gate = StartGate(self.start_mode, self._peers_ready, serve=node.serve)
+        self._setup_extra(p)
+        # tdpa: the passivity observer's energies travel with each sample, as a second joint
+        self._js = self.side.sample_serializer(self.session)
+        self._fp = cdr.fluid_pressure_serializer()
+        self._f64 = cdr.serialize_float64
+        # the loop thread at rt_priority, the middleware's threads (they stamp arrivals) one above
+        set_priorities(p.int("rt_priority"), self.name)
+
+    def _setup_extra(self, p: Parameters) -> None:
+        """Role-specific publishers and subscriptions."""
+
+    def _peers_ready(self) -> bool:
+        """Alone (``start:=auto``): its input and one reader of its state.  Orchestrated (``stdin``): every
+        publisher matched with all its readers of the graph (:data:`pneu_msgs_py.topics.GRAPH_READERS`)."""
+        if self.sub.matched() < 1:
+            return False
+        if self.start_mode != "stdin":
+            return self.pub_state.matched() > 0
+        return all(p.matched() >= T.GRAPH_READERS[p.topic] for p in self.publishers)
+
+    def _receive(self) -> None:
+        """Offer the samples that arrived, at their reception times, once they are half a period old.
+
+        A sample the other side took at this very period's instant (the ticks
+        are aligned) arrives a fraction of a millisecond after this side's
+        own read: depending on who woke first it would be used now or at the
+        next period, an effective delay that jitters between 0 and a period.
+        So a sample is used from the first period that starts at least half a
+        period after it was taken: the transport delay seen by the controller
+        is a whole number of periods, the same every time.
+        """
+        pending = self._pending
+        pending += self.sub.take()
+        if not pending:
+            return
+        side, session, delays = self.side, self.session, self.delays
+        cutoff = self._now - self.period_ns // 2
+        keep = []
+        for item in pending:
+            data, received_ns = item
+            try:
+                sec, nanosec = _STAMP.unpack_from(data, 4)
+            except struct.error:  # malformed: the side rejects it, now
+                sec, nanosec = 0, 0
+            if sec * 1_000_000_000 + nanosec > cutoff:
+                keep.append(item)
+            elif side.receive_bytes(data, received_ns, session):
+                delays.add(received_ns - side.remote.stamp_ns)
+                if self.trace:
+                    self.trace.mark("rx", side.remote.stamp_ns, received_ns)
+        self._pending = keep
+
+    def run(self) -> int:
+        """Wait for the start, run the loop, publish a last status; return the exit code."""
+        try:
+            return periodic_run(self.name, self.gate, self.stop, self.period_ns, self.duration_s, self._tick,
+                                self._status, self._report, mode=lambda: self.side.mode, serve=self.node.serve)
+        finally:
+            if self.trace:
+                self.trace.save()
+
+    def _report(self) -> dict:
+        return {"received": self.side.received, "lost": self.sub.lost, **self.delays.summary_ms(),
+                **publish_report(self.publishers), **self.node.info}
+
+    def _before_step(self, k: int, now: int) -> None:
+        """Role-specific work at the start of a period, after the samples were taken."""
+
+    def _publish_extra(self, s) -> None:
+        """Role-specific topics of a period with a reading ``s``."""
+
+    def _tick(self, k: int, now: int) -> None:
+        """One control period.
+
+        Read the sensors, publish the state at once (stamped ``now``, the wake
+        time: the latency to the other side starts here), take the samples that
+        arrived from the other side, command and write the valve, publish the
+        rest, advance the simulated plant.
+        """
+        self._now = now
+        self._before_step(k, now)
+        sim_t = k * self.period_ns
+        s, applied = self.side.step(self.driver, now, sim_t, self._after_read)
+        if s is None:  # a driver fault: safe hold, nothing read; the other side's samples are still taken
+            self._receive()
+        else:
+            self.pub_pp.publish(self._fp(now, s.pressure_p_Pa))
+            self.pub_pn.publish(self._fp(now, s.pressure_n_Pa))
+            self._publish_extra(s)
+        if applied is not None:
+            self.pub_u.publish(self._f64(applied))
+        self.driver.advance(sim_t, sim_t + self.period_ns)
+
+    def _after_read(self, s) -> None:
+        side, trace = self.side, self.trace
+        if trace:
+            trace.mark("read", self._now, time.time_ns())
+        self.pub_state.publish(self._js(side.sample(self._now, s)))
+        if trace:
+            trace.mark("sent", self._now, time.time_ns())
+        self._receive()
+
+    def _status_extra(self) -> dict[str, str]:
+        return {}
+
+    def _status(self, now: int, clock: LoopClock, mode: str) -> None:
+        """``mode``: the supervisor's (``running``, ``safe_hold``, ...), or ``stopped`` at the end.
+
+        The delay this side experienced (its middleware's reception time minus
+        the stamp of every sample from the other side it used): the last 500
+        samples' in a running status, the whole run's in the last one
+        (``stopped``), which is what the analysis of the bag reports.
+        """
+        delays = {k: repr(v) if isinstance(v, float) else str(v)
+                  for k, v in self.delays.summary_ms(recent=mode != "stopped").items()}
+        self.pub_status.publish(status_message(now, self.name, mode, {
+            **self.side.status_values(), "cycles": str(clock.k), "overruns": str(clock.overruns),
+            "lost": str(self.sub.lost), **delays, **self._status_extra(), **self.node.info,
+            "publish_max_ms": f"{max(p.max_ns for p in self.publishers) / 1e6:.3f}",
+            **{k: f"{v:.3f}" for k, v in clock.stats_ms(recent=True).items()}}))

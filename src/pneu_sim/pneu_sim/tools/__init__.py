@@ -1,0 +1,3 @@
+"""The command-line tools that combine the rest: orchestrator, report, analysis of a bag, replay, live view,
+valve fit and table.
+"""
