@@ -39,12 +39,13 @@ import time
 import numpy as np
 
 from pneu_msgs_py import topics as T
-from pneu_msgs_py.middleware import ParamSpec, create_node, publish_report
+from pneu_msgs_py.middleware import ParamSpec, publish_report
 from pneu_msgs_py.node_runtime import (
     SERVE_EVERY_S,
     DelayStats,
     LatencyTrace,
     NodeArgumentError,
+    NodeProcess,
     Parameters,
     StartGate,
     log,
@@ -98,20 +99,14 @@ class _Direction:
         self.release_late = DelayStats()
 
 
-class ChannelNode:
+class ChannelNode(NodeProcess):
     """The channel process."""
 
     def __init__(self, argv: list[str]) -> None:
-        self.node = create_node("pneu_channel", argv, CHANNEL_PARAMETERS)
-        try:
-            self._setup(Parameters(self.node.name, self.node.parameters, self.node.specs))
-        except BaseException:
-            self.node.close()
-            raise
+        super().__init__("pneu_channel", argv, CHANNEL_PARAMETERS)
 
     def _setup(self, p: Parameters) -> None:
         node = self.node
-        self.name = node.name
         self.params = self._channel_params(p)
         self.outage_s = (p.float("outage_start_s"), p.float("outage_length_s"))
         seed = p.int("seed")

@@ -26,7 +26,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from . import cdr
-from .middleware import MiddlewareError, NodeArgumentError
+from .middleware import MiddlewareError, Node, NodeArgumentError, ParamSpec, create_node
 from .msg import DiagnosticArray, DiagnosticStatus, Header, KeyValue, Time
 
 __all__ = ["DelayStats", "LatencyTrace", "LoopClock", "MiddlewareError", "NodeArgumentError", "Parameters", "StartGate",
@@ -135,6 +135,37 @@ class Parameters:
         if isinstance(v, bool) or not isinstance(v, int) or not lo <= v <= hi:
             raise NodeArgumentError(f'{self.node}: parameter {name}: expected an integer in [{lo}, {hi}], got {v!r}')
         return v
+
+
+class NodeProcess:
+    """A node process: its middleware node, and its parameters read once by :meth:`_setup`.
+
+    Parameters
+    ----------
+    name : str
+        The node's name (``-r __node:=...`` may rename it: :attr:`name` is the one it got).
+    argv : list of str
+        The process's arguments (``--ros-args ...``).
+    specs : sequence of ParamSpec
+        The parameters it declares.
+
+    The node is closed again when :meth:`_setup` raises (a bad parameter:
+    :class:`NodeArgumentError`), so that :func:`node_main` reports the error
+    with nothing left open.
+    """
+
+    def __init__(self, name: str, argv: list[str], specs: tuple[ParamSpec, ...]) -> None:
+        self.node: Node = create_node(name, argv, specs)
+        self.name: str = self.node.name
+        try:
+            self._setup(Parameters(self.node.name, self.node.parameters, self.node.specs))
+        except BaseException:
+            self.node.close()
+            raise
+
+    def _setup(self, p: Parameters) -> None:
+        """Read the parameters and build what the process runs."""
+        raise NotImplementedError
 
 
 def say(line: str) -> None:

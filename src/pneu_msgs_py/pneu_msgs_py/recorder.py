@@ -30,8 +30,17 @@ from pathlib import Path
 from . import cdr
 from . import topics as T
 from .bag import BagWriter
-from .middleware import ParamSpec, create_node
-from .node_runtime import NodeArgumentError, Parameters, StdinCommands, node_main, say, set_priorities, status_message
+from .middleware import ParamSpec
+from .node_runtime import (
+    NodeArgumentError,
+    NodeProcess,
+    Parameters,
+    StdinCommands,
+    node_main,
+    say,
+    set_priorities,
+    status_message,
+)
 
 POLL_S = 0.01
 """The recorder takes and writes what arrived every this many seconds."""
@@ -57,19 +66,14 @@ RECORDER_PARAMETERS: tuple[ParamSpec, ...] = (
 )
 
 
-class RecorderNode:
+class RecorderNode(NodeProcess):
     """Subscribes to every contract topic and writes what it receives."""
 
     def __init__(self, argv: list[str]) -> None:
-        self.node = create_node("pneu_recorder", argv, RECORDER_PARAMETERS)
-        try:
-            self._setup(Parameters(self.node.name, self.node.parameters, self.node.specs))
-        except BaseException:
-            self.node.close()
-            raise
+        super().__init__("pneu_recorder", argv, RECORDER_PARAMETERS)
 
     def _setup(self, p: Parameters) -> None:
-        name = self.name = self.node.name
+        name = self.name
         out = p.str("output")
         if not out:
             raise NodeArgumentError(f"{name}: parameter output: a bag directory is required")

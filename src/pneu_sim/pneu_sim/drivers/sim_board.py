@@ -179,7 +179,3 @@ def main(argv: list[str] | None = None) -> None:
     from pneu_sim.base.cli import run_command
 
     sys.exit(run_command(command, argv))
-
-
-if __name__ == "__main__":
-    main()

@@ -140,7 +140,7 @@ from pathlib import Path
 import numpy as np
 
 from pneu_sim.base.jit import _jit
-from pneu_sim.model.params import InvalidField, build_section, non_negative, positive, read_parameter_file
+from pneu_sim.model.params import InvalidField, load_sections, non_negative, positive
 from pneu_sim.model.plant import CylinderParams
 
 RK4_SPECTRAL_MARGIN = 2.0
@@ -260,17 +260,9 @@ class Lines:
 
 
 def load_lines(file: str | Path) -> Lines:
-    """Read ``lines.gas``, ``lines.p`` and ``lines.n`` from a parameter file.
-
-    Raises
-    ------
-    ParameterError
-        Naming the file and the dotted key.
-    """
-    src = str(file)
-    params = read_parameter_file(file)
-    return Lines(build_section(LineGas, params, "lines.gas", src), build_section(LineParams, params, "lines.p", src),
-                 build_section(LineParams, params, "lines.n", src))
+    """Read ``lines.gas``, ``lines.p`` and ``lines.n`` from a parameter file (:func:`~pneu_sim.model.params.load_sections`)."""
+    return load_sections(Lines, file, gas=(LineGas, "lines.gas"), p=(LineParams, "lines.p"),
+                         n=(LineParams, "lines.n"))
 
 
 # --------------------------------------------------------------------------

@@ -223,6 +223,18 @@ def build_section(cls: type[T], params: Mapping[str, Any], dotted: str, source: 
     return build(cls, section(params, dotted, source), source, dotted)
 
 
+def load_sections(cls: type[T], file: str | os.PathLike[str], **sections: tuple[type, str]) -> T:
+    """``cls(name=...)`` with each ``name=(section class, dotted key)`` built from that section of ``file``.
+
+    Raises
+    ------
+    ParameterError
+        Naming the file and the dotted key.
+    """
+    params = read_parameter_file(file)
+    return cls(**{name: build_section(part, params, dotted, str(file)) for name, (part, dotted) in sections.items()})
+
+
 def load(cls: type[T], file: str | os.PathLike[str], dotted: str, node: str | None = None) -> T:
     """Read ``file`` and build ``cls`` from its section ``dotted``."""
     return build_section(cls, read_parameter_file(file, node), dotted, str(file))

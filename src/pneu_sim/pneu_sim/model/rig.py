@@ -43,7 +43,7 @@ import numpy as np
 from pneu_sim.model.friction import FrictionParams
 from pneu_sim.model.leakage import LeakageParams
 from pneu_sim.model.lines import Lines
-from pneu_sim.model.params import build_section, read_parameter_file
+from pneu_sim.model.params import load_sections
 from pneu_sim.model.rig_sensors import SensorParams
 from pneu_sim.model.spool import ValveDynamics
 from pneu_sim.model.valve import ValvePolynomial
@@ -81,19 +81,10 @@ class RigParams:
 
 
 def load_rig(file: str | Path) -> RigParams:
-    """Read ``friction``, ``leakage``, ``sensors`` and ``valve_dynamics`` from ``rig.yaml``.
-
-    Raises
-    ------
-    ParameterError
-        Naming the file and the dotted key.
-    """
-    src = str(file)
-    params = read_parameter_file(file)
-    return RigParams(build_section(FrictionParams, params, "friction", src),
-                     build_section(LeakageParams, params, "leakage", src),
-                     build_section(SensorParams, params, "sensors", src),
-                     build_section(ValveDynamics, params, "valve_dynamics", src))
+    """Read ``friction``, ``leakage``, ``sensors`` and ``valve_dynamics`` from ``rig.yaml``
+    (:func:`~pneu_sim.model.params.load_sections`)."""
+    return load_sections(RigParams, file, friction=(FrictionParams, "friction"), leakage=(LeakageParams, "leakage"),
+                         sensors=(SensorParams, "sensors"), valve=(ValveDynamics, "valve_dynamics"))
 
 
 @dataclass(frozen=True)

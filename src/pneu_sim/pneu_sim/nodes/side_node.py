@@ -17,12 +17,13 @@ import time
 
 from pneu_msgs_py import cdr
 from pneu_msgs_py import topics as T
-from pneu_msgs_py.middleware import ParamSpec, create_node, publish_report
+from pneu_msgs_py.middleware import ParamSpec, publish_report
 from pneu_msgs_py.node_runtime import (
     DelayStats,
     LatencyTrace,
     LoopClock,
     NodeArgumentError,
+    NodeProcess,
     Parameters,
     StartGate,
     periodic_run,
@@ -68,7 +69,7 @@ def _topics(role: str) -> dict[str, str]:
             "valve_cmd": f"/{role}/valve_cmd", "status": f"/{role}/status", "remote": f"/{role}/{other}_state"}
 
 
-class SideNode:
+class SideNode(NodeProcess):
     """One side's process: parameters, driver, controller side and topics.
 
     Subclasses set :attr:`role` and may add parameters
@@ -81,16 +82,10 @@ class SideNode:
     extra_parameters: tuple[ParamSpec, ...] = ()
 
     def __init__(self, argv: list[str]) -> None:
-        self.node = create_node(f"pneu_{self.role}", argv, SIDE_PARAMETERS + self.extra_parameters)
-        try:
-            self._setup(Parameters(self.node.name, self.node.parameters, self.node.specs))
-        except BaseException:
-            self.node.close()
-            raise
+        super().__init__(f"pneu_{self.role}", argv, SIDE_PARAMETERS + self.extra_parameters)
 
     def _setup(self, p: Parameters) -> None:
         node = self.node
-        self.name = node.name
         model = load_model(p.str("params_dir") or None)
         self.duration_s = p.float("duration_s")
         self.period_ns = model.period_ns

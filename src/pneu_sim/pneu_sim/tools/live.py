@@ -42,6 +42,7 @@ from pathlib import Path
 from pneu_sim.analysis.bagdata import BagError
 from pneu_sim.base.cli import run_command
 from pneu_sim.base.errors import ScenarioError
+from pneu_sim.tools.replay import at_recorded_timing
 
 DEFAULT_HOST = "127.0.0.1"
 DEFAULT_PORT = 8765
@@ -205,16 +206,10 @@ def serve_bag(sink: FoxgloveSink, bag: Path, topics: list[str], display_hz: floa
     """Serve ``bag`` at its recorded timing (scaled by ``rate``), log times shifted to now."""
     dec = Decimator(display_hz, _events())
     while not stop.is_set():
-        start, first = time.time_ns(), None
-        for topic, log_ns, data in bag_messages(bag, topics):
+        for topic, log_ns, data, due in at_recorded_timing(bag_messages(bag, topics), rate, time.time_ns, stop.wait,
+                                                           min_wait_ns=1_000_000):
             if stop.is_set():
                 break
-            if first is None:
-                first = log_ns
-            due = start + int((log_ns - first) / rate)
-            wait = due - time.time_ns()
-            if wait > 1_000_000:
-                stop.wait(wait / 1e9)
             dec.offer(topic, data, due, log_ns)  # the delay shown is the recorded one: log time - stamp
             for t, d, ts, received in dec.emit(due):
                 sink.log(t, d, ts, received)
@@ -318,7 +313,3 @@ def command(argv: list[str] | None) -> int:
 
 def main(argv: list[str] | None = None) -> None:
     sys.exit(run_command(command, argv))
-
-
-if __name__ == "__main__":
-    main()

@@ -23,6 +23,7 @@ import argparse
 import os
 import sys
 import time
+from collections.abc import Callable, Iterable, Iterator
 from pathlib import Path
 
 from pneu_sim.analysis.bagdata import BagError
@@ -31,6 +32,25 @@ from pneu_sim.base.errors import ScenarioError
 
 MATCH_SETTLE_S = 0.5
 """After the publishers have matched their readers, wait this long before the first sample, s."""
+
+
+def at_recorded_timing(messages: Iterable[tuple[str, int, bytes]], rate: float, clock_ns: Callable[[], int],
+                       sleep_s: Callable[[float], object], min_wait_ns: int = 0) -> Iterator[tuple[str, int, bytes, int]]:
+    """``(topic, log_ns, data, due_ns)`` of each of ``messages`` (log order) when it falls due.
+
+    A message is due its log time after the first message's, divided by ``rate``, after the start
+    (``clock_ns()`` when the first is read, ns); a wait longer than ``min_wait_ns`` is slept with
+    ``sleep_s(seconds)`` before it is yielded.
+    """
+    start, first = clock_ns(), None
+    for topic, log_ns, data in messages:
+        if first is None:
+            first = log_ns
+        due = start + int((log_ns - first) / rate)
+        wait = due - clock_ns()
+        if wait > min_wait_ns:
+            sleep_s(wait / 1e9)
+        yield topic, log_ns, data, due
 
 
 def replay(bag: Path, rate: float = 1.0, topics: list[str] | None = None, loop: bool = False,
@@ -77,15 +97,8 @@ def replay(bag: Path, rate: float = 1.0, topics: list[str] | None = None, loop: 
             # little after the writer has matched it: wait that out, or the first samples are lost
             time.sleep(MATCH_SETTLE_S)
         while True:
-            start_wall = time.monotonic_ns()
-            first = None
-            for topic, log_ns, data in reader.raw_messages(chosen):
-                if first is None:
-                    first = log_ns
-                due = start_wall + int((log_ns - first) / rate)
-                wait = due - time.monotonic_ns()
-                if wait > 0:
-                    time.sleep(wait / 1e9)
+            for topic, _log_ns, data, _due in at_recorded_timing(reader.raw_messages(chosen), rate, time.monotonic_ns,
+                                                                  time.sleep):
                 pubs[topic].publish(data)
                 counts[topic] += 1
             if not loop:
@@ -132,7 +145,3 @@ def _stdin_start() -> None:
 
 def main(argv: list[str] | None = None) -> None:
     sys.exit(run_command(command, argv))
-
-
-if __name__ == "__main__":
-    main()

@@ -885,7 +885,3 @@ def command(argv: list[str] | None) -> int:
 
 def main(argv: list[str] | None = None) -> None:
     sys.exit(run_command(command, argv))
-
-
-if __name__ == "__main__":
-    main()
