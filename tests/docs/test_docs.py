@@ -18,9 +18,9 @@ _INLINE = re.compile(r"`([^`\n]+)`")
 _LINK = re.compile(r"(?<!!)\[[^\]]*\]\(([^)\s]+)\)|!\[[^\]]*\]\(([^)\s]+)\)")
 _CMD = re.compile(r"(?:python3?|pneu_\w+|scripts/dev\.sh python)\s+(-m\s+[\w.]+|bench/\w+\.py)([^|;&\n]*)")
 _OPTION = re.compile(r"(?<![\w-])(--[a-z][a-z0-9-]*)")
-SCRIPTS = {"pneu_simulate": "pneu_sim.studies.simulate", "pneu_orchestrate": "pneu_sim.tools.orchestrate",
-           "pneu_analyze": "pneu_sim.tools.analyze", "pneu_replay": "pneu_sim.tools.replay", "pneu_live": "pneu_sim.tools.live",
-           "pneu_stability": "pneu_sim.studies.stability"}
+SCRIPTS = {"pneu_simulate": "pneu_sim.simulate", "pneu_orchestrate": "pneu_sim.orchestrate",
+           "pneu_analyze": "pneu_sim.analyze", "pneu_replay": "pneu_sim.replay", "pneu_live": "pneu_sim.live",
+           "pneu_stability": "pneu_sim.stability"}
 
 
 def _slug(heading: str) -> str:
