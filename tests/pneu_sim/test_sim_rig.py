@@ -36,7 +36,6 @@ from pneu_sim.drivers.sides import build_side
 from pneu_sim.drivers.sim_plant import SimulatedCylinder
 from pneu_sim.model import kernel, leakage, lines
 from pneu_sim.model.friction import FrictionParams
-from pneu_sim.model.rig import cylinder_options
 
 PERIOD_NS = 2_000_000
 
@@ -164,7 +163,7 @@ def test_pure_python_kernel_matches_numba_with_the_rig() -> None:
 def test_the_kernels_hose_is_the_validated_line_model(model, length_m: float) -> None:
     """Valve step, rod held by stiction: chamber P follows :func:`lines.simulate_line` (checked against the
     method of characteristics in test_sim_lines) to rounding, and stays put for the travel time L / c."""
-    opts = cylinder_options(model, "paper", length_m, "slave", 0)
+    opts = model.cylinder_options("paper", length_m, "slave", 0)
     held = FrictionParams(1e6, 1e6, 5e-3, 2.0, 0.0, 1.0)  # breakaway far above any gas force: the rod never moves
     cyl = SimulatedCylinder(model.cylinder, model.valve, 0.05, substeps=model.substeps, friction=held, **opts)
     x0 = cyl.state
@@ -237,11 +236,11 @@ def test_leakage_in_the_kernel_drains_closed_chambers_at_the_expected_rate(model
 
 
 def test_rig_sensors_on_the_read_side(model) -> None:
-    opts = cylinder_options(model, "rig", None, "slave", 7)
+    opts = model.cylinder_options("rig", None, "slave", 7)
     a = SimulatedCylinder(model.cylinder, model.valve, 0.04, substeps=model.substeps, **opts)
     b = SimulatedCylinder(model.cylinder, model.valve, 0.04, substeps=model.substeps, **opts)
     other = SimulatedCylinder(model.cylinder, model.valve, 0.04, substeps=model.substeps,
-                              **cylinder_options(model, "rig", None, "master", 7))
+                              **model.cylinder_options("rig", None, "master", 7))
     sp = model.rig.sensors
     ra = [a.read(k * PERIOD_NS) for k in range(50)]
     assert a.read(49 * PERIOD_NS) is ra[-1]  # the same instant is one sample
@@ -393,16 +392,16 @@ def test_another_supply_refits_the_valve_as_the_files_were(model) -> None:
     """``--supply``: the cylinder at that P_s and valve.yaml's characteristic refitted at it on the same grid
     as valve_fit.yaml was at 5.2 bar (which the refit reproduces); at 3 bar the valve's full-open balance
     pressure is the supply's within the fit's error, and the run is recorded and passed to the nodes."""
-    from pneu_sim.model.rig import _valve_at, plant_parts
+    from pneu_sim.model.rig import valve_at
     from pneu_sim.model.valve import balance_pressure
     from pneu_sim.tools.orchestrate import node_commands
 
-    again = _valve_at(model.source, model.cylinder.supply_pressure_Pa)
+    again = valve_at(model.source, model.cylinder.supply_pressure_Pa)
     # the file was fitted to the CSV's rounded samples (10 digits): the refit agrees to that, and the
     # coefficients the valve's odd symmetry makes zero are zero to rounding in both (1e-15 of 4e-4)
     np.testing.assert_allclose(again.coefficients, model.valve.coefficients, rtol=1e-6, atol=1e-12)
-    assert plant_parts(model, None) == (model.cylinder, model.valve)
-    cyl, valve = plant_parts(model, 3e5)
+    assert model.plant_parts(None) == (model.cylinder, model.valve)
+    cyl, valve = model.plant_parts(3e5)
     assert cyl.supply_pressure_Pa == 3e5 and valve.p_center_Pa == pytest.approx(2e5)
     top = balance_pressure(valve, valve.rated_input_V, 0.5 * cyl.exhaust_pressure_Pa, 1.5 * cyl.supply_pressure_Pa)
     assert top == pytest.approx(3e5, rel=0.03)   # the 3x3 fit's balance at full input, as at 5.2 bar (2.5 %)

@@ -8,12 +8,14 @@ their options from :func:`add_arguments`, so the two accept the same ones.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import functools
 import math
 from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import yaml
 
 from pneu_sim.base.errors import ParameterError, ScenarioError
@@ -31,14 +33,15 @@ from pneu_sim.model.rig import (
     MAX_HOSE_M,
     PLANTS,
     ROLES,
+    SENSOR_SEED_KEYS,
     HoseLengths,
     RigParams,
     check_hose,
     check_supply,
     hoses,
     load_rig,
-    plant_parts,
     side_hose,
+    valve_at,
 )
 from pneu_sim.model.substeps import MAX_SUBSTEPS, required_substeps
 from pneu_sim.model.valve import ValvePolynomial
@@ -88,7 +91,7 @@ class Scenario:
         ``hose_master_m=0``); None: ``hose_m``.
     supply_Pa : float, optional
         Supply pressure of both sides, Pa absolute, with the valve refitted
-        at it (:func:`pneu_sim.model.rig.plant_parts`; the paper's rig: 3e5);
+        at it (:meth:`Model.plant_parts`; the paper's rig: 3e5);
         None: ``plant.yaml``'s.
     """
 
@@ -250,6 +253,38 @@ class Model:
                                 f"{', '.join(sorted(self.gain_sets))}")
         return FourChannelGains.preset(scenario.architecture, self.gain_sets[scenario.gains],
                                        self.valve.rated_input_V, self.force_gain_N_per_V)
+
+    def plant_parts(self, supply_Pa: float | None = None) -> tuple[CylinderParams, ValvePolynomial]:
+        """The cylinder and valve characteristic a side runs with: ``plant.yaml``'s and ``valve_fit.yaml``'s, or,
+        at another supply, the cylinder with that ``P_s`` and :func:`pneu_sim.model.rig.valve_at`'s characteristic."""
+        if supply_Pa is None or supply_Pa == self.cylinder.supply_pressure_Pa:
+            return self.cylinder, self.valve
+        return (dataclasses.replace(self.cylinder, supply_pressure_Pa=float(supply_Pa)),
+                valve_at(str(self.source), float(supply_Pa)))
+
+    def cylinder_options(self, plant: str, hose_m: float | HoseLengths | None, role: str,
+                         seed: int) -> dict[str, Any]:
+        """Keyword arguments of :class:`pneu_sim.drivers.sim_plant.SimulatedCylinder` for a plant.
+
+        Parameters
+        ----------
+        plant : str
+            ``paper`` or ``rig`` (:data:`pneu_sim.model.rig.PLANTS`).
+        hose_m : float or HoseLengths, optional
+            The hoses' length, m, on both sides or per side (None: ``lines.yaml``'s).
+        role : str
+            ``master`` or ``slave``: which noise stream the sensors draw from.
+        seed : int
+            The scenario's seed.
+        """
+        if plant not in PLANTS:
+            raise ValueError(f"plant must be one of {PLANTS}, got {plant!r}")
+        opts: dict[str, Any] = {"lines": hoses(self.lines, side_hose(hose_m, role)), "period_s": self.period_ns / 1e9}
+        if plant == "rig":
+            opts.update(friction=self.rig.friction, leakage=self.rig.leakage, sensors=self.rig.sensors,
+                        valve_dynamics=self.rig.valve,
+                        seed=np.random.SeedSequence(seed, spawn_key=(SENSOR_SEED_KEYS[role],)))
+        return opts
 
     @functools.cached_property
     def force_gain_N_per_V(self) -> float:
@@ -417,7 +452,7 @@ def parse_outage(text: str | None) -> tuple[float, float] | None:
 
 def scenario_yaml(scenario: Scenario, model: Model) -> str:
     """The scenario and every parameter, as the YAML published on ``/scenario``."""
-    cylinder, valve = plant_parts(model, scenario.supply_Pa)
+    cylinder, valve = model.plant_parts(scenario.supply_Pa)
     doc: dict[str, Any] = {
         "scenario": asdict(scenario),
         "model": {

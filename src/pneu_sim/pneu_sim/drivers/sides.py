@@ -18,7 +18,7 @@ from pneu_msgs_py.msg import JointState
 from pneu_sim.control.safety import Supervisor, remote_from_joint_state, supervisor_for
 from pneu_sim.control.scenario import Model
 from pneu_sim.drivers.driver import DriverFault, Sensors
-from pneu_sim.drivers.sim_plant import SimulatedCylinder
+from pneu_sim.drivers.sim_plant import SimulatedCylinder, simulated_cylinder
 from pneu_sim.model.hand import IntendedMotion
 from pneu_sim.model.rig import (
     PLANTS,
@@ -26,8 +26,6 @@ from pneu_sim.model.rig import (
     HoseLengths,
     check_hose,
     check_supply,
-    cylinder_options,
-    plant_parts,
     side_hose,
 )
 
@@ -274,18 +272,16 @@ def master_driver(model: Model, *, plant: str = "paper", hose_m: float | HoseLen
 
     ``plant``, ``hose_m``, ``seed`` and ``supply_Pa`` as in :func:`build_side`.
     """
-    return SimulatedCylinder(*plant_parts(model, supply_Pa), model.hand.start_m, hand=model.hand,
-                             reference=IntendedMotion(model.hand), substeps=model.substeps,
-                             **cylinder_options(model, plant, hose_m, "master", seed))
+    return simulated_cylinder(model, "master", model.hand.start_m, plant=plant, hose_m=hose_m, seed=seed,
+                              supply_Pa=supply_Pa, hand=model.hand, reference=IntendedMotion(model.hand))
 
 
 def slave_driver(model: Model, environment: str, *, plant: str = "paper",
                  hose_m: float | HoseLengths | None = None,
                  seed: int = 0, supply_Pa: float | None = None) -> SimulatedCylinder:
     """Simulated slave cylinder in front of the named environment (``plant``, ... as in :func:`build_side`)."""
-    return SimulatedCylinder(*plant_parts(model, supply_Pa), model.hand.start_m,
-                             environment=model.environments[environment], substeps=model.substeps,
-                             **cylinder_options(model, plant, hose_m, "slave", seed))
+    return simulated_cylinder(model, "slave", model.hand.start_m, plant=plant, hose_m=hose_m, seed=seed,
+                              supply_Pa=supply_Pa, environment=model.environments[environment])
 
 
 def open_driver(spec: str, timeout_s: float = 0.005, saturation_V: float = 10.0):
@@ -340,7 +336,7 @@ def build_side(model: Model, role: str, gains: str, architecture: str,
     :class:`pneu_sim.model.rig.HoseLengths`; None: ``lines.yaml``'s) and ``seed`` (the scenario's:
     the rig's sensor noise of ``role`` is drawn from a stream derived from
     it) and ``supply_Pa`` (Pa absolute, the valve refitted at it,
-    :func:`pneu_sim.model.rig.plant_parts`; None: ``plant.yaml``'s) choose the
+    :meth:`pneu_sim.control.scenario.Model.plant_parts`; None: ``plant.yaml``'s) choose the
     simulated cylinder; they are ignored when ``driver`` is given.
 ``attempt_clock_ns`` as in :class:`ControlSide`.
 

@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -35,6 +36,10 @@ from pneu_sim.model.rig_sensors import RigSensors, SensorParams
 from pneu_sim.model.spool import ValveDynamics
 from pneu_sim.model.substeps import RK4_STEP_LIMIT, mechanical_elements, required_substeps
 from pneu_sim.model.valve import ValvePolynomial, balance_pressure
+
+if TYPE_CHECKING:
+    from pneu_sim.control.scenario import Model
+    from pneu_sim.model.rig import HoseLengths
 
 NS_PER_S = 1_000_000_000
 
@@ -247,3 +252,21 @@ class SimulatedCylinder:
             u, self._u_valve = self._u_valve, self._u
         self.impacts += kernel.advance_rig(self._x, u, dt, n, ref, self._cyl,
                                            self._poly, self._load, self._env, self._rig, self._work)
+
+
+def simulated_cylinder(model: Model, role: str, start_m: float, *, plant: str = "paper",
+                       hose_m: float | HoseLengths | None = None, seed: int = 0, supply_Pa: float | None = None,
+                       **load: Any) -> SimulatedCylinder:
+    """The simulated cylinder of ``role`` in a scenario: the one place one is assembled from a model.
+
+    The model's cylinder and valve characteristic at ``supply_Pa``
+    (:meth:`pneu_sim.control.scenario.Model.plant_parts`), its substeps, the
+    ``plant``'s options for ``role`` (hoses ``hose_m``, and for ``rig`` friction,
+    leakage, valve dynamics and sensors drawing from ``seed``:
+    :meth:`~pneu_sim.control.scenario.Model.cylinder_options`), and ``load``:
+    :class:`SimulatedCylinder`'s ``hand`` and ``reference``, or ``environment``.
+    (Test rigs with their own loads, the transparency experiment's for one,
+    construct :class:`SimulatedCylinder` themselves.)
+    """
+    return SimulatedCylinder(*model.plant_parts(supply_Pa), start_m, substeps=model.substeps,
+                             **model.cylinder_options(plant, hose_m, role, seed), **load)

@@ -15,7 +15,7 @@ the real rig has (``params/rig.yaml``, each value with its source there):
 The supply pressure is independent of the plant too: ``--supply P_PA``
 runs either at another supply than ``plant.yaml``'s 5.2 bar, with the
 valve's characteristic (``valve.yaml``'s physical model) refitted at that
-supply (:func:`plant_parts`).  The paper's rig ran at 3 bar
+supply (:meth:`pneu_sim.control.scenario.Model.plant_parts`).  The paper's rig ran at 3 bar
 (``--supply 3e5``).
 
 Hoses (:mod:`pneu_sim.model.lines`, ``params/lines.yaml``) are independent of the
@@ -37,8 +37,6 @@ import math
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
-
-import numpy as np
 
 from pneu_sim.model.friction import FrictionParams
 from pneu_sim.model.leakage import LeakageParams
@@ -145,7 +143,10 @@ def check_supply(supply_Pa: Any) -> str | None:
 
 
 @functools.lru_cache(maxsize=16)
-def _valve_at(params_dir: str, supply_Pa: float) -> ValvePolynomial:
+def valve_at(params_dir: str, supply_Pa: float) -> ValvePolynomial:
+    """``valve.yaml``'s characteristic of ``params_dir`` sampled at ``supply_Pa`` on the characterization grid and
+    fitted by :func:`pneu_sim.model.valve.fit_polynomial`, as ``valve_fit.yaml`` was at 5.2 bar (cached per
+    directory and supply)."""
     from pneu_sim.model.params import load
     from pneu_sim.model.plant import CylinderParams
     from pneu_sim.model.valve import ValveParams, characterization_table, fit_polynomial
@@ -154,17 +155,6 @@ def _valve_at(params_dir: str, supply_Pa: float) -> ValvePolynomial:
     plant = dataclasses.replace(load(CylinderParams, base / "plant.yaml", "plant"), supply_pressure_Pa=supply_Pa)
     rows = characterization_table(load(ValveParams, base / "valve.yaml", "valve"), plant)
     return fit_polynomial(rows[:, 0], rows[:, 1], rows[:, 2]).polynomial
-
-
-def plant_parts(model, supply_Pa: float | None = None):
-    """The cylinder and valve characteristic a side runs with: ``plant.yaml``'s and ``valve_fit.yaml``'s, or, at
-    another supply, the cylinder with that ``P_s`` and ``valve.yaml``'s characteristic sampled at it on
-    the characterization grid and fitted by :func:`pneu_sim.model.valve.fit_polynomial`, as ``valve_fit.yaml``
-    was at 5.2 bar (cached per parameter directory and supply; :func:`pneu_sim.model.valve.characterization_table`)."""
-    if supply_Pa is None or supply_Pa == model.cylinder.supply_pressure_Pa:
-        return model.cylinder, model.valve
-    return (dataclasses.replace(model.cylinder, supply_pressure_Pa=float(supply_Pa)),
-            _valve_at(str(model.source), float(supply_Pa)))
 
 
 def check_hose(hose_m: Any) -> str | None:
@@ -176,28 +166,3 @@ def check_hose(hose_m: Any) -> str | None:
     if not 0.0 <= hose_m <= MAX_HOSE_M:
         return f"must be in [0, {MAX_HOSE_M:g}] m, got {hose_m!r}"
     return None
-
-
-def cylinder_options(model, plant: str, hose_m: float | HoseLengths | None, role: str,
-                     seed: int) -> dict[str, Any]:
-    """Keyword arguments of :class:`pneu_sim.drivers.sim_plant.SimulatedCylinder` for a plant.
-
-    Parameters
-    ----------
-    model : pneu_sim.control.scenario.Model
-    plant : str
-        ``paper`` or ``rig`` (:data:`PLANTS`).
-    hose_m : float or HoseLengths, optional
-        The hoses' length, m, on both sides or per side (None: ``lines.yaml``'s).
-    role : str
-        ``master`` or ``slave``: which noise stream the sensors draw from.
-    seed : int
-        The scenario's seed.
-    """
-    if plant not in PLANTS:
-        raise ValueError(f"plant must be one of {PLANTS}, got {plant!r}")
-    opts: dict[str, Any] = {"lines": hoses(model.lines, side_hose(hose_m, role)), "period_s": model.period_ns / 1e9}
-    if plant == "rig":
-        opts.update(friction=model.rig.friction, leakage=model.rig.leakage, sensors=model.rig.sensors,
-                    valve_dynamics=model.rig.valve, seed=np.random.SeedSequence(seed, spawn_key=(SENSOR_SEED_KEYS[role],)))
-    return opts

@@ -43,6 +43,11 @@ model with ``HOSE_M`` hoses and the experimental gains.
 """
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from pneu_sim.control.scenario import Model
+
 import argparse
 import dataclasses
 import json
@@ -163,7 +168,7 @@ def impedance_at(t_s: np.ndarray, force_N: np.ndarray, position_m: np.ndarray, f
             "position_amplitude_mm": float(np.mean(amps)) * 1e3, "periods": periods}
 
 
-def grip_model(model, grip: str):
+def grip_model(model: Model, grip: str):
     """``model`` with the operator's grip ``grip`` (:data:`GRIPS`)."""
     from pneu_sim.studies.rig_study import FINGERTIP
 
@@ -181,7 +186,7 @@ def probe_start_s(delay_s: float) -> float:
     return RISE_S + SETTLE_S + 4.0 * delay_s
 
 
-def probe_run(model, environment: str, delay_s: float, *, architecture: str = "4ch", gains: str = "exp",
+def probe_run(model: Model, environment: str, delay_s: float, *, architecture: str = "4ch", gains: str = "exp",
               plant: str = "rig", hose_m: float | None = HOSE_M, seed: int = 0):
     """Press, settle and probe the obstacle (module docstring): ``(RunData, Simulation)``, a
     :func:`pneu_sim.studies.stability.contact_run` with the probing hand."""
@@ -196,7 +201,7 @@ def probe_run(model, environment: str, delay_s: float, *, architecture: str = "4
                        reference=hand)
 
 
-def displayed_impedance(model, environment: str, delay_s: float, *, architecture: str = "4ch",
+def displayed_impedance(model: Model, environment: str, delay_s: float, *, architecture: str = "4ch",
                         gains: str = "exp", plant: str = "rig", hose_m: float | None = HOSE_M) -> dict:
     """The probe run's displayed impedance (master), the slave's measured one, the environment's own.
 
@@ -249,7 +254,7 @@ def displayed_impedance(model, environment: str, delay_s: float, *, architecture
     return out
 
 
-def cell(model, environment: str, grip: str, architecture: str, delay_s: float, *,
+def cell(model: Model, environment: str, grip: str, architecture: str, delay_s: float, *,
          hose_m: float | None = HOSE_M) -> dict:
     """One cell of the table: verdict (held contact), displayed impedance, force and free-motion tracking."""
     from pneu_sim.studies.rig_study import contact, scenario_run
@@ -272,7 +277,7 @@ def cells(delays=DELAYS_S, architectures=ARCHITECTURES_COMPARED, environments=EN
     return [(e, g, a, d) for e in environments for g in grips for a in architectures for d in delays]
 
 
-def table(model, *, delays=DELAYS_S, architectures=ARCHITECTURES_COMPARED, environments=ENVIRONMENTS,
+def table(model: Model, *, delays=DELAYS_S, architectures=ARCHITECTURES_COMPARED, environments=ENVIRONMENTS,
           grips=GRIPS, hose_m: float | None = HOSE_M, jobs: int | None = None,
           progress: Progress = _quiet) -> list[dict]:
     """Every cell (:func:`cell`), the longest delays first into the pool; rows in table order."""

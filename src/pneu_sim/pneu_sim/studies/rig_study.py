@@ -42,6 +42,11 @@ A run counts as *unstable* in persistent contact when
 """
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from pneu_sim.control.scenario import Model
+
 import argparse
 import dataclasses
 import json
@@ -93,7 +98,7 @@ def _quiet(_msg: str) -> None:
 
 # --- model variants ------------------------------------------------------------------------------
 
-def rig_variant(model, *, friction: float = 1.0, leakage: bool = True, sensors: bool = True,
+def rig_variant(model: Model, *, friction: float = 1.0, leakage: bool = True, sensors: bool = True,
                 friction_model: str | None = None):
     """``model`` with its rig's friction scaled by ``friction`` (and its model ``friction_model``, ``lugre`` or
     ``karnopp``, if given), leakage and sensor errors on or off.
@@ -116,7 +121,7 @@ def rig_variant(model, *, friction: float = 1.0, leakage: bool = True, sensors: 
     return dataclasses.replace(model, rig=dataclasses.replace(rig, friction=f, leakage=lk, sensors=sn))
 
 
-def with_gains(model, position_gain_V_per_m: float, force_gain_V_per_N: float) -> tuple[object, str]:
+def with_gains(model: Model, position_gain_V_per_m: float, force_gain_V_per_N: float) -> tuple[object, str]:
     """``(model, name)`` with an extra gain set ``name`` holding these gains."""
     from pneu_sim.control.four_channel import GainSet
 
@@ -128,7 +133,7 @@ def with_gains(model, position_gain_V_per_m: float, force_gain_V_per_N: float) -
 
 # --- single measurements -------------------------------------------------------------------------
 
-def contact(model, environment: str, gains: str, delay_s: float, *, architecture: str = "4ch",
+def contact(model: Model, environment: str, gains: str, delay_s: float, *, architecture: str = "4ch",
             plant: str = "rig", hose_m: float | None = None, jitter_s: float = 0.0, loss: float = 0.0) -> dict:
     """Persistent contact on the simulator: :func:`pneu_sim.analysis.metrics.observation` of its stability
     (``observed`` stable/unstable, the verdict and the dominant oscillation)."""
@@ -139,7 +144,7 @@ def contact(model, environment: str, gains: str, delay_s: float, *, architecture
     return M.observation(M.compute(run)["stability"])
 
 
-def predicted(model, environment: str, gains: str, delay_s: float, *, plant: str = "rig",
+def predicted(model: Model, environment: str, gains: str, delay_s: float, *, plant: str = "rig",
               hose_m: float | None = None) -> dict:
     """The sampled-data linear model (:func:`pneu_sim.studies.stability.dominant_mode`): hoses and leakage, no friction."""
     from pneu_sim.studies.stability import dominant_mode
@@ -147,7 +152,7 @@ def predicted(model, environment: str, gains: str, delay_s: float, *, plant: str
     return dominant_mode(model, environment, gains, "4ch", delay_s, plant=plant, hose_m=hose_m)
 
 
-def scenario_run(model, environment: str, delay_s: float, *, architecture: str = "4ch", gains: str = "exp",
+def scenario_run(model: Model, environment: str, delay_s: float, *, architecture: str = "4ch", gains: str = "exp",
                  plant: str = "rig", hose_m: float | None = None, jitter_s: float = 0.0, loss: float = 0.0,
                  seed: int = 0) -> dict:
     """The whole scenario (approach, press, release): metrics, drift and the dissipated energies."""
@@ -182,7 +187,7 @@ def scenario_run(model, environment: str, delay_s: float, *, architecture: str =
 
 # --- 1. the failure ------------------------------------------------------------------------------
 
-def failure_check(model, progress: Progress = _quiet) -> dict:
+def failure_check(model: Model, progress: Progress = _quiet) -> dict:
     """The rig-failure command at 0.1 s and 0 s (4ch, exp gains, rig, 5 m hoses), and in persistent contact."""
     rows = []
     for env in ("stiff", "soft"):
@@ -214,7 +219,7 @@ EFFECTS = (
 Beside an MRI room only the slave has hoses; Karnopp's rigid stick beside the rig's LuGre pre-sliding."""
 
 
-def effects(model, environments=("stiff", "soft"), delays=(0.0, 0.1), progress: Progress = _quiet) -> list[dict]:
+def effects(model: Model, environments=("stiff", "soft"), delays=(0.0, 0.1), progress: Progress = _quiet) -> list[dict]:
     """Each effect of the rig alone and together: persistent contact, and the linear model where it applies."""
     rows = []
     for env in environments:
@@ -244,7 +249,7 @@ def _largest_stable(delays, verdicts) -> float | None:
     return best
 
 
-def boundary(model, environments=("stiff", "soft"), hoses=HOSES_M, frictions=FRICTION_LEVELS, delays=DELAYS_S,
+def boundary(model: Model, environments=("stiff", "soft"), hoses=HOSES_M, frictions=FRICTION_LEVELS, delays=DELAYS_S,
              progress: Progress = _quiet) -> list[dict]:
     """Largest stable delay (grid) against hose length and friction level: simulator, and the linear model.
 
@@ -270,7 +275,7 @@ def boundary(model, environments=("stiff", "soft"), hoses=HOSES_M, frictions=FRI
     return rows
 
 
-def _critical_force_gain(model, environment: str, delay_s: float, hose_m: float, lo: float = 0.05,
+def _critical_force_gain(model: Model, environment: str, delay_s: float, hose_m: float, lo: float = 0.05,
                          hi: float = 4.0, tol: float = 0.01) -> float | None:
     """Largest C_f (V/N, C_y of the exp gains) with the linear model stable, by bisection (None: none in [lo, hi])."""
     cy = model.gain_sets["exp"].position_gain_V_per_m
@@ -289,7 +294,7 @@ def _critical_force_gain(model, environment: str, delay_s: float, hose_m: float,
     return lo
 
 
-def force_gain_boundary(model, environment: str = "stiff", hoses=FORCE_GAIN_HOSES_M, gains=FORCE_GAINS_V_PER_N,
+def force_gain_boundary(model: Model, environment: str = "stiff", hoses=FORCE_GAIN_HOSES_M, gains=FORCE_GAINS_V_PER_N,
                         delays=(0.0, 0.1), observed_delays=(0.1,), progress: Progress = _quiet) -> list[dict]:
     """The largest stable C_f against hose length: linear model (bisection) at each of ``delays``,
     simulator on a grid at each of ``observed_delays``."""
@@ -312,7 +317,7 @@ def force_gain_boundary(model, environment: str = "stiff", hoses=FORCE_GAIN_HOSE
     return rows
 
 
-def valve_variants(model) -> tuple[tuple[str, object], ...]:
+def valve_variants(model: Model) -> tuple[tuple[str, object], ...]:
     """``(label, model)`` of :func:`valve_effect`: the static valve (the paper's); with ``rig.yaml``'s spool
     lag, the lag itself, the same valve as fast both ways as it closes (the linear model takes the lag as
     linear with the opening time constant, the slower: these two bracket it); and ``rig.yaml``'s valve
@@ -331,7 +336,7 @@ def valve_variants(model) -> tuple[tuple[str, object], ...]:
                  for label, dyn in rows)
 
 
-def valve_effect(model, environment: str = "stiff", hoses=VALVE_HOSES_M, gains=VALVE_FORCE_GAINS_V_PER_N,
+def valve_effect(model: Model, environment: str = "stiff", hoses=VALVE_HOSES_M, gains=VALVE_FORCE_GAINS_V_PER_N,
                  delays=(0.0, 0.1), observed_delays=(0.1,), progress: Progress = _quiet) -> list[dict]:
     """How the valve's dynamics move the C_f boundary: :func:`force_gain_boundary` for each of
     :func:`valve_variants` (rig model, 4ch, C_y of the exp gains, held in contact)."""
@@ -347,7 +352,7 @@ def valve_effect(model, environment: str = "stiff", hoses=VALVE_HOSES_M, gains=V
 
 # --- 4. what it would take -----------------------------------------------------------------------
 
-def operator_scan(model, environments=("stiff", "soft"), damping=HAND_DAMPING_NS_PER_M,
+def operator_scan(model: Model, environments=("stiff", "soft"), damping=HAND_DAMPING_NS_PER_M,
                   stiffness=HAND_STIFFNESS_N_PER_M, delays=(0.0, 0.1), progress: Progress = _quiet) -> dict:
     """Spectral radius of the linear model over the operator's grip (Eq. 17's B_h, K_h), rig leakage, no hose.
 
@@ -370,12 +375,12 @@ def operator_scan(model, environments=("stiff", "soft"), damping=HAND_DAMPING_NS
     return {"delays_s": list(delays), "rows": rows}
 
 
-def with_grip(model, grip: dict = FINGERTIP):
+def with_grip(model: Model, grip: dict = FINGERTIP):
     """``model`` with the operator's hand (Eq. 17) replaced by ``grip`` (its intended motion unchanged)."""
     return dataclasses.replace(model, hand=dataclasses.replace(model.hand, **grip))
 
 
-def grip_check(model, environments=("soft", "stiff"), hoses=GRIP_HOSES_M, delays=GRIP_DELAYS_S,
+def grip_check(model: Model, environments=("soft", "stiff"), hoses=GRIP_HOSES_M, delays=GRIP_DELAYS_S,
                progress: Progress = _quiet) -> list[dict]:
     """The rig model touched with a fingertip grip: persistent contact, 4ch and tdpa, and the linear model."""
     m = with_grip(model)
@@ -395,7 +400,7 @@ def grip_check(model, environments=("soft", "stiff"), hoses=GRIP_HOSES_M, delays
 
 # --- 5. the robust controller --------------------------------------------------------------------
 
-def controllers(model, architectures=("4ch", "tdpa"), delays=TABLE_DELAYS_S, hoses=HOSES_M,
+def controllers(model: Model, architectures=("4ch", "tdpa"), delays=TABLE_DELAYS_S, hoses=HOSES_M,
                 environments=("stiff", "soft"), progress: Progress = _quiet) -> list[dict]:
     """Delay x hose x environment for each architecture: the scenario's metrics and persistent contact."""
     rows = []
@@ -412,7 +417,7 @@ def controllers(model, architectures=("4ch", "tdpa"), delays=TABLE_DELAYS_S, hos
     return rows
 
 
-def robustness(model, architectures=("4ch", "tdpa"), delay_s: float = 0.5, hose_m: float = 10.0,
+def robustness(model: Model, architectures=("4ch", "tdpa"), delay_s: float = 0.5, hose_m: float = 10.0,
                environments=("stiff", "soft"), progress: Progress = _quiet) -> list[dict]:
     """The longest delay and hose with jitter and loss on the channel."""
     rows = []
@@ -429,7 +434,7 @@ def robustness(model, architectures=("4ch", "tdpa"), delay_s: float = 0.5, hose_
     return rows
 
 
-def hybrid(model, delays=HYBRID_DELAYS_S, progress: Progress = _quiet) -> list:
+def hybrid(model: Model, delays=HYBRID_DELAYS_S, progress: Progress = _quiet) -> list:
     """The hybrid matrix identified on the simulator (paper plant, exp gains) for 4ch and tdpa.
 
     Returns ``(architecture, Comparison)`` pairs (:func:`pneu_sim.studies.transparency.compare`);
@@ -499,7 +504,7 @@ _ORDER = {"boundary": ("stiff", "soft"), "controllers": ("stiff", "soft"), "grip
           "force_gain_boundary": (0.0, 5.0, 10.0), "valve": (0.0, 5.0)}
 
 
-def submit_study(model, progress: Progress = _quiet, pool=None, quick: bool = False) -> dict:
+def submit_study(model: Model, progress: Progress = _quiet, pool=None, quick: bool = False) -> dict:
     """Submit the pieces of :func:`study` to ``pool`` (:func:`pneu_sim.base.parallel.executor`; default: run
     them now, one after another); returns what :func:`gather_study` takes.  ``quick``: :data:`QUICK`'s
     coarser grids."""
@@ -532,7 +537,7 @@ def gather_study(submitted: dict) -> dict:
     return out
 
 
-def study(model, progress: Progress = _quiet, pool=None) -> dict:
+def study(model: Model, progress: Progress = _quiet, pool=None) -> dict:
     """Everything above (the report's section), as one JSON-serializable dict (hybrid matrices excluded);
     its pieces on ``pool`` (:func:`pneu_sim.base.parallel.executor`), or one after another."""
     return gather_study(submit_study(model, progress, pool))

@@ -45,6 +45,11 @@ runs in one vectorized kernel would not pay).
 """
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from pneu_sim.control.scenario import Model
+
 import argparse
 import json
 import math
@@ -57,7 +62,7 @@ from pneu_sim.base.errors import ScenarioError
 from pneu_sim.control.four_channel import PASSIVITY_ARCHITECTURES, law_of
 
 
-def _side(model, y_m: float, load: tuple[float, float, float], sensor: str):
+def _side(model: Model, y_m: float, load: tuple[float, float, float], sensor: str):
     """Continuous (A, B) of one side with its load, and the rows giving its position and force sensor."""
     from pneu_sim.analysis.linearize import linearize
 
@@ -76,7 +81,7 @@ def _side(model, y_m: float, load: tuple[float, float, float], sensor: str):
     return a, b, y, force
 
 
-def _rig_sides(model, environment: str, plant: str, hose_m: float | None):
+def _rig_sides(model: Model, environment: str, plant: str, hose_m: float | None):
     """(A, B, position row, force row) of master and slave from the kernel's own equations.
 
     :func:`pneu_sim.analysis.linearize.linearize_kernel` of the simulated cylinders of
@@ -85,28 +90,26 @@ def _rig_sides(model, environment: str, plant: str, hose_m: float | None):
     the slave merged with the environment's body.
     """
     from pneu_sim.analysis.linearize import linearize_kernel
-    from pneu_sim.drivers.sim_plant import SimulatedCylinder
-    from pneu_sim.model.rig import cylinder_options
+    from pneu_sim.drivers.sim_plant import simulated_cylinder
 
     e = model.environments[environment]
     y = e.contact_position_m
     start = model.hand.start_m
-    master = SimulatedCylinder(model.cylinder, model.valve, start, hand=model.hand, reference=lambda t: (y, 0.0),
-                               substeps=model.substeps, **cylinder_options(model, plant, hose_m, "master", 0))
-    slave = SimulatedCylinder(model.cylinder, model.valve, start, environment=e, substeps=model.substeps,
-                              **cylinder_options(model, plant, hose_m, "slave", 0))
+    master = simulated_cylinder(model, "master", start, plant=plant, hose_m=hose_m, hand=model.hand,
+                                reference=lambda t: (y, 0.0))
+    slave = simulated_cylinder(model, "slave", start, plant=plant, hose_m=hose_m, environment=e)
     lm = linearize_kernel(master, y, sensor="load")
     ls = linearize_kernel(slave, y, contact=True, sensor="env")
     return (lm.A, lm.B, lm.position_row, lm.force_row), (ls.A, ls.B, ls.position_row, ls.force_row)
 
 
-def _hosed(model, hose_m) -> bool:
+def _hosed(model: Model, hose_m) -> bool:
     from pneu_sim.model.rig import hosed
 
     return hosed(model.lines, hose_m)
 
 
-def closed_loop(model, environment: str, gains: str, architecture: str, delay_samples: int, *,
+def closed_loop(model: Model, environment: str, gains: str, architecture: str, delay_samples: int, *,
                 plant: str = "paper", hose_m: float | None = None) -> np.ndarray:
     """Closed-loop matrix of the sampled-data teleoperator in contact with ``delay_samples`` of delay.
 
@@ -181,7 +184,7 @@ def closed_loop(model, environment: str, gains: str, architecture: str, delay_sa
     return m
 
 
-def dominant_mode(model, environment: str, gains: str, architecture: str, delay_s: float, *,
+def dominant_mode(model: Model, environment: str, gains: str, architecture: str, delay_s: float, *,
                   plant: str = "paper", hose_m: float | None = None) -> dict:
     """Spectral radius, the dominant eigenvalue's frequency (Hz) and the predicted verdict."""
     d = int(round(delay_s * 1e9 / model.period_ns))
@@ -194,7 +197,7 @@ def dominant_mode(model, environment: str, gains: str, architecture: str, delay_
             "predicted": "stable" if abs(lam) < 1.0 else "unstable"}
 
 
-def _impedances(model, environment: str, gains: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def _impedances(model: Model, environment: str, gains: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Polynomials (highest power first) of Z_h, Z_e (N/m) and Z_m / C_f (Eq. 8 inverted, N/m)."""
     from pneu_sim.analysis.linearize import linearize
 
@@ -207,7 +210,7 @@ def _impedances(model, environment: str, gains: str) -> tuple[np.ndarray, np.nda
     return z_h, z_e, z_m
 
 
-def loop_gain(model, environment: str, gains: str, delay_s: float, w_rad_s: np.ndarray) -> np.ndarray:
+def loop_gain(model: Model, environment: str, gains: str, delay_s: float, w_rad_s: np.ndarray) -> np.ndarray:
     """``L_d(jw) = (Z_e e^{-2jwT_d} + Z_m/C_f) / Z_h`` (Eq. 16; Eq. 14 at ``delay_s = 0``), exact delay."""
     z_h, z_e, z_m = _impedances(model, environment, gains)
     s = 1j * np.asarray(w_rad_s, dtype=float)
@@ -222,7 +225,7 @@ def _crossover_rad_s(z_h: np.ndarray, z_e: np.ndarray, z_m: np.ndarray) -> float
     return float(w[np.nonzero(above)[0][-1]]) if above.any() else 0.0
 
 
-def continuous_rhp_roots(model, environment: str, gains: str, delay_s: float, w_max: float = 1e9) -> int:
+def continuous_rhp_roots(model: Model, environment: str, gains: str, delay_s: float, w_max: float = 1e9) -> int:
     """Right-half-plane roots of the paper's χ(s) = Z_h + Z_m/C_f + Z_e e^{-2sT_d} (Eq. 16), exact delay.
 
     Argument principle along the imaginary axis.  Below 4x the crossover
@@ -261,7 +264,7 @@ def continuous_rhp_roots(model, environment: str, gains: str, delay_s: float, w_
     return int(round((3 * math.pi - total) / (2 * math.pi)))
 
 
-def rhp_roots_in_band(model, environment: str, gains: str, delay_s: float, f_max_Hz: float = 250.0,
+def rhp_roots_in_band(model: Model, environment: str, gains: str, delay_s: float, f_max_Hz: float = 250.0,
                       sigma_max: float = 200.0) -> list[complex]:
     """Right-half-plane roots of χ(s) (Eq. 16) with ``0 <= Im s <= 2π f_max``, by Newton from a grid.
 
@@ -303,7 +306,7 @@ def _pade(order: int, tau_s: float) -> tuple[np.ndarray, np.ndarray]:
     return num, den
 
 
-def pade_rhp_roots(model, environment: str, gains: str, delay_s: float, order: int = 6) -> int:
+def pade_rhp_roots(model: Model, environment: str, gains: str, delay_s: float, order: int = 6) -> int:
     """Cross-check of :func:`continuous_rhp_roots`: the same χ(s) with a Padé round-trip delay."""
     z_h, z_e, z_m = _impedances(model, environment, gains)
     if delay_s == 0.0:
@@ -314,7 +317,7 @@ def pade_rhp_roots(model, environment: str, gains: str, delay_s: float, order: i
     return int(np.sum(np.roots(chi).real > 0.0))
 
 
-def margins(model, environment: str, gains: str, delay_s: float,
+def margins(model: Model, environment: str, gains: str, delay_s: float,
             w_rad_s: np.ndarray | None = None) -> dict:
     """Gain and phase margins of ``L_d`` (Eq. 16) about the critical point -1.
 
@@ -344,7 +347,7 @@ def margins(model, environment: str, gains: str, delay_s: float,
     return out
 
 
-def largest_stable_delay_continuous(model, environment: str, gains: str, hi_s: float = 0.01,
+def largest_stable_delay_continuous(model: Model, environment: str, gains: str, hi_s: float = 0.01,
                                     tol_s: float = 1e-8, pade_order: int | None = None) -> float | None:
     """Largest one-way delay with χ(s) (Eq. 16) stable, by bisection; None if unstable at 0.
 
@@ -377,7 +380,7 @@ RISE_S = 1.0
 LAST_S = 1.0  # s: the end of a held-contact run over which the contact fraction is given
 
 
-def press_points(model, environment: str) -> tuple[float, float, float]:
+def press_points(model: Model, environment: str) -> tuple[float, float, float]:
     """Where a persistent-contact run starts and where the hand presses to: ``(y0, target, compliance)``.
 
     ``y0`` is ``APPROACH_M`` before ``y_c`` (m); ``target`` is where the hand's spring (Eq. 17) in series with
@@ -390,7 +393,7 @@ def press_points(model, environment: str) -> tuple[float, float, float]:
     return env.contact_position_m - APPROACH_M, env.contact_position_m + PRESS_FORCE_N * compliance, compliance
 
 
-def contact_run(model, environment: str, gains: str, delay_s: float, *, architecture: str = "4ch",
+def contact_run(model: Model, environment: str, gains: str, delay_s: float, *, architecture: str = "4ch",
                 duration_s: float | None = None, plant: str = "paper", hose_m: float | None = None,
                 seed: int = 0, jitter_s: float = 0.0, loss: float = 0.0, reference=None):
     """Simulate the slave pressed on the obstacle: ``(RunData, Simulation)``.
@@ -405,9 +408,8 @@ def contact_run(model, environment: str, gains: str, delay_s: float, *, architec
     (``t -> (m, m/s)``) instead of that press and hold.
     """
     from pneu_sim.control.scenario import Scenario
-    from pneu_sim.drivers.sim_plant import SimulatedCylinder
+    from pneu_sim.drivers.sim_plant import simulated_cylinder
     from pneu_sim.model.hand import PressAndHold
-    from pneu_sim.model.rig import cylinder_options
     from pneu_sim.studies.simulate import Simulation
 
     y0, target, _compliance = press_points(model, environment)
@@ -416,15 +418,14 @@ def contact_run(model, environment: str, gains: str, delay_s: float, *, architec
     scenario = Scenario(environment, delay_s, gains=gains, architecture=architecture, duration_s=duration,
                         plant=plant, hose_m=hose_m, seed=seed, jitter_s=jitter_s, loss=loss)
     hand = reference if reference is not None else PressAndHold(y0, target, RISE_S)
-    drivers = (SimulatedCylinder(model.cylinder, model.valve, y0, hand=model.hand, reference=hand,
-                                 substeps=model.substeps, **cylinder_options(model, plant, hose_m, "master", seed)),
-               SimulatedCylinder(model.cylinder, model.valve, y0, environment=env, substeps=model.substeps,
-                                 **cylinder_options(model, plant, hose_m, "slave", seed)))
+    drivers = (simulated_cylinder(model, "master", y0, plant=plant, hose_m=hose_m, seed=seed, hand=model.hand,
+                                  reference=hand),
+               simulated_cylinder(model, "slave", y0, plant=plant, hose_m=hose_m, seed=seed, environment=env))
     sim = Simulation(scenario, model, drivers=drivers, rest_position_m=y0)
     return sim.run(), sim
 
 
-def observe(model, environment: str, gains: str, delay_s: float, *, architecture: str = "4ch",
+def observe(model: Model, environment: str, gains: str, delay_s: float, *, architecture: str = "4ch",
             plant: str = "paper", hose_m: float | None = None) -> dict:
     """What the simulator does in persistent contact, by the one stability classifier.
 
@@ -452,7 +453,7 @@ def _first_unstable(verdicts: list[str]) -> int | None:
     return next((i for i, v in enumerate(verdicts) if v == "unstable"), None)
 
 
-def _predicted_and_observed(model, environment: str, gains: str, architecture: str, delay_s: float,
+def _predicted_and_observed(model: Model, environment: str, gains: str, architecture: str, delay_s: float,
                             plant: str = "paper", hose_m: float | None = None) -> dict:
     """One sweep point: :func:`dominant_mode` (the prediction) and :func:`observe` (the simulator).
 
@@ -479,7 +480,7 @@ def _boundaries(rows: list[dict], grid: list[float]) -> dict:
             "mismatches": [x for x, r in zip(grid, rows) if r["predicted"] != r["observed"]]}
 
 
-def delay_sweep(model, environment: str, gains: str, delays: list[float], *, architecture: str = "4ch",
+def delay_sweep(model: Model, environment: str, gains: str, delays: list[float], *, architecture: str = "4ch",
                 plant: str = "paper", hose_m: float | None = None, progress=None) -> dict:
     """Predicted (sampled-data model) and observed (simulator) verdict at each delay, and the boundaries.
 
@@ -500,7 +501,7 @@ def delay_sweep(model, environment: str, gains: str, delays: list[float], *, arc
             "agree_within_one_step": b["agree_within_one_step"], "mismatches": b["mismatches"]}
 
 
-def force_gain_sweep(model, environment: str, delay_s: float, position_gain_V_per_m: float,
+def force_gain_sweep(model: Model, environment: str, delay_s: float, position_gain_V_per_m: float,
                      force_gains: list[float], *, architecture: str = "4ch") -> dict:
     """The critical C_f at a fixed delay: predicted by bisection of the spectral radius, observed on a grid.
 
@@ -542,7 +543,7 @@ def force_gain_sweep(model, environment: str, delay_s: float, position_gain_V_pe
             "agree_within_one_step": b["agree_within_one_step"], "mismatches": b["mismatches"]}
 
 
-def nyquist_curves(model, environment: str, gains: str, delays: list[float],
+def nyquist_curves(model: Model, environment: str, gains: str, delays: list[float],
                    w_rad_s: np.ndarray | None = None) -> list[tuple[str, np.ndarray]]:
     """(label, L_d(jw)) for each delay over the operator's band 0.1-20 Hz, for :func:`pneu_sim.analysis.plots.plot_nyquist`.
 

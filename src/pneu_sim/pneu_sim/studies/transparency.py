@@ -40,6 +40,11 @@ Predictions:
 """
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from pneu_sim.control.scenario import Model
+
 import argparse
 import json
 import math
@@ -208,7 +213,7 @@ def identify_hybrid(slave_free: Experiment, master_locked: Experiment, excitatio
 
 # --- predictions -----------------------------------------------------------------------------
 
-def _plant_responses(model, y0_m: float, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def _plant_responses(model: Model, y0_m: float, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """``P = Y/U`` (m/V) and ``Q = Y/F`` (m/N) of the linearized cylinder at ``y0_m``."""
     from pneu_sim.analysis.linearize import linearize
 
@@ -223,7 +228,7 @@ def _plant_responses(model, y0_m: float, s: np.ndarray) -> tuple[np.ndarray, np.
     return p, q
 
 
-def predicted_hybrid(model, gains, delay_s: float, frequencies_Hz: np.ndarray,
+def predicted_hybrid(model: Model, gains, delay_s: float, frequencies_Hz: np.ndarray,
                      y0_m: float | None = None, zoh: bool = True) -> HybridEstimate:
     """H of the linearized teleoperator (Eq. 12 generalized; see the module notes).
 
@@ -263,7 +268,7 @@ def predicted_hybrid(model, gains, delay_s: float, frequencies_Hz: np.ndarray,
     return HybridEstimate(f, h, np.zeros(h.shape))
 
 
-def ideal_hybrid(model, force_gain_V_per_N: float, delay_s: float, frequencies_Hz: np.ndarray,
+def ideal_hybrid(model: Model, force_gain_V_per_N: float, delay_s: float, frequencies_Hz: np.ndarray,
                  y0_m: float | None = None) -> HybridEstimate:
     """The paper's Eq. (13) (and with delay Eq. 15): h11 = Z_s/C_f, h12 = e^{-sT}, h21 = -e^{-sT}, h22 = 0."""
     from pneu_sim.analysis.linearize import linearize
@@ -331,7 +336,7 @@ def _offset(y0: float, r: Multisine):
     return ref
 
 
-def run_experiments(model, gains: str, delay_s: float, *, architecture: str = "4ch", rig: Rig = Rig(),
+def run_experiments(model: Model, gains: str, delay_s: float, *, architecture: str = "4ch", rig: Rig = Rig(),
                     y0_m: float | None = None, seed: int = 0) -> tuple[Experiment, Experiment, Multisine]:
     """The slave-free and master-locked experiments on the nonlinear simulator."""
     import dataclasses
@@ -406,7 +411,7 @@ class Comparison:
                 "paper_eq13_15": pack(self.ideal), "errors": self.errors()}
 
 
-def compare(model, gains: str, delay_s: float, *, architecture: str = "4ch", rig: Rig = Rig()) -> Comparison:
+def compare(model: Model, gains: str, delay_s: float, *, architecture: str = "4ch", rig: Rig = Rig()) -> Comparison:
     """Identify H on the simulator and compute both predictions at the same lines."""
     from pneu_sim.control.scenario import Scenario
 

@@ -21,6 +21,11 @@ held-contact verdict, the scenario's verdict, its contact-force and free-motion 
 """
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from pneu_sim.control.scenario import Model
+
 import argparse
 import dataclasses
 import json
@@ -73,7 +78,7 @@ TIE = 0.01
 """Costs within this of the least are a tie."""
 
 
-def evaluate(model, case: Case, architecture: str) -> dict:
+def evaluate(model: Model, case: Case, architecture: str) -> dict:
     """One case, one architecture: held-contact verdict and the standard scenario's metrics."""
     from pneu_sim.studies.displayed import grip_model
     from pneu_sim.studies.rig_study import contact, scenario_run
@@ -118,7 +123,7 @@ def cost(rows: list[dict], reference: list[dict]) -> float:
     return total / len(rows)
 
 
-def _with(model, **changes):
+def _with(model: Model, **changes):
     return dataclasses.replace(model, passivity=dataclasses.replace(model.passivity, **changes))
 
 
@@ -136,7 +141,7 @@ def _choose(scored: list[tuple[dict, float]], current: dict) -> dict:
     return next((p for p in ties if all(current[k] == v for k, v in p.items())), best[0])
 
 
-def tune(model, cases=TUNING_SET, jobs: int | None = None, progress=lambda _m: None) -> dict:
+def tune(model: Model, cases=TUNING_SET, jobs: int | None = None, progress=lambda _m: None) -> dict:
     """Both stages on ``cases`` (module docstring): every candidate's cost and the chosen values."""
     from pneu_sim.base.parallel import executor
 
@@ -165,7 +170,7 @@ def tune(model, cases=TUNING_SET, jobs: int | None = None, progress=lambda _m: N
             "chosen_is_current": all(current[k] == v for k, v in chosen.items())}
 
 
-def held_out(model, chosen: dict, cases=HELD_OUT_SET, jobs: int | None = None, progress=lambda _m: None) -> list[dict]:
+def held_out(model: Model, chosen: dict, cases=HELD_OUT_SET, jobs: int | None = None, progress=lambda _m: None) -> list[dict]:
     """4ch, tdpa and tdpa-er (with ``chosen``) on every held-out case."""
     from pneu_sim.base.parallel import executor
 

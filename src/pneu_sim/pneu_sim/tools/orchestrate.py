@@ -24,6 +24,11 @@ This module is ROS-free: it only handles processes, files and the bag.
 """
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from pneu_sim.control.scenario import Model
+
 import argparse
 import ctypes
 import dataclasses
@@ -346,7 +351,7 @@ class Orchestrator:
                 raise RunError(f"{what} timed out after {timeout_s:g} s waiting for {', '.join(late)}")
             time.sleep(0.02)
 
-    def run(self, model) -> dict:
+    def run(self, model: Model) -> dict:
         env = node_environment(self.domain, params_dir=self.params_dir)
         self.bag.parent.mkdir(parents=True, exist_ok=True)
         with tempfile.TemporaryDirectory(prefix="pneu_orch_") as tmp:
@@ -466,7 +471,7 @@ class Orchestrator:
             print(text, file=sys.stderr)
 
 
-def orchestrate(scenario: Scenario, model, bag: Path, domain: int, progress: bool = True,
+def orchestrate(scenario: Scenario, model: Model, bag: Path, domain: int, progress: bool = True,
                 plot: Path | None = None, rt_priority: int = 0, allow_exit: tuple[str, ...] = (),
                 drivers: dict[str, str] | None = None, driver_timeout_s: float = 0.005,
                 live: tuple[str, int] | None = None) -> dict:
