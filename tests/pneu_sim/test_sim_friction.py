@@ -12,10 +12,11 @@ import math
 
 import numpy as np
 import pytest
+from friction_reference import simulate_mass
 from scipy.optimize import brentq
 
 from pneu_sim.model import kernel
-from pneu_sim.model.friction import FrictionParams, friction_force, simulate_mass, stick_velocity, stribeck_force
+from pneu_sim.model.friction import FrictionParams, friction_force, stick_velocity, stribeck_force
 from pneu_sim.model.params import InvalidField, load, params_dir
 
 SUBSTEP_S = 0.5e-3

@@ -10,6 +10,7 @@ from __future__ import annotations
 import dataclasses
 import math
 
+import leakage_reference as LK
 import numpy as np
 import pytest
 
@@ -33,7 +34,7 @@ def _mid_volume(cyl) -> float:
 
 def _closed(packed: np.ndarray, krt: float, v: float, p_p0: float, p_n0: float, duration_s: float) -> np.ndarray:
     out = np.empty((int(round(duration_s / SUBSTEP_S)) + 1, 2))
-    leakage.simulate_closed_chambers(packed, krt, v, v, p_p0, p_n0, SUBSTEP_S, out)
+    LK.simulate_closed_chambers(packed, krt, v, v, p_p0, p_n0, SUBSTEP_S, out)
     return out
 
 
@@ -44,14 +45,14 @@ def test_closed_chamber_drains_at_the_expected_time_constant(model, rig_leak) ->
     packed = pack_leakage(only_rod, cyl)
     g = packed[leakage.K_ROD_N]
     v = _mid_volume(cyl)
-    tau = leakage.drain_time_constant_s(g, cyl, v)
+    tau = LK.drain_time_constant_s(g, cyl, v)
     assert 30.0 < tau < 300.0            # the rig's estimate: 93 s (a seal-less, lapped fit)
     out = _closed(packed, cyl.krT, v, INITIAL_PA, INITIAL_PA, 6.0 * tau)
     t = np.arange(out.shape[0]) * SUBSTEP_S
     pa = cyl.exhaust_pressure_Pa
 
     # the Riccati solution, exactly
-    np.testing.assert_allclose(out[:, 1], leakage.drain_exact_Pa(t, g, cyl, v, INITIAL_PA), rtol=1e-9)
+    np.testing.assert_allclose(out[:, 1], LK.drain_exact_Pa(t, g, cyl, v, INITIAL_PA), rtol=1e-9)
     np.testing.assert_allclose(out[:, 0], out[:, 1], rtol=0, atol=0)   # P drains like N (same bushing)
 
     # exponential fitted to (P - P_a) / (P + P_a) over the whole run: tau
@@ -76,7 +77,7 @@ def test_chambers_equalize_across_the_piston(model, rig_leak) -> None:
     v = _mid_volume(cyl)
     p_low = cyl.exhaust_pressure_Pa
     mean = 0.5 * (INITIAL_PA + p_low)
-    tau = leakage.equalization_time_constant_s(g, cyl, v, mean)
+    tau = LK.equalization_time_constant_s(g, cyl, v, mean)
     assert 1.0 < tau < 60.0              # the rig's estimate: 7 s
     out = _closed(packed, cyl.krT, v, INITIAL_PA, p_low, 4.0 * tau)
     t = np.arange(out.shape[0]) * SUBSTEP_S

@@ -19,6 +19,7 @@ from __future__ import annotations
 import dataclasses
 import math
 
+import line_reference as LR
 import numpy as np
 import pytest
 
@@ -47,7 +48,7 @@ def _line(model, length_m: float) -> L.LineParams:
 def _modes(model, gas, length_m: float, bar: float, end: str) -> tuple[np.ndarray, tuple]:
     line = _line(model, length_m)
     packed = L.pack_line(line, gas, model.cylinder, SUBSTEP_S)
-    ev = L.linearized_line_poles(packed, model.cylinder, 0.0 if end == "blocked" else OPEN_END_M3, bar * 1e5)
+    ev = LR.linearized_line_poles(packed, model.cylinder, 0.0 if end == "blocked" else OPEN_END_M3, bar * 1e5)
     ev = ev[ev.imag > 1.0]
     ev = ev[np.argsort(ev.imag)][:3]
     return ev, E.modes(E.TubeAir.from_params(line, gas, model.cylinder, bar * 1e5), end, 3)
@@ -84,7 +85,7 @@ def test_modes_as_rk4_realizes_them(model, gas, length_m: float, end: str) -> No
         line = _line(model, length_m)
         packed = L.pack_line(line, gas, model.cylinder, SUBSTEP_S)
         vol = 0.0 if end == "blocked" else OPEN_END_M3
-        jac = L.linearized_line(packed, model.cylinder, vol, bar * 1e5)[1:, 1:]
+        jac = LR.linearized_line(packed, model.cylinder, vol, bar * 1e5)[1:, 1:]
         lam = np.linalg.eigvals(jac)
         z = lam * SUBSTEP_S
         amp = 1 + z + z ** 2 / 2 + z ** 3 / 6 + z ** 4 / 24
@@ -108,7 +109,7 @@ def test_frequency_response_against_the_exact_line(model, gas, length_m: float, 
     packed = L.pack_line(line, gas, model.cylinder, SUBSTEP_S)
     f = np.linspace(1.0, 200.0, 400)
     exact = np.abs(E.frequency_response(f, E.TubeAir.from_params(line, gas, model.cylinder, bar * 1e5), "blocked"))
-    lumped = np.abs(L.line_frequency_response(packed, model.cylinder, 0.0, bar * 1e5, f))
+    lumped = np.abs(LR.line_frequency_response(packed, model.cylinder, 0.0, bar * 1e5, f))
     np.testing.assert_allclose(lumped, exact, rtol=0.21)
     below = f < E.modes(E.TubeAir.from_params(line, gas, model.cylinder, bar * 1e5), "blocked", 1)[0] \
         .natural_frequency_Hz * 0.8

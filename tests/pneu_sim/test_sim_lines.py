@@ -5,9 +5,9 @@ These check the segmented ladder's discretization against solutions of the same 
 exact laminar line in ``test_sim_line_losses.py``.
 
 References: the analytic ``L / c`` and quarter-wave ``c / (4 L)`` (with the
-laminar-friction and end-volume shifts of :func:`lines.blocked_resonance_Hz`)
+laminar-friction and end-volume shifts of :func:`line_reference.blocked_resonance_Hz`)
 and an independent method-of-characteristics solution of the same
-distributed line (:func:`lines.characteristics_reference`).  The lumped
+distributed line (:func:`line_reference.characteristics_reference`).  The lumped
 model is integrated exactly as the kernel would: RK4, 0.5 ms substeps,
 segments from :func:`lines.auto_segments`.
 """
@@ -16,6 +16,7 @@ from __future__ import annotations
 import dataclasses
 import math
 
+import line_reference as LR
 import numpy as np
 import pytest
 
@@ -84,7 +85,7 @@ def test_length_zero_is_exactly_no_line(model, gas) -> None:
     ps, pe, temp = cyl.supply_pressure_Pa, cyl.exhaust_pressure_Pa, cyl.temperature_K
     flow = lambda t, p: physical_flow(valve.rated_input_V, p, valve, ps, pe, temp)  # noqa: E731
     volume = cyl.dead_volume_m3 + cyl.piston_area_m2 * cyl.stroke_m / 2.0
-    run = lines.simulate_line(packed, cyl, volume, pe, 0.05, SUBSTEP_S, inlet_flow=flow)
+    run = LR.simulate_line(packed, cyl, volume, pe, 0.05, SUBSTEP_S, inlet_flow=flow)
     p = pe
     alone = [p]
     f = lambda pp: cyl.krT * flow(0.0, pp) / volume  # noqa: E731
@@ -130,7 +131,7 @@ def test_travel_time(model, gas, length_m: float) -> None:
 
     The arrival is the half-rise of the far-end pressure to its first plateau
     (taken at 2 L / c, before the reflection comes back).  A lumped end node
-    fills with ``tau = Z_c C_end`` (:func:`lines.end_volume_lag_s`), which
+    fills with ``tau = Z_c C_end`` (:func:`line_reference.end_volume_lag_s`), which
     delays the half-rise by ``tau ln 2``; removing it leaves the propagation
     time of the line.  The half-rise itself is compared with the exact
     distributed solution: within one substep.
@@ -138,17 +139,17 @@ def test_travel_time(model, gas, length_m: float) -> None:
     cyl = model.cylinder
     line = LineParams(length_m, DIAMETER_M)
     packed = lines.pack_line(line, gas, cyl, SUBSTEP_S, turbulent=False)
-    t_wave = lines.travel_time_s(line, gas, cyl)
+    t_wave = LR.travel_time_s(line, gas, cyl)
     source = lambda t: MEAN_PRESSURE_PA + SMALL_STEP_PA  # noqa: E731
-    run = lines.simulate_line(packed, cyl, 0.0, MEAN_PRESSURE_PA, 3.0 * t_wave, SUBSTEP_S, inlet_pressure=source)
-    moc = lines.characteristics_reference(line, gas, cyl, 0.0, MEAN_PRESSURE_PA, 3.0 * t_wave, MOC_REACHES,
+    run = LR.simulate_line(packed, cyl, 0.0, MEAN_PRESSURE_PA, 3.0 * t_wave, SUBSTEP_S, inlet_pressure=source)
+    moc = LR.characteristics_reference(line, gas, cyl, 0.0, MEAN_PRESSURE_PA, 3.0 * t_wave, MOC_REACHES,
                                           inlet_pressure=source, turbulent=False)
 
-    def half_rise(r: lines.LineRun) -> float:
+    def half_rise(r: LR.LineRun) -> float:
         plateau = np.interp(2.0 * t_wave, r.time_s, r.chamber_pressure_Pa)
         return _crossing_time(r.time_s, r.chamber_pressure_Pa, 0.5 * (MEAN_PRESSURE_PA + plateau))
 
-    lag = lines.end_volume_lag_s(line, gas, cyl, packed[lines.L_ADDED_VOLUME]) * math.log(2.0)
+    lag = LR.end_volume_lag_s(line, gas, cyl, packed[lines.L_ADDED_VOLUME]) * math.log(2.0)
     t_lumped = half_rise(run)
     t_exact = half_rise(moc)
     np.testing.assert_allclose(t_lumped - lag, t_wave, rtol=0.05)   # measured: -2.3 %, +0.7 %, +0.7 %
@@ -164,21 +165,21 @@ def test_blocked_resonance(model, gas, length_m: float, mean_pressure_Pa: float)
     line = LineParams(length_m, DIAMETER_M)
     packed = lines.pack_line(line, gas, cyl, SUBSTEP_S, turbulent=False)
     quarter = lines.wave_speed_m_per_s(gas, cyl) / (4.0 * length_m)
-    assert lines.blocked_resonance_Hz(line, gas, cyl) == pytest.approx(quarter, rel=1e-12)
-    expected = lines.blocked_resonance_Hz(line, gas, cyl, mean_pressure_Pa)
+    assert LR.blocked_resonance_Hz(line, gas, cyl) == pytest.approx(quarter, rel=1e-12)
+    expected = LR.blocked_resonance_Hz(line, gas, cyl, mean_pressure_Pa)
     assert 0.95 * quarter < expected < quarter   # friction shift: -0.0 % (1 m, 3 bar) .. -4.1 % (10 m, 1 bar)
 
-    t_wave = lines.travel_time_s(line, gas, cyl)
+    t_wave = LR.travel_time_s(line, gas, cyl)
     source = lambda t: mean_pressure_Pa + SMALL_STEP_PA  # noqa: E731
-    run = lines.simulate_line(packed, cyl, 0.0, mean_pressure_Pa, 16.0 * t_wave, SUBSTEP_S, inlet_pressure=source)
+    run = LR.simulate_line(packed, cyl, 0.0, mean_pressure_Pa, 16.0 * t_wave, SUBSTEP_S, inlet_pressure=source)
     ringing = _ringing_Hz(run.time_s, run.chamber_pressure_Pa, mean_pressure_Pa + SMALL_STEP_PA, 0.5 * t_wave)
     np.testing.assert_allclose(ringing, expected, rtol=0.10)   # measured: -1.5 % .. +1.8 %
 
     # The lumped model's first pole against the distributed line's (laminar, at rest).
-    poles = lines.linearized_line_poles(packed, cyl, 0.0, mean_pressure_Pa)
+    poles = LR.linearized_line_poles(packed, cyl, 0.0, mean_pressure_Pa)
     first = poles[poles.imag > 0.0][0]
     np.testing.assert_allclose(first.imag / (2.0 * math.pi), expected, rtol=0.02)   # measured: <= 0.41 %
-    alpha = lines.laminar_damping_per_s(line, gas, cyl, mean_pressure_Pa)
+    alpha = LR.laminar_damping_per_s(line, gas, cyl, mean_pressure_Pa)
     np.testing.assert_allclose(-first.real, alpha / 2.0, rtol=0.02)
 
 
@@ -187,7 +188,7 @@ def test_end_volume_lowers_the_resonance(model, gas) -> None:
     cyl = model.cylinder
     line = LineParams(1.0, DIAMETER_M)
     c = lines.wave_speed_m_per_s(gas, cyl)
-    f = lines.blocked_resonance_Hz(line, gas, cyl, None, cyl.dead_volume_m3)
+    f = LR.blocked_resonance_Hz(line, gas, cyl, None, cyl.dead_volume_m3)
     theta = 2.0 * math.pi * f * line.length_m / c
     np.testing.assert_allclose(theta * math.tan(theta), line.volume_m3 * cyl.krT / (c * c * cyl.dead_volume_m3),
                                rtol=1e-9)
@@ -215,18 +216,18 @@ def test_step_response_through_5m_line(model, gas) -> None:
     line = LineParams(5.0, DIAMETER_M)
     duration = 0.6
     span = ps - pe
-    t_wave = lines.travel_time_s(line, gas, cyl)
+    t_wave = LR.travel_time_s(line, gas, cyl)
 
     packed = lines.pack_line(line, gas, cyl, SUBSTEP_S)
     n = lines.line_state_size(packed) // 2
     simple = lines.pack_line(line, gas, cyl, SUBSTEP_S, segments=0)
     fine = lines.pack_line(line, gas, cyl, SUBSTEP_S / 4.0, segments=4 * n)
     runs = {
-        "kernel": lines.simulate_line(packed, cyl, volume, pe, duration, SUBSTEP_S, inlet_flow=flow),
-        "fine": lines.simulate_line(fine, cyl, volume, pe, duration, SUBSTEP_S / 4.0, inlet_flow=flow),
-        "simple": lines.simulate_line(simple, cyl, volume, pe, duration, SUBSTEP_S, inlet_flow=flow),
+        "kernel": LR.simulate_line(packed, cyl, volume, pe, duration, SUBSTEP_S, inlet_flow=flow),
+        "fine": LR.simulate_line(fine, cyl, volume, pe, duration, SUBSTEP_S / 4.0, inlet_flow=flow),
+        "simple": LR.simulate_line(simple, cyl, volume, pe, duration, SUBSTEP_S, inlet_flow=flow),
     }
-    ref = lines.characteristics_reference(line, gas, cyl, volume, pe, duration, MOC_REACHES, inlet_flow=flow)
+    ref = LR.characteristics_reference(line, gas, cyl, volume, pe, duration, MOC_REACHES, inlet_flow=flow)
     t = runs["kernel"].time_s
     p_ref = np.interp(t, ref.time_s, ref.chamber_pressure_Pa)
     port_ref = np.interp(t, ref.time_s, ref.port_pressure_Pa)
@@ -278,7 +279,7 @@ def test_kernel_valve_through_a_line_is_stable(model, gas, length_m: float, inpu
     poly = model.valve.packed()
     packed = lines.pack_line(LineParams(length_m, DIAMETER_M), gas, cyl, SUBSTEP_S)
     flow = lambda t, p: kernel.poly_flow(poly, input_V, p)  # noqa: E731
-    run = lines.simulate_line(packed, cyl, cyl.dead_volume_m3, MEAN_PRESSURE_PA, 3.0, SUBSTEP_S, inlet_flow=flow)
+    run = LR.simulate_line(packed, cyl, cyl.dead_volume_m3, MEAN_PRESSURE_PA, 3.0, SUBSTEP_S, inlet_flow=flow)
     balance = brentq(lambda p: kernel.poly_flow(poly, input_V, p), 0.5e5, 6.0e5)
     span = cyl.supply_pressure_Pa - cyl.exhaust_pressure_Pa
     for p in (run.chamber_pressure_Pa, run.port_pressure_Pa):

@@ -20,12 +20,13 @@ import math
 
 import numpy as np
 import pytest
+from friction_reference import simulate_mass
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.integrate import solve_ivp
 
 from pneu_sim.model import kernel
-from pneu_sim.model.friction import FrictionParams, bristle_deflection, lugre_force, simulate_mass
+from pneu_sim.model.friction import FrictionParams, bristle_deflection, lugre_force
 from pneu_sim.model.params import InvalidField, load, params_dir
 
 SUBSTEP_S = 0.5e-3
@@ -188,9 +189,11 @@ def test_stick_slip_at_low_speed() -> None:
 
 def _spring_run(fr: np.ndarray, k: float, v_drive: float, b: float, n: int, mass: float = MASS_KG) -> np.ndarray:
     """``[y, v]`` of the rod pulled through spring ``k`` whose end moves at ``v_drive``, with the kernel's scheme:
-    RK4 on ``[y, v]`` with the bristles held (:func:`pneu_sim.model.friction._mass_rhs`, the spring force at each
+    RK4 on ``[y, v]`` with the bristles held (:func:`friction_reference._mass_rhs`, the spring force at each
     stage's own state), then :func:`pneu_sim.model.friction.bristle_update` after each 0.5 ms substep."""
-    from pneu_sim.model.friction import _mass_rhs, bristle_update
+    from friction_reference import _mass_rhs
+
+    from pneu_sim.model.friction import bristle_update
 
     h = SUBSTEP_S
     x = np.zeros(4)

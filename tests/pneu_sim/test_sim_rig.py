@@ -4,7 +4,7 @@ References: the runs of the code before the rig was wired in
 (``data/paper_fingerprint.json`` and ``data/paper_reference.npz``, see
 :mod:`paper_fingerprint`), the travel time ``L / c``
 of :mod:`pneu_sim.model.lines`, the closed-chamber drain of
-:func:`pneu_sim.model.leakage.drain_exact_Pa` (exact Riccati solution),
+:func:`leakage_reference.drain_exact_Pa` (exact Riccati solution),
 the static balance of Karnopp's stick model, and ``scipy.optimize.brentq``.
 """
 from __future__ import annotations
@@ -18,6 +18,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+import leakage_reference as LK
+import line_reference as LR
 import numpy as np
 import pytest
 from paper_fingerprint import (
@@ -161,7 +163,7 @@ def test_pure_python_kernel_matches_numba_with_the_rig() -> None:
 
 @pytest.mark.parametrize("length_m", [2.0, 5.0])
 def test_the_kernels_hose_is_the_validated_line_model(model, length_m: float) -> None:
-    """Valve step, rod held by stiction: chamber P follows :func:`lines.simulate_line` (checked against the
+    """Valve step, rod held by stiction: chamber P follows :func:`line_reference.simulate_line` (checked against the
     method of characteristics in test_sim_lines) to rounding, and stays put for the travel time L / c."""
     opts = model.cylinder_options("paper", length_m, "slave", 0)
     held = FrictionParams(1e6, 1e6, 5e-3, 2.0, 0.0, 1.0)  # breakaway far above any gas force: the rod never moves
@@ -170,7 +172,7 @@ def test_the_kernels_hose_is_the_validated_line_model(model, length_m: float) ->
     assert x0.size == kernel.STATE_SIZE + (4 if opts["lines"].gas.frequency_dependent else 2) * sum(cyl.line_segments)
     h = model.period_ns / 1e9 / model.substeps
     assert cyl.line_segments[0] == lines.auto_segments(opts["lines"].p, opts["lines"].gas, model.cylinder, h)
-    travel = lines.travel_time_s(opts["lines"].p, opts["lines"].gas, model.cylinder)
+    travel = LR.travel_time_s(opts["lines"].p, opts["lines"].gas, model.cylinder)
     periods = int(round(4 * travel / (PERIOD_NS / 1e9)))
     cyl.write(10.0)
     p_kernel = [x0[kernel.PP]]
@@ -180,7 +182,7 @@ def test_the_kernels_hose_is_the_validated_line_model(model, length_m: float) ->
         assert cyl.state[kernel.Y] == 0.05
     packed = lines.pack_line(opts["lines"].p, opts["lines"].gas, model.cylinder, h)
     poly = model.valve.packed()
-    ref = lines.simulate_line(packed, model.cylinder, model.cylinder.volumes(0.05)[0], x0[kernel.PP],
+    ref = LR.simulate_line(packed, model.cylinder, model.cylinder.volumes(0.05)[0], x0[kernel.PP],
                               periods * PERIOD_NS / 1e9, h, inlet_flow=lambda t, p: kernel.poly_flow(poly, 10.0, p))
     np.testing.assert_allclose(p_kernel, ref.chamber_pressure_Pa[::model.substeps], rtol=1e-12)
     t = np.arange(periods + 1) * PERIOD_NS / 1e9
@@ -224,12 +226,12 @@ def test_leakage_in_the_kernel_drains_closed_chambers_at_the_expected_rate(model
     cyl._x[kernel.PP] = cyl._x[kernel.PN] = p0
     g = leakage.pack_leakage(leak, model.cylinder)[leakage.K_ROD_P]
     volume = model.cylinder.volumes(0.05)[0]
-    tau = leakage.drain_time_constant_s(g, model.cylinder, volume)
+    tau = LK.drain_time_constant_s(g, model.cylinder, volume)
     steps = int(round(0.5 * tau / (PERIOD_NS / 1e9)))
     for k in range(steps):
         cyl.advance(k * PERIOD_NS, (k + 1) * PERIOD_NS)
     t = steps * PERIOD_NS / 1e9
-    expected = float(leakage.drain_exact_Pa(np.array(t), g, model.cylinder, volume, p0))
+    expected = float(LK.drain_exact_Pa(np.array(t), g, model.cylinder, volume, p0))
     x = cyl.state
     assert x[kernel.Y] == 0.05 and x[kernel.V] == 0.0  # balanced: the piston does not move
     np.testing.assert_allclose([x[kernel.PP], x[kernel.PN]], expected, rtol=1e-6)  # RK4 at 0.5 ms vs exact
