@@ -28,7 +28,7 @@ from __future__ import annotations
 
 import struct
 from collections.abc import Callable
-from typing import Any
+from typing import Any, Protocol
 
 from .msg import MSG_TYPES, Message
 
@@ -587,7 +587,13 @@ def serialize_joint_state(stamp_ns: int, name: str, position: float, velocity: f
     return f(stamp_ns, position, velocity, effort)
 
 
-def fluid_pressure_serializer(frame_id: str = '') -> Callable[[int, float, float], bytes]:
+class FluidPressureSerializer(Protocol):
+    """``f(stamp_ns, pascal, variance=0.0) -> bytes`` (:func:`fluid_pressure_serializer`)."""
+
+    def __call__(self, stamp_ns: int, pascal: float, variance: float = 0.0) -> bytes: ...
+
+
+def fluid_pressure_serializer(frame_id: str = '') -> FluidPressureSerializer:
     """Compile a serializer for ``sensor_msgs/msg/FluidPressure``.
 
     Parameters

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 from pneu_msgs_py import cdr
 from pneu_msgs_py.msg import JointState
-from pneu_sim.control.safety import Supervisor, remote_from_joint_state, supervisor_for
+from pneu_sim.control.safety import RemoteSample, Supervisor, remote_from_joint_state, supervisor_for
 from pneu_sim.control.scenario import Model
 from pneu_sim.drivers.driver import DriverFault, Sensors
 from pneu_sim.drivers.sim_plant import SimulatedCylinder, simulated_cylinder
@@ -84,7 +84,7 @@ class ControlSide:
         self._began_ns = 0
         self._applied_after_fault: float | None = None
         self._reader_session: str | None = None
-        self._reader = None
+        self._reader: Callable[[bytes], RemoteSample | None] | None = None
 
     @property
     def mode(self) -> str:
@@ -122,12 +122,13 @@ class ControlSide:
         :func:`pneu_msgs_py.cdr.joint_state_energy_reader`); anything else goes
         through the general decoder, which names what is wrong.
         """
-        if session != self._reader_session:
+        reader = self._reader
+        if reader is None or session != self._reader_session:
             peer = "slave" if self.role == "master" else "master"
-            self._reader = (cdr.joint_state_energy_reader(peer, session) if self.energy
-                            else cdr.joint_state_reader(peer, session))
+            reader = self._reader = (cdr.joint_state_energy_reader(peer, session) if self.energy
+                                     else cdr.joint_state_reader(peer, session))
             self._reader_session = session
-        got = self._reader(data)
+        got = reader(data)
         if got is not None:
             return self.receive(Remote(*got), now_ns)
         try:

@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -152,7 +152,7 @@ class SimulatedCylinder:
         """Segments of the hoses of chambers P and N (0: no hose, or reduced to its volume)."""
         self._x = kernel.new_state(p0, p0, start_m, env.contact_position_m, kernel.rig_state_size(self._rig))
         base = kernel.STATE_SIZE
-        if line_p is not None:
+        if line_p is not None and line_n is not None:
             np_ = line_state_size(line_p)
             nn = line_state_size(line_n)
             self._x[base:base + np_] = line_initial_state(line_p, p0)
@@ -160,7 +160,9 @@ class SimulatedCylinder:
         if kernel.has_bristles(self._rig):  # bristles relaxed, anchored where the rod starts
             self._x[kernel.friction_offset(self._rig) + 1] = start_m
         self._work = kernel.new_work(self._x.size)
-        self._sensors = RigSensors(sensors, period_s, seed) if sensors is not None else None
+        self._sensors = None
+        if sensors is not None and period_s is not None and seed is not None:  # both checked above
+            self._sensors = RigSensors(sensors, period_s, seed)
         self._last_read: Sensors | None = None
         self._ref = np.zeros(4)
         self._u = 0.0
@@ -256,17 +258,19 @@ class SimulatedCylinder:
 
 def simulated_cylinder(model: Model, role: str, start_m: float, *, plant: str = "paper",
                        hose_m: float | HoseLengths | None = None, seed: int = 0, supply_Pa: float | None = None,
-                       **load: Any) -> SimulatedCylinder:
+                       hand: HandParams | None = None, reference: Reference | None = None,
+                       environment: EnvironmentParams | None = None) -> SimulatedCylinder:
     """The simulated cylinder of ``role`` in a scenario: the one place one is assembled from a model.
 
     The model's cylinder and valve characteristic at ``supply_Pa``
     (:meth:`pneu_sim.control.scenario.Model.plant_parts`), its substeps, the
     ``plant``'s options for ``role`` (hoses ``hose_m``, and for ``rig`` friction,
     leakage, valve dynamics and sensors drawing from ``seed``:
-    :meth:`~pneu_sim.control.scenario.Model.cylinder_options`), and ``load``:
-    :class:`SimulatedCylinder`'s ``hand`` and ``reference``, or ``environment``.
+    :meth:`~pneu_sim.control.scenario.Model.cylinder_options`), and its load:
+    ``hand`` and ``reference``, or ``environment`` (as :class:`SimulatedCylinder`).
     (Test rigs with their own loads, the transparency experiment's for one,
     construct :class:`SimulatedCylinder` themselves.)
     """
     return SimulatedCylinder(*model.plant_parts(supply_Pa), start_m, substeps=model.substeps,
-                             **model.cylinder_options(plant, hose_m, role, seed), **load)
+                             hand=hand, reference=reference, environment=environment,
+                             **model.cylinder_options(plant, hose_m, role, seed))

@@ -136,7 +136,7 @@ class RigSensors:
         Seed of ``numpy.random.default_rng``.
     """
 
-    def __init__(self, params: SensorParams, sample_period_s: float, seed: int) -> None:
+    def __init__(self, params: SensorParams, sample_period_s: float, seed: int | np.random.SeedSequence) -> None:
         if not (math.isfinite(sample_period_s) and sample_period_s > 0.0):
             raise ValueError(f"sample_period_s must be > 0, got {sample_period_s!r}")
         self.params = params

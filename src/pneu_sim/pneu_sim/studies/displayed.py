@@ -43,7 +43,7 @@ model with ``HOSE_M`` hoses and the experimental gains.
 """
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
     from pneu_sim.control.scenario import Model
@@ -147,8 +147,8 @@ def impedance_at(t_s: np.ndarray, force_N: np.ndarray, position_m: np.ndarray, f
         raise ValueError(f"the run ends before {periods} periods from {start_s:g} s")
     w = 2.0 * math.pi * frequency_Hz
     zs, amps = [], []
-    for k in range(periods):
-        sel = (t >= start_s + k * period) & (t < start_s + (k + 1) * period)
+    for j in range(periods):
+        sel = (t >= start_s + j * period) & (t < start_s + (j + 1) * period)
         if np.count_nonzero(sel) < 8:
             raise ValueError("too few samples in a period")
         if not (np.all(np.isfinite(f[sel])) and np.all(np.isfinite(y[sel]))):
@@ -229,7 +229,7 @@ def displayed_impedance(model: Model, environment: str, delay_s: float, *, archi
     tc = (run.contact_ns - t0) / M.NS_PER_S
     idx = np.clip(np.searchsorted(tc, ts[window], side="right") - 1, 0, max(tc.size - 1, 0))
     in_contact = bool(tc.size and np.all(run.contact[idx]))
-    out = {"frequency_Hz": PROBE_HZ, "environment_impedance": {"stiffness_N_per_m": ze.real, "damping_Ns_per_m":
+    out: dict[str, Any] = {"frequency_Hz": PROBE_HZ, "environment_impedance": {"stiffness_N_per_m": ze.real, "damping_Ns_per_m":
                                                      env.damping_Ns_per_m},
            "in_contact": in_contact, "displayed": None, "slave": None, "stiffness_ratio": None,
            "damping_ratio": None, "force_tracking_rms_N": None, "reason": None,

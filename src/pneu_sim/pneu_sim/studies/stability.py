@@ -555,6 +555,39 @@ def nyquist_curves(model: Model, environment: str, gains: str, delays: list[floa
              + ", 0.1-20 Hz", loop_gain(model, environment, gains, d, w)) for d in delays]
 
 
+def contact_stability(model: Model, environment: str, gains: str, delays: list[float], *,
+                      architecture: str = "4ch", plant: str = "paper", hose_m: float | None = None,
+                      sweep: bool = False) -> dict:
+    """Stability in contact at each of ``delays`` (s, increasing): what ``python -m pneu_sim.stability`` prints.
+
+    Each row: the sampled-data model's spectral radius and dominant mode (:func:`dominant_mode`; with
+    ``sweep`` also the simulator's verdict, :func:`delay_sweep`), the continuous Eq. (14)/(16)'s right-half-plane
+    roots and margins at the row's delay.  Also the largest stable delay of the continuous model (exact delay
+    and Padé order 6) and of the sweep (the last delay before the first predicted unstable one; None when the
+    first is unstable).
+    """
+    if sweep:
+        result = delay_sweep(model, environment, gains, delays, architecture=architecture, plant=plant,
+                             hose_m=hose_m)
+    else:
+        law = law_of(architecture)
+        result = {"environment": environment, "gains": gains, "architecture": architecture, "plant": plant,
+                  "hose_m": hose_m, "delays_s": delays,
+                  "rows": [dominant_mode(model, environment, gains, law, d, plant=plant, hose_m=hose_m)
+                           for d in delays]}
+    for r in result["rows"]:
+        r["continuous_rhp_roots"] = continuous_rhp_roots(model, environment, gains, r["delay_s"])
+        r["margins"] = margins(model, environment, gains, r["delay_s"])
+    result["largest_stable_delay_continuous_s"] = largest_stable_delay_continuous(model, environment, gains)
+    result["largest_stable_delay_continuous_pade6_s"] = largest_stable_delay_continuous(
+        model, environment, gains, pade_order=6)
+    rows = result["rows"]
+    first = _first_unstable([r["predicted"] for r in rows])
+    first = len(rows) if first is None else first
+    result["largest_stable_delay_sampled_s"] = rows[first - 1]["delay_s"] if first > 0 else None
+    return result
+
+
 def command(argv: list[str] | None) -> int:
     from pneu_sim.analysis.metrics import oscillation_text
     from pneu_sim.base.cli import check_writable, json_safe
@@ -591,26 +624,9 @@ def command(argv: list[str] | None) -> int:
     model = load_model(args.params_dir)
     model.controller(Scenario(args.env, 0.0, gains=args.gains, architecture=args.arch, plant=args.plant,
                               hose_m=hose))
-    law = law_of(args.arch)
-    if args.sweep:
-        result = delay_sweep(model, args.env, args.gains, delays, architecture=args.arch, plant=args.plant,
-                             hose_m=hose)
-    else:
-        result = {"environment": args.env, "gains": args.gains, "architecture": args.arch, "plant": args.plant,
-                  "hose_m": hose, "delays_s": delays,
-                  "rows": [dominant_mode(model, args.env, args.gains, law, d, plant=args.plant, hose_m=hose)
-                           for d in delays]}
-    for r in result["rows"]:
-        r["continuous_rhp_roots"] = continuous_rhp_roots(model, args.env, args.gains, r["delay_s"])
-        r["margins"] = margins(model, args.env, args.gains, r["delay_s"])
-    result["largest_stable_delay_continuous_s"] = largest_stable_delay_continuous(model, args.env, args.gains)
-    result["largest_stable_delay_continuous_pade6_s"] = largest_stable_delay_continuous(
-        model, args.env, args.gains, pade_order=6)
-    rows = result["rows"]
-    first = _first_unstable([r["predicted"] for r in rows])
-    unstable = first is not None
-    first = len(rows) if first is None else first
-    result["largest_stable_delay_sampled_s"] = rows[first - 1]["delay_s"] if first > 0 else None
+    result = contact_stability(model, args.env, args.gains, delays, architecture=args.arch, plant=args.plant,
+                               hose_m=hose, sweep=args.sweep)
+    unstable = result["largest_stable_delay_sampled_s"] != result["rows"][-1]["delay_s"]
     if args.nyquist is not None:
         from pneu_sim.analysis.plots import plot_nyquist
 
