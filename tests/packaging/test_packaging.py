@@ -107,10 +107,11 @@ def test_ros_wheels_are_pinned() -> None:
 
 
 def test_only_the_middleware_module_imports_rclpy() -> None:
-    """Node code never imports rclpy; pneu_msgs_py.middleware is the one place."""
+    """Node code never imports rclpy; pneu_msgs_py.middleware is the one place, with its seam on rclpy's private
+    API (pneu_msgs_py.rclpy_internals)."""
     offenders = []
     for path in (ROOT / "src").rglob("*.py"):
-        if path.name == "middleware.py" and path.parent.name == "pneu_msgs_py":
+        if path.name in ("middleware.py", "rclpy_internals.py") and path.parent.name == "pneu_msgs_py":
             continue
         tree = ast.parse(path.read_text())
         for node in ast.walk(tree):

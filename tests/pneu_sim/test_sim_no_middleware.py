@@ -15,8 +15,8 @@ class _NoRos:
         return None
 sys.meta_path.insert(0, _NoRos())
 import runpy
-sys.argv = ['pneu_sim.studies.simulate'] + sys.argv[1:]
-runpy.run_module('pneu_sim.studies.simulate', run_name='__main__')
+sys.argv = ['pneu_sim.simulate'] + sys.argv[1:]
+runpy.run_module('pneu_sim.simulate', run_name='__main__')
 """
 
 
