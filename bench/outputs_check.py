@@ -44,6 +44,9 @@ from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 from typing import NamedTuple, NoReturn
 
+from pneu_sim.base.cli import run_command
+from pneu_sim.base.errors import PneuError
+
 REPO = Path(__file__).resolve().parents[1]
 PACKAGES = ("pneu_sim", "pneu_msgs_py", "pneu_master", "pneu_slave", "pneu_channel")
 CLIS = ("analyze", "displayed", "fit_valve", "linearize", "live", "orchestrate", "replay", "report", "rig_study",
@@ -104,8 +107,8 @@ class Result(NamedTuple):
     seconds: float
 
 
-class ArgumentError(Exception):
-    """A bad argument: one line, exit code 2."""
+class ArgumentError(PneuError):
+    """A bad argument: one line naming it, exit code 2 (:func:`pneu_sim.base.cli.run_command`)."""
 
 
 class Side(NamedTuple):
@@ -294,14 +297,7 @@ def command(argv: list[str] | None) -> int:
 
 
 def main(argv: list[str] | None = None) -> int:
-    try:
-        return command(argv)
-    except ArgumentError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
-    except KeyboardInterrupt:
-        print("interrupted", file=sys.stderr)
-        return 130
+    return run_command(command, argv)
 
 
 if __name__ == "__main__":
