@@ -20,6 +20,7 @@ a graph test that times out.
 """
 from __future__ import annotations
 
+import functools
 from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
@@ -35,12 +36,7 @@ def raw_taker(subscription: Any, msg_class: Any) -> Callable[[], tuple[bytes, Ma
     ``info`` has ``received_timestamp`` (ns, system clock, stamped by the middleware on arrival) and
     ``publication_sequence_number`` (the writer's).
     """
-    take = subscription.handle.take_message
-
-    def take_raw() -> tuple[bytes, Mapping[str, int]] | None:
-        return take(msg_class, True)
-
-    return take_raw
+    return functools.partial(subscription.handle.take_message, msg_class, True)  # one C call in the loop
 
 
 def parameter_overrides(node: Any) -> Mapping[str, Any]:

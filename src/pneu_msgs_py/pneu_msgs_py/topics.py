@@ -10,7 +10,7 @@ from __future__ import annotations
 import re
 from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import Literal
+from typing import Literal, NamedTuple
 
 from .msg import Bool, DiagnosticArray, Float64, FluidPressure, JointState, Message, String
 
@@ -29,6 +29,7 @@ __all__ = [
     'QosSpec',
     'RECORDER_STATUS',
     'SCENARIO',
+    'SIDE_TOPICS',
     'SLAVE_CONTACT',
     'SLAVE_ENABLE',
     'SLAVE_MASTER_STATE',
@@ -37,6 +38,7 @@ __all__ = [
     'SLAVE_STATE',
     'SLAVE_STATUS',
     'SLAVE_VALVE_CMD',
+    'SideTopics',
     'TOPICS',
     'TopicSpec',
     'get_topic',
@@ -148,6 +150,27 @@ SLAVE_STATUS = '/slave/status'
 CHANNEL_STATUS = '/channel/status'
 RECORDER_STATUS = '/recorder/status'
 SCENARIO = '/scenario'
+
+
+class SideTopics(NamedTuple):
+    """One side's topics: its state, pressures, valve command and status, and the other side's state as it
+    receives it (after the channel)."""
+
+    state: str
+    pressure_p: str
+    pressure_n: str
+    valve_cmd: str
+    status: str
+    remote: str
+
+
+SIDE_TOPICS = {
+    'master': SideTopics(MASTER_STATE, MASTER_PRESSURE_P, MASTER_PRESSURE_N, MASTER_VALVE_CMD, MASTER_STATUS,
+                         MASTER_SLAVE_STATE),
+    'slave': SideTopics(SLAVE_STATE, SLAVE_PRESSURE_P, SLAVE_PRESSURE_N, SLAVE_VALVE_CMD, SLAVE_STATUS,
+                        SLAVE_MASTER_STATE),
+}
+"""Each role's :class:`SideTopics`."""
 
 
 def _specs() -> dict[str, TopicSpec]:

@@ -118,8 +118,7 @@ def published_counts(path: str | Path, recorded: dict[str, int],
     return out
 
 
-SIDE_EXTRA = {"master": (T.MASTER_PRESSURE_P, T.MASTER_PRESSURE_N, T.MASTER_VALVE_CMD),
-              "slave": (T.SLAVE_PRESSURE_P, T.SLAVE_PRESSURE_N, T.SLAVE_VALVE_CMD)}
+SIDE_EXTRA = {role: (t.pressure_p, t.pressure_n, t.valve_cmd) for role, t in T.SIDE_TOPICS.items()}
 
 
 def run_data_from_bag(path: str | Path) -> RunData:

@@ -63,12 +63,6 @@ SIDE_PARAMETERS: tuple[ParamSpec, ...] = (
 """Parameters of both side nodes (all read-only: they cannot change while running)."""
 
 
-def _topics(role: str) -> dict[str, str]:
-    other = "slave" if role == "master" else "master"
-    return {"state": f"/{role}/state", "pressure_p": f"/{role}/pressure_p", "pressure_n": f"/{role}/pressure_n",
-            "valve_cmd": f"/{role}/valve_cmd", "status": f"/{role}/status", "remote": f"/{role}/{other}_state"}
-
-
 class SideNode(NodeProcess):
     """One side's process: parameters, driver, controller side and topics.
 
@@ -109,15 +103,15 @@ class SideNode(NodeProcess):
         self.driver.warm_up()
         self.stop = threading.Event()
         self.delays = DelayStats()
-        names = _topics(self.role)
-        self.pub_state = node.publisher(T.TOPICS[names["state"]])
-        self.pub_pp = node.publisher(T.TOPICS[names["pressure_p"]])
-        self.pub_pn = node.publisher(T.TOPICS[names["pressure_n"]])
-        self.pub_u = node.publisher(T.TOPICS[names["valve_cmd"]])
-        self.pub_status = node.publisher(T.TOPICS[names["status"]])
+        names = T.SIDE_TOPICS[self.role]
+        self.pub_state = node.publisher(T.TOPICS[names.state])
+        self.pub_pp = node.publisher(T.TOPICS[names.pressure_p])
+        self.pub_pn = node.publisher(T.TOPICS[names.pressure_n])
+        self.pub_u = node.publisher(T.TOPICS[names.valve_cmd])
+        self.pub_status = node.publisher(T.TOPICS[names.status])
         self.publishers = [self.pub_state, self.pub_pp, self.pub_pn, self.pub_u, self.pub_status]
         """Every publisher of the node (a subclass adds its own)."""
-        self.sub = node.subscription(T.TOPICS[names["remote"]])
+        self.sub = node.subscription(T.TOPICS[names.remote])
         self.trace = LatencyTrace.from_env(self.name)
         self._pending: list[tuple[bytes, int]] = []
         self._now = 0

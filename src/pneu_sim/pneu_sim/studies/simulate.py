@@ -37,7 +37,6 @@ import json
 import sys
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -78,25 +77,6 @@ def _no_time() -> int:
     return 0
 
 
-@dataclass(frozen=True)
-class _SideTopics:
-    """A side's topics in the bag: its state, pressures, valve command and the other side's state as received."""
-
-    state: str
-    pressure_p: str
-    pressure_n: str
-    valve_cmd: str
-    remote: str
-
-
-SIDE_TOPICS = {
-    "master": _SideTopics(T.MASTER_STATE, T.MASTER_PRESSURE_P, T.MASTER_PRESSURE_N, T.MASTER_VALVE_CMD,
-                          T.MASTER_SLAVE_STATE),
-    "slave": _SideTopics(T.SLAVE_STATE, T.SLAVE_PRESSURE_P, T.SLAVE_PRESSURE_N, T.SLAVE_VALVE_CMD,
-                         T.SLAVE_MASTER_STATE),
-}
-
-
 class _SideRun:
     """One side of an in-process run: its driver and controller, its delay lines, what it read and applied."""
 
@@ -104,7 +84,7 @@ class _SideRun:
                  outgoing: DelayLine[Remote], incoming: DelayLine[Remote]) -> None:
         self.role, self.driver, self.side = role, driver, side
         self.outgoing, self.incoming = outgoing, incoming
-        self.topics = SIDE_TOPICS[role]
+        self.topics = T.SIDE_TOPICS[role]
         self.serialize = side.sample_serializer()
         self.rec = np.empty((n, 6))  # y, v, f, u, P_p, P_n
         self.read_ok = np.zeros(n, dtype=bool)  # the period's reading came
