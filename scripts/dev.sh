@@ -60,6 +60,12 @@ setup() {
     "$venv/bin/python" -m pip install -q --disable-pip-version-check --no-deps --no-build-isolation "${args[@]}"
     echo "$sum" > "$stamp"
   fi
+  # The packages' console scripts go where colcon puts them (lib/<package>/, for `ros2 run`); linked into
+  # the venv's bin/ too, so that after `. .venv/bin/activate` `pneu_slave --help` works.
+  local script
+  for script in "$venv"/lib/pneu_*/pneu_*; do
+    [ -f "$script" ] && [ -x "$script" ] && ln -sfn "$script" "$venv/bin/$(basename "$script")"
+  done
 }
 
 cmd="${1:-}"; [ $# -gt 0 ] && shift

@@ -54,6 +54,28 @@ def test_node_console_scripts_point_at_main(name: str, module: str) -> None:
     assert callable(importlib.import_module(module).main)
 
 
+@pytest.mark.parametrize("name", ["pneu_master", "pneu_slave", "pneu_channel", "pneu_recorder"])
+def test_node_commands_are_on_the_path_after_activate_and_answer_help(name: str) -> None:
+    """``. .venv/bin/activate && pneu_slave --help``, as a user types it: the console script is found on the
+    PATH, answers with its usage and every parameter it declares, exit 0, and starts no node."""
+    import os
+    import subprocess
+
+    activate = ROOT / ".venv" / "bin" / "activate"
+    if not activate.exists():
+        pytest.skip("no .venv here (bash scripts/dev.sh setup makes it)")
+    env = {k: v for k, v in os.environ.items() if k not in ("VIRTUAL_ENV", "PYTHONPATH")}
+    env["PATH"] = "/usr/local/bin:/usr/bin:/bin"
+    res = subprocess.run(["bash", "-c", f". {activate} && command -v {name} && {name} --help"], capture_output=True,
+                         text=True, timeout=60, env=env, cwd="/")
+    assert res.returncode == 0, res.stderr[-2000:]
+    where, _, text = res.stdout.partition("\n")
+    assert where.startswith(str(ROOT / ".venv" / "bin"))
+    assert text.startswith(f"usage: {name} [-h] [--ros-args")
+    for spec in _declared()[name].values():
+        assert f"\n  {spec.name} (" in text, spec.name
+
+
 def test_launch_file_starts_the_graph() -> None:
     path = ROOT / "src" / "pneu_sim" / "launch" / "teleop.launch.py"
     tree = ast.parse(path.read_text())
@@ -71,15 +93,15 @@ def test_launch_file_starts_the_graph() -> None:
 
 
 def _declared() -> dict[str, dict]:
-    from pneu_channel.node import CHANNEL_PARAMETERS
-    from pneu_msgs_py.recorder import RECORDER_PARAMETERS
-    from pneu_sim.nodes.side_node import SIDE_PARAMETERS
+    from pneu_channel.node import ChannelNode
+    from pneu_master.node import MasterNode
+    from pneu_msgs_py.recorder import RecorderNode
     from pneu_slave.node import SlaveNode
 
-    return {"pneu_master": {p.name: p for p in SIDE_PARAMETERS},
-            "pneu_slave": {p.name: p for p in SIDE_PARAMETERS + SlaveNode.extra_parameters},
-            "pneu_channel": {p.name: p for p in CHANNEL_PARAMETERS},
-            "pneu_recorder": {p.name: p for p in RECORDER_PARAMETERS}}
+    return {"pneu_master": {p.name: p for p in MasterNode.PARAMETERS},
+            "pneu_slave": {p.name: p for p in SlaveNode.PARAMETERS},
+            "pneu_channel": {p.name: p for p in ChannelNode.PARAMETERS},
+            "pneu_recorder": {p.name: p for p in RecorderNode.PARAMETERS}}
 
 
 def test_teleop_parameter_file_matches_the_nodes() -> None:

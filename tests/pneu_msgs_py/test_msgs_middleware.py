@@ -148,6 +148,99 @@ def test_parameter_services_describe_accept_and_refuse(nodes) -> None:
         ctx.try_shutdown()
 
 
+class _StockClient:
+    """A stock rclpy client node in its own context (not project code), calling services of a node served by
+    another thread."""
+
+    def __init__(self) -> None:
+        import rclpy
+
+        self.ctx = rclpy.Context()
+        rclpy.init(context=self.ctx)
+        self.node = rclpy.create_node("stock_client", context=self.ctx)
+
+    def call(self, srv_type, name: str, request):
+        import rclpy
+
+        cli = self.node.create_client(srv_type, name)
+        assert cli.wait_for_service(timeout_sec=10.0), name
+        fut = cli.call_async(request)
+        ex = rclpy.executors.SingleThreadedExecutor(context=self.ctx)
+        ex.add_node(self.node)
+        ex.spin_until_future_complete(fut, timeout_sec=10.0)
+        ex.remove_node(self.node)
+        return fut.result()
+
+    def close(self) -> None:
+        self.node.destroy_node()
+        self.ctx.try_shutdown()
+
+
+def test_a_managed_node_answers_the_stock_lifecycle_services(nodes) -> None:
+    """The standard ~/get_state and ~/change_state, answered by serve(); a handler that refuses keeps the state,
+    with its reason logged."""
+    from lifecycle_msgs.msg import Transition
+    from lifecycle_msgs.srv import ChangeState, GetState
+
+    n = nodes("pneu_managed", [], SPECS, managed=True)
+    calls = []
+    n.on_transition("configure", lambda: calls.append("configure"))
+    n.on_transition("deactivate", lambda: "not in this test")
+    assert n.lifecycle_state == "unconfigured"
+    assert n.trigger("configure") and n.lifecycle_state == "inactive" and calls == ["configure"]
+    client, done = _StockClient(), threading.Event()
+    server = _serve_while(n, done)
+    try:
+        def change(tid):
+            return client.call(ChangeState, "/pneu_managed/change_state",
+                               ChangeState.Request(transition=Transition(id=tid))).success
+
+        def state():
+            return client.call(GetState, "/pneu_managed/get_state", GetState.Request()).current_state.label
+
+        assert state() == "inactive"
+        assert change(Transition.TRANSITION_ACTIVATE) and state() == "active" and n.lifecycle_state == "active"
+        assert not change(Transition.TRANSITION_DEACTIVATE) and state() == "active"  # refused: stays
+        assert not change(Transition.TRANSITION_CONFIGURE)  # not a transition of 'active'
+    finally:
+        done.set()
+        server.join()
+        client.close()
+    with pytest.raises(ValueError, match="transition 'pause'"):
+        n.on_transition("pause", lambda: None)
+
+
+def test_a_request_service_answers_accepted_or_refused_with_the_reason(nodes) -> None:
+    from rcl_interfaces.msg import Parameter as ParameterMsg
+    from rcl_interfaces.msg import ParameterType, ParameterValue
+    from rcl_interfaces.srv import SetParameters
+
+    n = nodes("pneu_req", [], SPECS)
+    got = []
+
+    def handler(args):
+        got.append(args)
+        return (True, "") if args.get("session") == "s1" else (False, f"session {args.get('session')!r}: no")
+
+    n.request_service("/pneu_req/enable", handler)
+    client, done = _StockClient(), threading.Event()
+    server = _serve_while(n, done)
+    try:
+        def ask(session):
+            v = ParameterValue(type=ParameterType.PARAMETER_STRING, string_value=session)
+            res = client.call(SetParameters, "/pneu_req/enable",
+                              SetParameters.Request(parameters=[ParameterMsg(name="session", value=v)]))
+            return res.results[0].successful, res.results[0].reason
+
+        assert ask("s1") == (True, "")
+        assert ask("s2") == (False, "session 's2': no")
+        assert got == [{"session": "s1"}, {"session": "s2"}]
+    finally:
+        done.set()
+        server.join()
+        client.close()
+
+
 def test_take_gives_bytes_reception_times_and_losses(nodes) -> None:
     pub_node, sub_node = nodes("pneu_pub", []), nodes("pneu_sub", [])
     spec = T.TOPICS[T.MASTER_STATE]

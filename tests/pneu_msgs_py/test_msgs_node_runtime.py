@@ -174,3 +174,35 @@ def test_param_arg_writes_numbers_and_bools_as_literals(value, text: str) -> Non
     from pneu_msgs_py.node_runtime import param_arg
 
     assert param_arg("x", value) == ["-p", f"x:={text}"]
+
+
+def test_diagnostic_levels_by_mode() -> None:
+    from pneu_msgs_py.node_runtime import ERROR, OK, STALE, WARN, diagnostic_level
+
+    assert [diagnostic_level(m) for m in ("running", "recording", "remote_lost", "resuming", "safe_hold",
+                                          "waiting", "stopped")] == [OK, OK, WARN, WARN, ERROR, STALE, STALE]
+    assert diagnostic_level("safe_hold", held_by_operator=True) == WARN
+
+
+def test_status_message_carries_level_hardware_id_and_message() -> None:
+    from pneu_msgs_py import cdr
+    from pneu_msgs_py.node_runtime import status_message
+
+    data = status_message(5, "pneu_slave", "safe_hold", {"cycles": "7"}, level=2, hardware_id="serial:/dev/ttyUSB0",
+                          message="safe_hold (timeout)")
+    st = cdr.deserialize(data, "diagnostic_msgs/msg/DiagnosticArray").status[0]
+    assert (st.level, st.name, st.message, st.hardware_id) == (2, "pneu_slave", "safe_hold (timeout)",
+                                                                "serial:/dev/ttyUSB0")
+    assert [(kv.key, kv.value) for kv in st.values] == [("mode", "safe_hold"), ("cycles", "7")]
+
+
+def test_help_text_lists_every_parameter_from_its_descriptor() -> None:
+    from pneu_msgs_py.middleware import ParamSpec
+    from pneu_msgs_py.node_runtime import help_text
+
+    text = help_text("pneu_x", "The x node.\n\nMore.", (
+        ParamSpec("delay_s", 0.0, "one-way delay, s", read_only=False, low=0.0, high=60.0),
+        ParamSpec("order", "fifo", "release order", choices=("fifo", "latest"))))
+    assert text.splitlines()[2] == "The x node."
+    assert "  delay_s (double, default 0.0; in [0, 60]; live)\n      one-way delay, s" in text
+    assert "  order (string, default 'fifo'; one of fifo, latest)" in text

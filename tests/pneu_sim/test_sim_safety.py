@@ -292,3 +292,45 @@ def test_one_class_per_role(model, gains) -> None:
     assert master.mode == "safe_hold"
     assert master.request_enable(10**9) is False
     assert master.state.enable_requests == 1 and master.state.enable_refused == 1
+
+
+def test_an_operators_hold_and_its_release(model, gains) -> None:
+    """A managed node deactivated: safe hold with reason 'deactivated', no fault; activate is a re-enable (the
+    slave: refused without fresh samples, then resuming) or a fade back in (the master, from zero)."""
+    from pneu_sim.control.safety import DEACTIVATED
+
+    slave = _sup(model, gains, delay_ms=0)
+    t = 0
+    for _ in range(50):  # teleoperating, fresh samples
+        t += PERIOD
+        slave.accept(0.06, 0.0, 1.0, t, t)
+        slave.command(t, 0.05, 0.5, 0.06, 1.0)
+    assert slave.mode == "running"
+    slave.hold(t, 0.05)
+    assert (slave.mode, slave.state.reason) == ("safe_hold", DEACTIVATED)
+    t += PERIOD
+    assert slave.command(t, 0.05, 0.5, 0.09, 50.0) == pytest.approx(0.0)  # held where it was, remote ignored
+    assert slave.release(t + 10 * slave._timeout_ns) is False  # no fresh sample for longer than the timeout
+    slave.accept(0.06, 0.0, 1.0, t + PERIOD, t + PERIOD)
+    assert slave.release(t + PERIOD) is True  # fresh: accepted, as a re-enable (no driver fault to wait out)
+    slave.command(t + 2 * PERIOD, 0.05, 0.5, 0.06, 1.0)
+    assert slave.mode == "resuming"
+
+    master = _sup(model, gains, role="master", delay_ms=0)
+    master.command(0, 0.05, 0.0, 0.05, 0.0)
+    master.hold(PERIOD, 0.05)
+    assert master.mode == "safe_hold" and master.command(2 * PERIOD, 0.05, 3.0, 0.07, 9.0) == 0.0  # valve at null
+    assert master.release(3 * PERIOD) and master.mode == "resuming"
+    t = 3 * PERIOD
+    master.accept(0.0505, 0.0, 0.2, t, t)
+    u_first = master.command(t + PERIOD, 0.05, 0.1, 0.0505, 0.2)
+    from pneu_sim.control.four_channel import master_command
+
+    alpha = PERIOD / (model.safety.fade_s * 1e9)  # one period of the fade
+    faded = master_command(gains, 0.05, 0.1, 0.05 + alpha * 0.0005, alpha * 0.2)
+    assert abs(faded) < gains.saturation_V and u_first == pytest.approx(faded, rel=1e-9)  # from zero coupling
+    assert abs(master_command(gains, 0.05, 0.1, 0.0505, 0.2) - u_first) > 0.3  # at once, it would step
+    # a hold on the master's own driver fault is not an operator's: activate does not end it
+    master.fault(t, 0.05, "driver")
+    master.hold(t, 0.05)
+    assert master.mode == "safe_hold" and master.state.reason == "driver" and master.release(t) is False

@@ -33,7 +33,6 @@ import dataclasses
 import gc
 import json
 import struct
-import threading
 import time
 
 import numpy as np
@@ -52,7 +51,6 @@ from pneu_msgs_py.node_runtime import (
     node_main,
     say,
     set_priorities,
-    status_message,
 )
 from pneu_sim.control.delay import ORDER_POLICIES, ChannelParams, DelayLine
 from pneu_sim.model.params import InvalidField
@@ -102,6 +100,9 @@ class _Direction:
 class ChannelNode(NodeProcess):
     """The channel process."""
 
+    PARAMETERS = CHANNEL_PARAMETERS
+    hardware_id = "delay channel"
+
     def __init__(self, argv: list[str]) -> None:
         super().__init__("pneu_channel", argv, CHANNEL_PARAMETERS)
 
@@ -111,7 +112,6 @@ class ChannelNode(NodeProcess):
         self.outage_s = (p.float("outage_start_s"), p.float("outage_length_s"))
         seed = p.int("seed")
         self.duration_s = p.float("duration_s")
-        self.stop = threading.Event()
         rng_ms, rng_sm = (np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(2))
         pub_s = node.publisher(T.TOPICS[T.SLAVE_MASTER_STATE])
         pub_m = node.publisher(T.TOPICS[T.MASTER_SLAVE_STATE])
@@ -124,7 +124,8 @@ class ChannelNode(NodeProcess):
         self._inputs = ((self.sub_m, self.to_slave), (self.sub_s, self.to_master))
         self.trace = LatencyTrace.from_env(self.name)
         self.start_mode = p.str("start")
-        self.gate = StartGate(self.start_mode, self._peers_ready, serve=node.serve)
+        self.gate = StartGate(self.start_mode, self._peers_ready, serve=node.serve, node=self.name,
+                              on_start=self.started)
         self.gate.commands.on_stop(self._stop)
         node.on_parameter_change(self.set_parameter)
         set_priorities(p.int("rt_priority"), self.name)
@@ -221,8 +222,10 @@ class ChannelNode(NodeProcess):
 
     def _publish_status(self, now: int, mode: str) -> dict[str, object]:
         stats = self._stats(final=mode == "stopped")
-        self.pub_status.publish(status_message(now, self.name, mode, {**{k: str(v) for k, v in stats.items()},
-                                                                      **self.node.info}))
+        outage = self.params.outage_length_ns > 0 and 0 <= now - self.params.outage_start_ns < self.params.outage_length_ns
+        self.publish_status(self.pub_status, now, mode, {**{k: str(v) for k, v in stats.items()}, **self.node.info},
+                            reason="link cut (outage)" if outage and mode == "running" else "",
+                            level=1 if outage and mode == "running" else None)
         return stats
 
     def run(self) -> int:

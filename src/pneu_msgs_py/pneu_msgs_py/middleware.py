@@ -71,6 +71,20 @@ class NodeArgumentError(ValueError):
     """A node parameter or argument is invalid (exit code 2, one line)."""
 
 
+TRANSITIONS = ("configure", "activate", "deactivate", "cleanup", "shutdown")
+"""The managed-node transitions a node may handle (:meth:`Node.on_transition`), by their standard labels."""
+
+_AFTER = {"configure": "inactive", "activate": "active", "deactivate": "inactive", "cleanup": "unconfigured",
+          "shutdown": "finalized"}
+
+_LOGGERS: dict[str, Any] = {}
+
+
+def node_logger(name: str) -> Any:
+    """The rclpy logger of the open node named ``name`` (its lines go to stderr and ``/rosout``), or None."""
+    return _LOGGERS.get(name)
+
+
 @dataclass(frozen=True)
 class ParamSpec:
     """A node parameter: declared through rclpy with a descriptor.
@@ -261,6 +275,15 @@ class Node:
     params : sequence of ParamSpec
         The node's parameters, declared with descriptors; values come from
         ``--params-file`` and ``-p`` (rclpy), else the defaults.
+    managed : bool
+        A managed (lifecycle) node, ``rclpy.lifecycle.LifecycleNode``: it has the
+        standard ``~/change_state``, ``~/get_state``, ... services (answered by
+        :meth:`serve`, so a transition runs in the loop thread, between two
+        periods) and calls the handlers given to :meth:`on_transition`.
+
+    Its logger (:attr:`logger`, :func:`node_logger`) is rclpy's: lines go to
+    stderr and to ``/rosout``, at the level ``--ros-args --log-level LEVEL``
+    sets.
 
     Raises
     ------
@@ -272,7 +295,7 @@ class Node:
         non-ROS argument.
     """
 
-    def __init__(self, name: str, argv: Sequence[str], params: Sequence[ParamSpec] = ()) -> None:
+    def __init__(self, name: str, argv: Sequence[str], params: Sequence[ParamSpec] = (), managed: bool = False) -> None:
         rclpy = _require_rclpy()
         from rclpy.signals import SignalHandlerOptions
 
@@ -291,10 +314,17 @@ class Node:
             if rest:
                 raise NodeArgumentError(f"{name}: unexpected argument {rest[0]!r} (node options go after --ros-args)")
             try:
-                self._node = rclpy.create_node(name, context=self._context)
+                self._node = (_managed_class()(name, context=self._context) if managed
+                              else rclpy.create_node(name, context=self._context))
             except Exception as exc:  # a bad node name or domain id, the RMW refusing
                 raise MiddlewareError(f"cannot create node {name}: {_rcl_message(exc)}") from None
             self.name: str = self._node.get_name()
+            self.logger: Any = self._node.get_logger()
+            """rclpy's logger of the node (stderr and ``/rosout``)."""
+            _LOGGERS[self.name] = self.logger
+            self.managed = managed
+            self.lifecycle_state = "unconfigured" if managed else "active"
+            """The managed node's state (``unconfigured``, ``inactive``, ``active``, ``finalized``)."""
             self.info: dict[str, str] = middleware_info()
             """``middleware``, ``rmw``, ``ros_distro``, ``rclpy``: what the node reports in its status."""
             self.specs = {s.name: s for s in params}
@@ -304,6 +334,9 @@ class Node:
             self.close()
             raise
         self._on_set: Callable[[str, Any], str | None] | None = None
+        if managed:
+            self._node.pneu_transition = self._transition
+        self._handlers: dict[str, Callable[[], str | None]] = {}
         self._wait_set: Any = None
         self._guard = self._node.create_guard_condition(_noop_gc)
 
@@ -384,6 +417,62 @@ class Node:
 
         self._node.add_on_set_parameters_callback(on_set)
 
+    # -- lifecycle ------------------------------------------------------------------------------
+    def on_transition(self, label: str, handler: Callable[[], str | None]) -> None:
+        """Handle the managed-node transition ``label`` (one of :data:`TRANSITIONS`).
+
+        ``handler()`` returns None when the transition may complete, else the
+        reason it may not (logged; the transition fails and the state stays).
+        A transition without a handler completes.  Called by :meth:`trigger`
+        or by a client of ``~/change_state`` (in the thread calling :meth:`serve`).
+        """
+        if label not in TRANSITIONS:
+            raise ValueError(f"transition {label!r}: one of {', '.join(TRANSITIONS)}")
+        self._handlers[label] = handler
+
+    def _transition(self, label: str) -> bool:
+        handler = self._handlers.get(label)
+        why = handler() if handler is not None else None
+        if why is not None:
+            self.logger.warning(f"{label} refused: {why}")
+            return False
+        self.lifecycle_state = _AFTER[label]
+        return True
+
+    def trigger(self, label: str) -> bool:
+        """Carry out the transition ``label`` from inside the node (its handler decides); True when done."""
+        if not self.managed:
+            return True
+        from rclpy.lifecycle import TransitionCallbackReturn
+
+        try:
+            got = self._node.trigger_shutdown() if label == "shutdown" else getattr(self._node, f"trigger_{label}")()
+        except Exception:  # noqa: BLE001 - not a transition of the current state
+            return False
+        return got == TransitionCallbackReturn.SUCCESS
+
+    # -- services ---------------------------------------------------------------------------------
+    def request_service(self, name: str, handler: Callable[[dict[str, Any]], tuple[bool, str]]) -> None:
+        """A service ``name`` that answers a request with accepted or refused, and why.
+
+        Its type is the stock ``rcl_interfaces/srv/SetParameters``: the request's
+        parameters are the named arguments (``handler`` gets them as a dict,
+        name -> value), the answer is one ``SetParametersResult`` (``successful``,
+        ``reason``).  ``handler(arguments)`` returns ``(accepted, reason)``; it
+        runs in the thread calling :meth:`serve`.
+        """
+        from rcl_interfaces.msg import SetParametersResult
+        from rcl_interfaces.srv import SetParameters
+        from rclpy.parameter import parameter_value_to_python
+
+        def on_request(request: Any, response: Any) -> Any:
+            args = {p.name: parameter_value_to_python(p.value) for p in request.parameters}
+            ok, why = handler(args)
+            response.results = [SetParametersResult(successful=ok, reason=why)]
+            return response
+
+        self._node.create_service(SetParameters, name, on_request)
+
     # -- topics ---------------------------------------------------------------------------------
     def publisher(self, topic: TopicSpec) -> Publisher:
         """A publisher for a topic of the contract, with its QoS."""
@@ -409,20 +498,32 @@ class Node:
             self._guard.trigger()
 
     def serve(self) -> int:
-        """Answer the pending service requests (parameter services, ...); return how many."""
+        """Answer the pending service requests (parameter and lifecycle services, ...); return how many.
+
+        A request whose callback raises (a transition the state machine does not have) gets the
+        default response (``success`` false) and a warning in the log: a client cannot stop the loop.
+        """
         n = 0
         for srv in self._node.services:
             while True:
                 request, header = rclpy_internals.take_request(srv)
                 if header is None:
                     break
-                srv.send_response(srv.callback(request, srv.srv_type.Response()), header)
+                response = srv.srv_type.Response()
+                try:
+                    response = srv.callback(request, response)
+                except Exception as exc:  # noqa: BLE001 - e.g. a transition the state machine does not have
+                    self.logger.warning(f"{srv.srv_name}: request refused ({_rcl_message(exc)})")
+                srv.send_response(response, header)
                 n += 1
         return n
 
     def close(self) -> None:
         """Destroy the node, then shut its context down (idempotent)."""
         node, self._node = self._node, None
+        name = getattr(self, "name", "")
+        if name and _LOGGERS.get(name) is getattr(self, "logger", None):
+            _LOGGERS.pop(name, None)
         if node is not None:
             try:
                 node.destroy_node()
@@ -437,6 +538,26 @@ class Node:
 
 def _noop_gc() -> None:
     return None
+
+
+_MANAGED: Any = None
+
+
+def _managed_class() -> Any:
+    """``rclpy.lifecycle.LifecycleNode`` whose transition callbacks call the :class:`Node`'s handlers."""
+    global _MANAGED
+    if _MANAGED is None:
+        from rclpy.lifecycle import LifecycleNode, TransitionCallbackReturn
+
+        def callback(label: str) -> Callable[[Any, Any], Any]:
+            def on(self: Any, _state: Any) -> Any:
+                handler = getattr(self, "pneu_transition", None)
+                ok = True if handler is None else handler(label)
+                return TransitionCallbackReturn.SUCCESS if ok else TransitionCallbackReturn.FAILURE
+            return on
+
+        _MANAGED = type("ManagedNode", (LifecycleNode,), {f"on_{t}": callback(t) for t in TRANSITIONS})
+    return _MANAGED
 
 
 def _type_word(default: Any) -> str:
@@ -469,6 +590,7 @@ class _quiet_stderr:
         os.close(self._saved)
 
 
-def create_node(name: str, argv: Sequence[str] = (), params: Sequence[ParamSpec] = ()) -> Node:
-    """A ROS 2 node named ``name`` with its parameters declared; see :class:`Node`."""
-    return Node(name, argv, params)
+def create_node(name: str, argv: Sequence[str] = (), params: Sequence[ParamSpec] = (),
+                managed: bool = False) -> Node:
+    """A ROS 2 node named ``name`` with its parameters declared (``managed``: a lifecycle node); see :class:`Node`."""
+    return Node(name, argv, params, managed)

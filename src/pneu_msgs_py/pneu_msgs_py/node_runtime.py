@@ -9,8 +9,11 @@
   orchestrator's protocol, which starts every node on the same instant).
 * :class:`LoopClock`: absolute-deadline periodic scheduling and its timing
   statistics.
-* :func:`status_message`: a ``/…/status`` DiagnosticArray.
-* :func:`periodic_run`, :func:`node_main`: the loop and the entry point of a node.
+* :func:`status_message`, :func:`diagnostic_level`: a ``/…/status`` DiagnosticArray, its level by mode;
+  :class:`DiagnosticsOut`: the same statuses on ``/diagnostics``.
+* :class:`NodeProcess`: a node process as a managed (lifecycle) node.
+* :func:`periodic_run`, :func:`node_main`: the loop and the entry point of a node (``--help`` from its
+  parameters' descriptors).
 """
 from __future__ import annotations
 
@@ -26,11 +29,13 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from . import cdr
-from .middleware import MiddlewareError, Node, NodeArgumentError, ParamSpec, create_node
+from . import topics as T
+from .middleware import MiddlewareError, Node, NodeArgumentError, ParamSpec, create_node, node_logger
 from .msg import DiagnosticArray, DiagnosticStatus, Header, KeyValue, Time
 
-__all__ = ["DelayStats", "LatencyTrace", "LoopClock", "MiddlewareError", "NodeArgumentError", "Parameters", "StartGate",
-           "Samples", "StdinCommands", "log", "node_main", "periodic_run", "say", "set_priorities", "status_message"]
+__all__ = ["DelayStats", "DiagnosticsOut", "LatencyTrace", "LoopClock", "MiddlewareError", "NodeArgumentError",
+           "NodeProcess", "Parameters", "StartGate", "Samples", "StdinCommands", "diagnostic_level", "help_text", "log",
+           "node_main", "periodic_run", "say", "set_priorities", "status_message"]
 
 SWITCH_INTERVAL_S = 0.0002
 """GIL switch interval of the node processes.  Each node runs one Python thread
@@ -138,7 +143,7 @@ class Parameters:
 
 
 class NodeProcess:
-    """A node process: its middleware node, and its parameters read once by :meth:`_setup`.
+    """A node process: a managed (lifecycle) ROS 2 node, configured from its parameters.
 
     Parameters
     ----------
@@ -149,23 +154,82 @@ class NodeProcess:
     specs : sequence of ParamSpec
         The parameters it declares.
 
-    The node is closed again when :meth:`_setup` raises (a bad parameter:
-    :class:`NodeArgumentError`), so that :func:`node_main` reports the error
-    with nothing left open.
+    The parameters are declared at construction; the ``configure``
+    transition reads them and builds what the process runs (:meth:`_setup`:
+    the model, the driver, the topics), and the constructor carries it out:
+    a bad parameter (:class:`NodeArgumentError`) leaves it ``unconfigured``
+    and is raised again, with the node closed, so that :func:`node_main`
+    reports it with nothing left open.  ``activate`` comes with the run's
+    start (:meth:`started`); a lifecycle client may then ``deactivate`` it
+    (:meth:`_deactivate`: a side goes to safe hold), ``activate`` it again
+    (:meth:`_activate`) or ``shutdown`` it (the run ends).  ``cleanup`` is
+    refused during a run: the loop owns the driver until it ends.  The
+    transitions run in the loop thread (:meth:`Node.serve`), between periods.
     """
 
+    hardware_id = ""
+    """What the node's statuses name as their ``hardware_id`` (a side: its driver); default: the node's name."""
+
     def __init__(self, name: str, argv: list[str], specs: tuple[ParamSpec, ...]) -> None:
-        self.node: Node = create_node(name, argv, specs)
+        self.stop = threading.Event()
+        self.node: Node = create_node(name, argv, specs, managed=True)
         self.name: str = self.node.name
+        self.diagnostics = DiagnosticsOut(self.node)
+        self._running = False
+        self._error: BaseException | None = None
+        node = self.node
+        node.on_transition("configure", self._configure)
+        node.on_transition("activate", lambda: None if not self._running else self._activate())
+        node.on_transition("deactivate", lambda: "not running yet" if not self._running else self._deactivate())
+        node.on_transition("cleanup", lambda: "refused during a run (shutdown ends it)" if self._running else None)
+        node.on_transition("shutdown", self._shutdown)
+        try:
+            if not node.trigger("configure"):
+                raise self._error or MiddlewareError(f"{self.name}: configure failed")
+        except BaseException:
+            node.close()
+            raise
+
+    def _configure(self) -> str | None:
         try:
             self._setup(Parameters(self.node.name, self.node.parameters, self.node.specs))
-        except BaseException:
-            self.node.close()
-            raise
+        except Exception as exc:  # noqa: BLE001 - kept, and raised again by the constructor
+            self._error = exc
+            return str(exc)
+        return None
 
     def _setup(self, p: Parameters) -> None:
         """Read the parameters and build what the process runs."""
         raise NotImplementedError
+
+    def started(self) -> None:
+        """The run starts: the node becomes ``active``."""
+        self.node.trigger("activate")
+        self._running = True
+
+    def _activate(self) -> str | None:
+        """``activate`` during the run (after a ``deactivate``): None, or why not."""
+        return None
+
+    def _deactivate(self) -> str | None:
+        """``deactivate`` during the run: None when done, else why not."""
+        return "this node has no inactive state during a run (shutdown ends it)"
+
+    def _shutdown(self) -> str | None:
+        self.stop.set()
+        self.node.wake()
+        return None
+
+    def publish_status(self, publisher: Any, stamp_ns: int, mode: str, values: dict[str, Any],
+                       reason: str = "", level: int | None = None) -> None:
+        """The node's status: on its own topic (``publisher``) always, on ``/diagnostics`` at 1 Hz and on a
+        change of level.  ``level`` defaults to :func:`diagnostic_level` of ``mode``; ``reason`` goes into
+        the message (``mode (reason)``)."""
+        lvl = diagnostic_level(mode) if level is None else level
+        data = status_message(stamp_ns, self.name, mode, values, level=lvl, hardware_id=self.hardware_id or self.name,
+                              message=f"{mode} ({reason})" if reason else mode)
+        publisher.publish(data)
+        self.diagnostics.offer(stamp_ns, lvl, data)
 
 
 def say(line: str) -> None:
@@ -174,8 +238,20 @@ def say(line: str) -> None:
     sys.stdout.flush()
 
 
-def log(node: str, text: str) -> None:
-    """A human-readable line on stderr."""
+def log(node: str, text: str, level: str = "info") -> None:
+    """A human-readable line: through the node's rclpy logger (stderr and ``/rosout``, filtered by
+    ``--log-level``) while it is open, else on stderr.  ``level``: debug, info, warning, error."""
+    logger = node_logger(node)
+    if logger is not None:  # one call per severity: rclpy ties a call site to one severity
+        if level == "warning":
+            logger.warning(text)
+        elif level == "error":
+            logger.error(text)
+        elif level == "debug":
+            logger.debug(text)
+        else:
+            logger.info(text)
+        return
     sys.stderr.write(f'[{node}] {text}\n')
     sys.stderr.flush()
 
@@ -249,10 +325,13 @@ class StartGate:
     """
 
     def __init__(self, mode: str, ready: Callable[[], bool], timeout_s: float = 30.0,
-                 serve: Callable[[], Any] | None = None) -> None:
+                 serve: Callable[[], Any] | None = None, node: str = '', on_start: Callable[[], Any] | None = None
+                 ) -> None:
         if mode not in ('auto', 'stdin'):
             raise NodeArgumentError(f'start mode {mode!r}: choose auto or stdin')
         self.mode = mode
+        self._node = node
+        self._on_start = on_start or (lambda: None)
         self._ready = ready
         self._timeout = timeout_s
         self._serve = serve or (lambda: None)
@@ -269,6 +348,9 @@ class StartGate:
         if stop.is_set():
             return None
         if self.mode == 'auto':
+            if not self._ready():
+                log(self._node, f'peers not matched after {self._timeout:g} s: starting without them', 'warning')
+            self._on_start()
             return time.time_ns()
         say('READY')
         cmd = self.commands
@@ -277,7 +359,10 @@ class StartGate:
             if cmd.stopped.is_set():
                 return None
             self._serve()
-        return cmd.start_ns if cmd.started.is_set() and not stop.is_set() else None
+        if not cmd.started.is_set() or stop.is_set():
+            return None
+        self._on_start()
+        return cmd.start_ns
 
     def linger(self, stop: threading.Event, serve: Callable[[], Any] | None = None,
                timeout_s: float = 30.0) -> None:
@@ -451,13 +536,58 @@ class LatencyTrace:
             json.dump(self.rows, fh)
 
 
-def status_message(stamp_ns: int, name: str, mode: str, values: dict[str, Any], level: int = 0) -> bytes:
-    """CDR bytes of a DiagnosticArray with one status whose values include ``mode``."""
+OK, WARN, ERROR, STALE = 0, 1, 2, 3
+"""``diagnostic_msgs/DiagnosticStatus`` levels."""
+
+
+def diagnostic_level(mode: str, held_by_operator: bool = False) -> int:
+    """The diagnostic level of a node's mode.
+
+    OK: ``running``, ``recording``.  WARN: ``remote_lost`` (the master's
+    coupling fades: the operator holds a free master), ``resuming`` (the
+    ramp back after a hold), ``safe_hold`` by an operator
+    (``held_by_operator``: the node was deactivated).  ERROR: ``safe_hold`` on a timeout or a driver fault
+    (the slave holds instead of teleoperating).  STALE: ``waiting`` (before
+    the run) and ``stopped`` (after it: the figures no longer change).
+    """
+    if mode in ("running", "recording"):
+        return OK
+    if mode == "safe_hold":
+        return WARN if held_by_operator else ERROR
+    if mode in ("waiting", "stopped"):
+        return STALE
+    return WARN
+
+
+def status_message(stamp_ns: int, name: str, mode: str, values: dict[str, Any], level: int = 0,
+                   hardware_id: str = "", message: str = "") -> bytes:
+    """CDR bytes of a DiagnosticArray with one status whose values include ``mode``.
+
+    ``message`` defaults to ``mode``, ``hardware_id`` to ``name``.
+    """
     kv = [KeyValue('mode', mode)] + [KeyValue(k, v if isinstance(v, str) else json.dumps(v))
                                      for k, v in values.items()]
     msg = DiagnosticArray(Header(Time.from_ns(stamp_ns), ''),
-                          [DiagnosticStatus(level, name, mode, name, kv)])
+                          [DiagnosticStatus(level, name, message or mode, hardware_id or name, kv)])
     return cdr.serialize(msg)
+
+
+class DiagnosticsOut:
+    """A node's statuses on ``/diagnostics`` (the ROS-wide aggregate): once a second, and at once when the
+    level changes, so that a diagnostics monitor sees every change without the 10 Hz status stream."""
+
+    EVERY_NS = 1_000_000_000
+
+    def __init__(self, node: Node) -> None:
+        self.publisher = node.publisher(T.DIAGNOSTICS_TOPIC)
+        self._last_ns: int | None = None
+        self._level: int | None = None
+
+    def offer(self, stamp_ns: int, level: int, data: bytes) -> None:
+        """Publish ``data`` (a status's CDR bytes) when a second has passed or ``level`` changed."""
+        if level != self._level or self._last_ns is None or stamp_ns - self._last_ns >= self.EVERY_NS:
+            self.publisher.publish(data)
+            self._last_ns, self._level = stamp_ns, level
 
 
 STATUS_EVERY_S = 0.1
@@ -540,19 +670,51 @@ TEARDOWN_TIMEOUT_MARK = "Timeout ("
 """How :func:`faulthandler.dump_traceback_later`'s report begins (``Timeout (0:00:05)!``)."""
 
 
+def help_text(label: str, doc: str, specs: Iterable[ParamSpec]) -> str:
+    """A node's ``--help``: usage, the first paragraph of its module's docstring, its parameters from their
+    descriptors (type, default, range or choices, whether it changes while running)."""
+    words = {bool: "bool", int: "integer", float: "double", str: "string"}
+    summary = (doc or "").strip().split("\n\n")[0].replace("\n", " ")
+    lines = [f"usage: {label} [-h] [--ros-args [-p NAME:=VALUE] [--params-file FILE] [--log-level LEVEL] "
+             "[-r __node:=NAME] ...]", "", summary, "",
+             "parameters (-p NAME:=VALUE or --params-file FILE; 'live': ros2 param set applies it while running):"]
+    for sp in specs:
+        extra = []
+        if sp.choices:
+            extra.append("one of " + ", ".join(sp.choices))
+        if sp.low is not None or sp.high is not None:
+            extra.append(f"in [{'-inf' if sp.low is None else f'{sp.low:g}'}, "
+                         f"{'inf' if sp.high is None else f'{sp.high:g}'}]")
+        if not sp.read_only:
+            extra.append("live")
+        lines.append(f"  {sp.name} ({words[type(sp.default)]}, default {sp.default!r}"
+                     + ("; " + "; ".join(extra) if extra else "") + ")")
+        lines.append(f"      {sp.description}")
+    lines += ["", "A managed (lifecycle) node: ros2 lifecycle get/set work on it; its status is on /diagnostics "
+              "too, its log on /rosout."]
+    return "\n".join(lines)
+
+
 def node_main(factory: Callable[[list[str]], Any], label: str, argv: list[str] | None,
               errors: tuple[type[BaseException], ...] = ()) -> None:
     """Entry point shared by the node processes.
 
-    Builds the node from ``argv`` (a bad parameter or ROS argument: one line on
-    stderr, exit code 2), stops it on SIGINT/SIGTERM (the handler sets the
-    node's ``stop`` event and wakes its middleware wait), runs it, closes its
-    middleware entities in this thread, exits with its code.
+    ``-h``/``--help`` (before any ``--ros-args``): :func:`help_text` from
+    ``factory.PARAMETERS`` and the docstring of the factory's module, exit 0.
+    Otherwise builds the node from ``argv`` (a bad parameter or ROS argument:
+    one line on stderr, exit code 2), stops it on SIGINT/SIGTERM (the handler
+    sets the node's ``stop`` event and wakes its middleware wait), runs it,
+    closes its middleware entities in this thread, exits with its code.
     """
     import faulthandler
     import signal
 
     argv = sys.argv[1:] if argv is None else argv
+    ros = argv.index("--ros-args") if "--ros-args" in argv else len(argv)
+    if any(a in ("-h", "--help") for a in argv[:ros]):
+        doc = getattr(sys.modules.get(getattr(factory, "__module__", ""), None), "__doc__", "") or ""
+        print(help_text(label, doc, getattr(factory, "PARAMETERS", ())))
+        sys.exit(0)
     sys.setswitchinterval(SWITCH_INTERVAL_S)
     faulthandler.enable()  # a crash in the middleware prints every thread's Python stack
     faulthandler.register(signal.SIGUSR1, all_threads=True)  # on demand: where is it stuck?
@@ -574,5 +736,10 @@ def node_main(factory: Callable[[list[str]], Any], label: str, argv: list[str] |
         # the run and its report are complete: the middleware's teardown and the interpreter's exit get
         # TEARDOWN_TIMEOUT_S, then every thread's stack is printed and the process ends (code 1)
         faulthandler.dump_traceback_later(TEARDOWN_TIMEOUT_S, exit=True)
+        try:
+            if node.node.lifecycle_state != "finalized":
+                node.node.trigger("shutdown")
+        except Exception:  # noqa: BLE001 - the run is over; the teardown goes on
+            pass
         node.node.close()
     sys.exit(code)

@@ -39,7 +39,6 @@ from .node_runtime import (
     node_main,
     say,
     set_priorities,
-    status_message,
 )
 
 POLL_S = 0.01
@@ -69,6 +68,8 @@ RECORDER_PARAMETERS: tuple[ParamSpec, ...] = (
 class RecorderNode(NodeProcess):
     """Subscribes to every contract topic and writes what it receives."""
 
+    PARAMETERS = RECORDER_PARAMETERS
+
     def __init__(self, argv: list[str]) -> None:
         super().__init__("pneu_recorder", argv, RECORDER_PARAMETERS)
 
@@ -90,7 +91,7 @@ class RecorderNode(NodeProcess):
         self.start_mode = p.str("start")
         self.flush_every_s = p.float("flush_every_s")
         self.commands = StdinCommands()
-        self.stop = threading.Event()
+        self.hardware_id = str(self.path)
         self.counts = {t: 0 for t in T.TOPICS}
         self.subs = {topic: self.node.subscription(spec, HISTORY_DEPTH) for topic, spec in T.TOPICS.items()}
         self.pub_scenario = self.node.publisher(T.TOPICS[T.SCENARIO]) if self.scenario is not None else None
@@ -116,6 +117,7 @@ class RecorderNode(NodeProcess):
     def run(self) -> int:
         bag = BagWriter(self.path)
         bag.open()
+        self.started()  # it records from its start: active at once
         try:
             if self.pub_scenario is not None and self.scenario is not None:
                 self.pub_scenario.publish(cdr.serialize_string(self.scenario))
@@ -148,9 +150,10 @@ class RecorderNode(NodeProcess):
     def _status(self, mode: str) -> None:
         """``/recorder/status``: what was recorded, and lost (a writer's sequence gaps), in total and per topic."""
         lost = {t: s.lost for t, s in self.subs.items() if s.lost}
-        self.pub_status.publish(status_message(time.time_ns(), self.name, mode, {
+        self.publish_status(self.pub_status, time.time_ns(), mode, {
             "recorded_total": str(sum(self.counts.values())), "lost_total": str(sum(lost.values())),
-            **{f"lost {t}": str(n) for t, n in lost.items()}, **self.node.info}, level=1 if lost else 0))
+            **{f"lost {t}": str(n) for t, n in lost.items()}, **self.node.info},
+            reason="messages lost" if lost else "", level=1 if lost and mode != "stopped" else None)
 
     def _announce(self) -> None:
         while not self.stop.is_set() and not self._ready():

@@ -16,6 +16,8 @@ from .msg import Bool, DiagnosticArray, Float64, FluidPressure, JointState, Mess
 
 __all__ = [
     'CHANNEL_STATUS',
+    'DIAGNOSTICS',
+    'DIAGNOSTICS_TOPIC',
     'GRAPH_READERS',
     'MASTER_PRESSURE_N',
     'MASTER_PRESSURE_P',
@@ -32,6 +34,7 @@ __all__ = [
     'SIDE_TOPICS',
     'SLAVE_CONTACT',
     'SLAVE_ENABLE',
+    'SLAVE_ENABLE_SERVICE',
     'SLAVE_MASTER_STATE',
     'SLAVE_PRESSURE_N',
     'SLAVE_PRESSURE_P',
@@ -211,6 +214,16 @@ def _specs() -> dict[str, TopicSpec]:
 
 TOPICS: Mapping[str, TopicSpec] = _specs()
 """Topic name -> :class:`TopicSpec`, in contract order."""
+
+SLAVE_ENABLE_SERVICE = '/slave/enable'
+"""The slave's re-enable service (``rcl_interfaces/srv/SetParameters``, argument ``session``): accepted or
+refused, with the reason.  (The topic of the same name carries the request without an answer.)"""
+
+DIAGNOSTICS = '/diagnostics'
+DIAGNOSTICS_TOPIC = TopicSpec(DIAGNOSTICS, DiagnosticArray, QOS_EVENTS,
+                              "every node's status as on its own status topic, at 1 Hz and on a change of level "
+                              "(ROS 2's aggregate; not recorded: the status topics carry the same statuses)")
+"""ROS 2's ``/diagnostics``: outside :data:`TOPICS` (the recorded contract), since it repeats the status topics."""
 
 GRAPH_READERS: Mapping[str, int] = {
     name: 1 + (name in (MASTER_STATE, SLAVE_STATE, SLAVE_MASTER_STATE, MASTER_SLAVE_STATE))

@@ -17,14 +17,19 @@ Parameters: those of :data:`pneu_sim.nodes.side_node.SIDE_PARAMETERS` and
 rejected, see :mod:`pneu_sim.control.safety`).
 
 Faults (:mod:`pneu_sim.control.safety`): every received sample is checked; without
-fresh master samples the slave enters safe hold; it leaves it on a
-``/slave/enable`` whose data is the run's session id (or the line ``ENABLE``
-on stdin with ``start:=stdin``).  The mode is on ``/slave/status`` (key
-``mode``), published at once on a change.
+fresh master samples the slave enters safe hold; it leaves it on a re-enable
+naming the run's session: the ``/slave/enable`` service
+(``rcl_interfaces/srv/SetParameters`` with the argument ``session``; it
+answers accepted or refused, with the reason), the ``/slave/enable`` topic
+(no answer), or the line ``ENABLE`` on stdin with ``start:=stdin``.  The mode
+is on ``/slave/status`` (key ``mode``) and ``/diagnostics``, published at once
+on a change.  A lifecycle client's ``deactivate`` holds it too; ``activate``
+is then a re-enable.
 """
 from __future__ import annotations
 
 import threading
+import time
 
 from pneu_msgs_py import cdr
 from pneu_msgs_py import topics as T
@@ -39,8 +44,9 @@ class SlaveNode(SideNode):
     """The slave process: a side node with an environment, ``/slave/contact`` and ``/slave/enable``."""
 
     role = "slave"
-    extra_parameters = (ParamSpec("environment", "stiff", "environment of the simulated slave (environment.yaml)",
-                                  choices=tuple(ENVIRONMENTS)),)
+    PARAMETERS = SideNode.PARAMETERS + (
+        ParamSpec("environment", "stiff", "environment of the simulated slave (environment.yaml)",
+                  choices=tuple(ENVIRONMENTS)),)
 
     def _setup_extra(self, p: Parameters) -> None:
         p.str("environment")
@@ -50,19 +56,42 @@ class SlaveNode(SideNode):
         self._enable_requested = threading.Event()
         self._bool = cdr.serialize_bool
         self.gate.commands.on("ENABLE", lambda _args: self._enable_requested.set())
+        self.node.request_service(T.SLAVE_ENABLE_SERVICE, self._enable_service)
+
+    def _wrong_session(self, session: object) -> str | None:
+        """Why a re-enable naming ``session`` is refused (None: it names this run's); counted when refused.
+        Another run's operator cannot re-enable this slave."""
+        if session == self.session:
+            return None
+        self.side.supervisor.state.enable_refused += 1
+        return f"session {session!r} is not this run's"
+
+    def _enable_service(self, args: dict) -> tuple[bool, str]:
+        """``/slave/enable`` (service): accepted or refused at once, with the reason."""
+        why = self._wrong_session(args.get("session"))
+        if why is None:
+            sup = self.side.supervisor
+            mode = sup.mode
+            if sup.request_enable(time.time_ns()):
+                log(self.name, "re-enable accepted (service)")
+                return True, ""
+            why = (f"not in safe hold (mode {mode})" if mode != "safe_hold" else
+                   "no fresh master samples, or a driver fault within the watchdog's timeout")
+        log(self.name, f"re-enable refused (service): {why}", "warning")
+        return False, why
 
     def _on_enable(self, data: bytes) -> None:
-        """A re-enable counts only if it names this run's session (another run's operator cannot do it)."""
+        """A re-enable on the topic counts only if it names this run's session."""
         try:
             session = cdr.deserialize(data, T.TOPICS[T.SLAVE_ENABLE].ros_type).data
         except cdr.CdrError:
-            log(self.name, "malformed /slave/enable ignored")
+            log(self.name, "malformed /slave/enable ignored", "warning")
             return
-        if session == self.session:
+        why = self._wrong_session(session)
+        if why is None:
             self._enable_requested.set()
         else:
-            self.side.supervisor.state.enable_refused += 1
-            log(self.name, f"/slave/enable for session {session!r} ignored (this run: {self.session!r})")
+            log(self.name, f"/slave/enable ignored: {why}", "warning")
 
     def _before_step(self, k: int, now: int) -> None:
         if k % 10 == 0:  # an operator's request: 20 ms is soon enough

@@ -66,6 +66,8 @@ REJECT_REASONS = ("malformed", "wrong_length", "wrong_peer", "not_finite", "out_
 SLAVE_MODES = ("running", "safe_hold", "resuming")
 MASTER_MODES = ("running", "remote_lost", "resuming", "safe_hold")
 NS_PER_S = 1_000_000_000
+DEACTIVATED = "deactivated"
+"""The reason of an operator's hold (:meth:`Supervisor.hold`: a managed node deactivated)."""
 
 
 @dataclass(frozen=True)
@@ -326,6 +328,19 @@ class Supervisor:
     def _fault_drops_enable(self) -> None:
         """What a driver fault cancels besides the mode (the slave's pending re-enable)."""
 
+    def hold(self, now_ns: int, position_m: float, reason: str = DEACTIVATED) -> None:
+        """An operator's hold (a managed node deactivated): ``safe_hold`` as on a driver fault (the slave at
+        ``position_m``, the master's valve at null), with ``reason``, but no fault: :meth:`release` ends it."""
+        self._fault_drops_enable()
+        if self.mode != "safe_hold":
+            if math.isfinite(position_m):
+                self._hold_m = position_m
+            self._enter("safe_hold", now_ns, reason)
+
+    def release(self, now_ns: int) -> bool:
+        """End an operator's hold (:meth:`hold`); True when accepted (nothing to end counts as accepted)."""
+        return self.mode != "safe_hold"
+
     def _fresh(self, now_ns: int) -> bool:
         """An accepted sample within ``timeout_s``; before the first one, the start-up grace (a delay more)."""
         if self._armed_ns is None:
@@ -403,6 +418,11 @@ class SlaveSupervisor(Supervisor):
 
     def _fault_drops_enable(self) -> None:
         self._enable_pending = False
+
+    def release(self, now_ns: int) -> bool:
+        """As a re-enable (:meth:`request_enable`): the hold ends through ``resuming`` once fresh samples
+        arrive; refused without them."""
+        return self.mode != "safe_hold" or self.request_enable(now_ns)
 
     def _update_mode(self, now_ns: int, fresh: bool, position_m: float) -> None:
         """Hold on a timeout (where the rod is); leave the hold for ``resuming`` on a re-enable with fresh samples."""
@@ -486,8 +506,19 @@ class MasterSupervisor(Supervisor):
             self._enter("remote_lost", now_ns, "timeout")
         return self._alpha
 
+    def release(self, now_ns: int) -> bool:
+        """An operator's hold ends: the coupling fades in from zero over ``fade_s`` (``resuming``; without
+        fresh slave samples ``remote_lost``).  A hold on the master's own driver fault is not released."""
+        if self.mode != "safe_hold":
+            return True
+        if self.state.reason != DEACTIVATED:
+            return False
+        self._alpha, self._alpha_t_ns = 0.0, now_ns
+        self._enter("resuming", now_ns, "activated")
+        return True
+
     def _command_4ch(self, now_ns: int, fresh: bool, y: float, f: float, y_r: float, f_r: float) -> float:
-        if self.mode == "safe_hold":  # its own driver failed
+        if self.mode == "safe_hold":  # its own driver failed, or an operator's hold
             return 0.0
         g = self.gains
         a = self._fade(now_ns, fresh)
@@ -497,7 +528,7 @@ class MasterSupervisor(Supervisor):
 
     def _command_tdpa(self, port: PassivityPort, now_ns: int, fresh: bool, y: float, f: float, y_r: float,
                       f_r: float, v: float, e_r: float) -> float:
-        if self.mode == "safe_hold":  # its own driver failed
+        if self.mode == "safe_hold":  # its own driver failed, or an operator's hold
             port.step(0.0, v, e_r)
             return 0.0
         g = self.gains

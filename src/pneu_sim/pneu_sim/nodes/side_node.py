@@ -12,7 +12,6 @@ plant.  One Python thread does all of it (:func:`pneu_msgs_py.node_runtime.perio
 from __future__ import annotations
 
 import struct
-import threading
 import time
 
 from pneu_msgs_py import cdr
@@ -26,11 +25,13 @@ from pneu_msgs_py.node_runtime import (
     NodeProcess,
     Parameters,
     StartGate,
+    diagnostic_level,
+    log,
     periodic_run,
     set_priorities,
-    status_message,
 )
 from pneu_sim.control.four_channel import ARCHITECTURES
+from pneu_sim.control.safety import DEACTIVATED
 from pneu_sim.control.scenario import load_model
 from pneu_sim.drivers.sides import build_side, open_driver
 from pneu_sim.model.rig import MAX_HOSE_M, MAX_SUPPLY_PA, MIN_SUPPLY_PA, PLANTS
@@ -67,16 +68,17 @@ class SideNode(NodeProcess):
     """One side's process: parameters, driver, controller side and topics.
 
     Subclasses set :attr:`role` and may add parameters
-    (:attr:`extra_parameters`), publishers and subscriptions
+    (:attr:`PARAMETERS`), publishers and subscriptions
     (:meth:`_setup_extra`), work per period (:meth:`_before_step`,
     :meth:`_publish_extra`) and status values (:meth:`_status_extra`).
     """
 
     role = "master"
-    extra_parameters: tuple[ParamSpec, ...] = ()
+    PARAMETERS: tuple[ParamSpec, ...] = SIDE_PARAMETERS
+    """Every parameter of the node (a subclass adds its own)."""
 
     def __init__(self, argv: list[str]) -> None:
-        super().__init__(f"pneu_{self.role}", argv, SIDE_PARAMETERS + self.extra_parameters)
+        super().__init__(f"pneu_{self.role}", argv, self.PARAMETERS)
 
     def _setup(self, p: Parameters) -> None:
         node = self.node
@@ -101,7 +103,7 @@ class SideNode(NodeProcess):
             plant=p.str("plant"), hose_m=None if hose < 0 else hose, seed=p.int("seed"),
             supply_Pa=None if supply == -1.0 else supply)
         self.driver.warm_up()
-        self.stop = threading.Event()
+        self.hardware_id = p.str("driver")
         self.delays = DelayStats()
         names = T.SIDE_TOPICS[self.role]
         self.pub_state = node.publisher(T.TOPICS[names.state])
@@ -115,7 +117,8 @@ class SideNode(NodeProcess):
         self.trace = LatencyTrace.from_env(self.name)
         self._pending: list[tuple[bytes, int]] = []
         self._now = 0
-        self.gate = StartGate(self.start_mode, self._peers_ready, serve=node.serve)
+        self.gate = StartGate(self.start_mode, self._peers_ready, serve=node.serve, node=self.name,
+                              on_start=self.started)
         self._setup_extra(p)
         # tdpa: the passivity observer's energies travel with each sample, as a second joint
         self._js = self.side.sample_serializer(self.session)
@@ -177,6 +180,21 @@ class SideNode(NodeProcess):
             if self.trace:
                 self.trace.save()
 
+    def _deactivate(self) -> str | None:
+        """A lifecycle client's ``deactivate``: safe hold, at once (the slave where it is, the master's valve at
+        null), as on a fault but without one."""
+        self.side.supervisor.hold(time.time_ns(), self.side.last_position_m, DEACTIVATED)
+        log(self.name, "deactivated: safe hold", "warning")
+        return None
+
+    def _activate(self) -> str | None:
+        """``activate`` after a ``deactivate``: as a re-enable (the slave: refused without fresh samples)."""
+        sup = self.side.supervisor
+        if sup.release(time.time_ns()):
+            log(self.name, "activated: leaving the hold")
+            return None
+        return f"no re-enable in mode {sup.mode} ({sup.state.reason}): it needs fresh samples from the other side"
+
     def _report(self) -> dict:
         return {"received": self.side.received, "lost": self.sub.lost, **self.delays.summary_ms(),
                 **publish_report(self.publishers), **self.node.info}
@@ -229,10 +247,12 @@ class SideNode(NodeProcess):
         samples' in a running status, the whole run's in the last one
         (``stopped``), which is what the analysis of the bag reports.
         """
+        reason = self.side.supervisor.state.reason if mode != "stopped" else ""
         delays = {k: repr(v) if isinstance(v, float) else str(v)
                   for k, v in self.delays.summary_ms(recent=mode != "stopped").items()}
-        self.pub_status.publish(status_message(now, self.name, mode, {
+        self.publish_status(self.pub_status, now, mode, {
             **self.side.status_values(), "cycles": str(clock.k), "overruns": str(clock.overruns),
             "lost": str(self.sub.lost), **delays, **self._status_extra(), **self.node.info,
             "publish_max_ms": f"{max(p.max_ns for p in self.publishers) / 1e6:.3f}",
-            **{k: f"{v:.3f}" for k, v in clock.stats_ms(recent=True).items()}}))
+            **{k: f"{v:.3f}" for k, v in clock.stats_ms(recent=True).items()}},
+            reason=reason, level=diagnostic_level(mode, held_by_operator=reason == DEACTIVATED))
