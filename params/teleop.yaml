@@ -19,6 +19,9 @@ pneu_master:
     hose_m: -1.0            # this side's two hoses valve-chamber, m (-1: lines.yaml)
     supply_Pa: -1.0         # supply pressure, Pa absolute, the valve refitted at it (-1: plant.yaml's)
     seed: 0                 # the scenario's seed (the rig's sensor noise)
+    position_gain_V_per_m: -1.0  # C_y, V/m (-1: the gain set's); live: ros2 param set, ramped in
+    force_gain_V_per_N: -1.0     # C_f, V/N (-1: the gain set's); live, ramped in
+    gain_ramp_s: 0.5        # a gain change is ramped in over this time, s
 pneu_slave:
   ros__parameters:
     environment: stiff      # free, soft, stiff
@@ -36,6 +39,9 @@ pneu_slave:
     hose_m: -1.0
     supply_Pa: -1.0
     seed: 0
+    position_gain_V_per_m: -1.0
+    force_gain_V_per_N: -1.0
+    gain_ramp_s: 0.5
 pneu_channel:
   ros__parameters:
     delay_s: 0.0            # one-way delay, s

@@ -61,3 +61,59 @@ def test_a_stock_console_drives_the_slave_and_reads_its_diagnostics(tmp_path: Pa
     # the run's own figures: the bag holds what was published
     result = json.loads(run.stdout)
     assert all(c["published"] == c["recorded"] for c in result["counts"].values())
+
+
+GAIN = Path(__file__).with_name("stock_gain.py")
+
+
+def test_a_gain_set_mid_run_is_ramped_in_without_a_valve_step(tmp_path: Path) -> None:
+    """A stock client halves the master's C_y (500 -> 250 V/m, the exp gains) while the operator pushes in free
+    motion at 0.1 s: the delayed slave lags by millimetres, so an immediate change would step the master's valve
+    by |dC_y| |y_s - y_m| (about 0.6 V); ramped in over 0.5 s, no period's step exceeds the bound
+    B = 2 x the largest step of the 0.5 s before + |dC_y| max|y_s - y_m| / N (N = 250 periods of the ramp)."""
+    import numpy as np
+
+    from pneu_msgs_py import topics as T
+    from pneu_msgs_py.bag import BagReader
+    from pneu_sim.tools.orchestrate import free_domain
+
+    domain = free_domain()
+    env = {k: v for k, v in os.environ.items() if k != "FASTRTPS_DEFAULT_PROFILES_FILE"}
+    env.update(ROS_DOMAIN_ID=str(domain), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
+    client = subprocess.Popen([sys.executable, str(GAIN), "--node", "pneu_master", "--name", "position_gain_V_per_m",
+                               "--value", "250.0", "--timeout", "90"], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                              text=True, env=env)
+    bag = tmp_path / "bag"
+    try:
+        run = subprocess.run([sys.executable, "-m", "pneu_sim.orchestrate", "free", "0.1", "--gains", "exp",
+                              "--domain-id", str(domain), "--duration", "4", "--out", str(bag), "--json"],
+                             capture_output=True, text=True, timeout=180, env=dict(os.environ))
+        out, err = client.communicate(timeout=90)
+    finally:
+        if client.poll() is None:
+            client.kill()
+            client.wait()
+    assert run.returncode == 0, run.stderr[-2000:]
+    assert client.returncode == 0, err[-2000:]
+    seen = json.loads(out.strip().splitlines()[-1])
+    assert seen["set"] == {"successful": True, "reason": ""} and seen["read"] == 250.0, seen
+    t_set = seen["set_ns"]
+    reader = BagReader(bag)
+    u = np.array([(t, m.data) for _tp, t, m in reader.messages([T.MASTER_VALVE_CMD])])
+    y_m = np.array([(t, m.position[0]) for _tp, t, m in reader.messages([T.MASTER_STATE])])
+    y_s = np.array([(t, m.position[0]) for _tp, t, m in reader.messages([T.MASTER_SLAVE_STATE])])
+    ramp_ns, n = 500_000_000, 250
+    steps, t_steps = np.abs(np.diff(u[:, 1])), u[1:, 0]
+    before = steps[(t_steps >= t_set - ramp_ns) & (t_steps < t_set)]
+    during = (t_steps >= t_set) & (t_steps < t_set + ramp_ns + 200_000_000)  # served within 0.1 s, + a margin
+    err_y = np.interp(t_steps[during], y_s[:, 0], y_s[:, 1]) - np.interp(t_steps[during], y_m[:, 0], y_m[:, 1])
+    bound = 2.0 * before.max() + 250.0 * np.abs(err_y).max() / n
+    immediate = 250.0 * abs(np.interp(t_set, y_s[:, 0], y_s[:, 1]) - np.interp(t_set, y_m[:, 0], y_m[:, 1]))
+    assert immediate > 5.0 * bound, (immediate, bound)  # the bound tells a ramp from a step
+    assert steps[during].max() <= bound, (steps[during].max(), bound)
+    # it took effect: the master's status shows the new gain, ramping, then ramped in
+    status = [(t, {kv.key: kv.value for kv in m.status[0].values}) for _tp, t, m in reader.messages([T.MASTER_STATUS])]
+    gains = [(t, float(v["position_gain_V_per_m"]), v["gain_ramping"]) for t, v in status if v["mode"] != "stopped"]
+    assert all(g == 500.0 for t, g, _r in gains if t < t_set)
+    assert any(r == "true" for t, _g, r in gains if t > t_set)
+    assert gains[-1][1:] == (250.0, "false")

@@ -160,6 +160,8 @@ def test_recorder_status_counts_what_the_bag_holds(graph_runs) -> None:
     assert set(modes[:-1]) == {"recording"} and modes[-1] == "stopped", modes
     last = {kv.key: kv.value for kv in statuses[-1].status[0].values}
     assert int(last["recorded_total"]) == total - 1  # all but this last status itself
-    assert last["lost_total"] == "0" and statuses[-1].status[0].level == 0
+    # nothing lost: OK while recording; STALE once stopped (the figures no longer change)
+    assert last["lost_total"] == "0" and {s.status[0].level for s in statuses[:-1]} == {0}
+    assert statuses[-1].status[0].level == 3
     recorded = [int({kv.key: kv.value for kv in s.status[0].values}["recorded_total"]) for s in statuses]
     assert recorded == sorted(recorded) and recorded[0] < recorded[-1]

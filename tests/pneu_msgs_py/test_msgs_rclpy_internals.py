@@ -163,3 +163,34 @@ def test_take_request(ros) -> None:
         assert "given" in future.result().result.names
     finally:
         client_node.destroy_node()
+
+
+def test_log_writer(ros) -> None:
+    """A line written goes to /rosout with the node's name, the severity, the text and the caller's function;
+    a severity below the logger's level is not written."""
+    from rcl_interfaces.msg import Log
+    from rclpy.executors import SingleThreadedExecutor
+
+    ctx, node = ros
+    got = []
+    node.create_subscription(Log, "/rosout", got.append, 100)
+    ex = SingleThreadedExecutor(context=ctx)
+    ex.add_node(node)
+    write = R.log_writer(node.get_logger())
+
+    def caller() -> None:  # as node_runtime.log calls it: the writer names the frame two up
+        write("warning", "seam log line")
+
+    def emit() -> None:
+        caller()
+
+    end = time.monotonic() + DEADLINE_S
+    while not any(m.msg == "seam log line" for m in got):
+        assert time.monotonic() < end, "no /rosout line"
+        write("debug", "seam debug line")  # below the default level (info): never written
+        emit()
+        ex.spin_once(timeout_sec=0.05)
+    line = next(m for m in got if m.msg == "seam log line")
+    assert (line.name, line.level, line.function) == ("seam_test", Log.WARN, "emit")
+    assert not any(m.msg == "seam debug line" for m in got)
+    assert R.LOG_LEVELS == ("debug", "info", "warning", "error")

@@ -334,3 +334,48 @@ def test_an_operators_hold_and_its_release(model, gains) -> None:
     master.fault(t, 0.05, "driver")
     master.hold(t, 0.05)
     assert master.mode == "safe_hold" and master.state.reason == "driver" and master.release(t) is False
+
+
+@pytest.mark.parametrize("role", ["slave", "master"])
+@pytest.mark.parametrize("arch", ["4ch", "tdpa"])
+def test_a_gain_change_is_ramped_in_without_a_step(model, role, arch) -> None:
+    """set_gains moves the command linearly from the old law to the new over the ramp: per period by
+    (u_new - u_old) / N exactly (the inputs held still), never in one step; then it is the new law."""
+    from pneu_sim.control.four_channel import FourChannelGains, GainSet
+
+    def preset(cy, cf):
+        return FourChannelGains.preset(arch, GainSet(cy, cf), model.valve.rated_input_V, model.force_gain_N_per_V)
+
+    old, new = preset(500.0, 0.5), preset(250.0, 1.0)
+    kw = dict(passivity=model.passivity, period_s=PERIOD / 1e9) if arch == "tdpa" else {}
+
+    def make(g):
+        return supervisor_for(role, g, model.safety, model.cylinder.stroke_m, model.force_gain_N_per_V, 0, **kw)
+
+    # held inputs: 3 mm of position error, 2 N of force error, no motion (tdpa: no power, no damping)
+    y, f, y_r, f_r = 0.050, 10.0, 0.053, 12.0
+    ramped, before, after = make(old), make(old), make(new)
+    t = 0
+    for _ in range(20):
+        t += PERIOD
+        for s in (ramped, before, after):
+            s.accept(y_r, 0.0, f_r, t, t)
+            s.command(t, y, f, y_r, f_r)
+    u_old, u_new = before.command(t, y, f, y_r, f_r), after.command(t, y, f, y_r, f_r)
+    assert abs(u_new - u_old) > 0.2  # a step change would move the valve this much in one period
+    n = 250  # 0.5 s of 2 ms periods
+    ramped.set_gains(new, t, n * PERIOD)
+    assert ramped.ramping
+    us = []
+    for _ in range(n + 5):
+        t += PERIOD
+        ramped.accept(y_r, 0.0, f_r, t, t)
+        us.append(ramped.command(t, y, f, y_r, f_r))
+    steps = np.diff([u_old, *us])
+    assert_bound = abs(u_new - u_old) / n * (1 + 1e-9) + 1e-12
+    assert np.max(np.abs(steps)) <= assert_bound
+    np.testing.assert_allclose(steps[:n], (u_new - u_old) / n, rtol=1e-9, atol=1e-12)
+    assert us[-1] == pytest.approx(u_new, rel=1e-12) and not ramped.ramping and ramped.gains == new
+    with pytest.raises(ValueError, match="saturation or architecture"):
+        ramped.set_gains(dataclasses.replace(new, saturation_V=new.saturation_V / 2), t, 0)
+    assert ramped.gains == new

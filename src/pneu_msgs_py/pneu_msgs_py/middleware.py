@@ -80,8 +80,9 @@ _AFTER = {"configure": "inactive", "activate": "active", "deactivate": "inactive
 _LOGGERS: dict[str, Any] = {}
 
 
-def node_logger(name: str) -> Any:
-    """The rclpy logger of the open node named ``name`` (its lines go to stderr and ``/rosout``), or None."""
+def node_logger(name: str) -> Callable[[str, str], None] | None:
+    """``f(level, text)``: the log of the open node named ``name`` (rclpy's: stderr and ``/rosout``, filtered by
+    ``--log-level``; :func:`pneu_msgs_py.rclpy_internals.log_writer`), or None."""
     return _LOGGERS.get(name)
 
 
@@ -321,7 +322,9 @@ class Node:
             self.name: str = self._node.get_name()
             self.logger: Any = self._node.get_logger()
             """rclpy's logger of the node (stderr and ``/rosout``)."""
-            _LOGGERS[self.name] = self.logger
+            self.log: Callable[[str, str], None] = rclpy_internals.log_writer(self.logger)
+            """``log(level, text)``: through :attr:`logger`, at the cost of the C call (no frame inspection)."""
+            _LOGGERS[self.name] = self.log
             self.managed = managed
             self.lifecycle_state = "unconfigured" if managed else "active"
             """The managed node's state (``unconfigured``, ``inactive``, ``active``, ``finalized``)."""
@@ -417,6 +420,19 @@ class Node:
 
         self._node.add_on_set_parameters_callback(on_set)
 
+    def set_parameter(self, name: str, value: Any) -> None:
+        """Set a declared parameter from inside the node (what ``ros2 param get`` and ``dump`` then show).
+
+        Goes through the callbacks of :meth:`on_parameter_change` like any set; the node calls it before
+        registering them (to show the value a ``-1`` default resolved to).
+        """
+        from rclpy.parameter import Parameter
+
+        result = self._node.set_parameters([Parameter(name, value=value)])[0]
+        if not result.successful:
+            raise NodeArgumentError(f"{self.name}: parameter {name}: {result.reason}")
+        self.parameters[name] = value
+
     # -- lifecycle ------------------------------------------------------------------------------
     def on_transition(self, label: str, handler: Callable[[], str | None]) -> None:
         """Handle the managed-node transition ``label`` (one of :data:`TRANSITIONS`).
@@ -434,7 +450,7 @@ class Node:
         handler = self._handlers.get(label)
         why = handler() if handler is not None else None
         if why is not None:
-            self.logger.warning(f"{label} refused: {why}")
+            self.log("warning", f"{label} refused: {why}")
             return False
         self.lifecycle_state = _AFTER[label]
         return True
@@ -513,7 +529,7 @@ class Node:
                 try:
                     response = srv.callback(request, response)
                 except Exception as exc:  # noqa: BLE001 - e.g. a transition the state machine does not have
-                    self.logger.warning(f"{srv.srv_name}: request refused ({_rcl_message(exc)})")
+                    self.log("warning", f"{srv.srv_name}: request refused ({_rcl_message(exc)})")
                 srv.send_response(response, header)
                 n += 1
         return n
@@ -522,7 +538,7 @@ class Node:
         """Destroy the node, then shut its context down (idempotent)."""
         node, self._node = self._node, None
         name = getattr(self, "name", "")
-        if name and _LOGGERS.get(name) is getattr(self, "logger", None):
+        if name and _LOGGERS.get(name) is getattr(self, "log", None):
             _LOGGERS.pop(name, None)
         if node is not None:
             try:

@@ -241,16 +241,9 @@ def say(line: str) -> None:
 def log(node: str, text: str, level: str = "info") -> None:
     """A human-readable line: through the node's rclpy logger (stderr and ``/rosout``, filtered by
     ``--log-level``) while it is open, else on stderr.  ``level``: debug, info, warning, error."""
-    logger = node_logger(node)
-    if logger is not None:  # one call per severity: rclpy ties a call site to one severity
-        if level == "warning":
-            logger.warning(text)
-        elif level == "error":
-            logger.error(text)
-        elif level == "debug":
-            logger.debug(text)
-        else:
-            logger.info(text)
+    write = node_logger(node)
+    if write is not None:
+        write(level, text)
         return
     sys.stderr.write(f'[{node}] {text}\n')
     sys.stderr.flush()

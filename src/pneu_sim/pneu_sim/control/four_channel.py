@@ -147,6 +147,28 @@ class FourChannelGains:
         raise InvalidField("architecture", f"unknown {architecture!r}; choose one of {ARCHITECTURES}")
 
 
+def blend_gains(a: FourChannelGains, b: FourChannelGains, w: float) -> FourChannelGains:
+    """``(1 - w) a + w b`` channel by channel (``w`` in [0, 1]): a step of a gain ramp.
+
+    The ramp keeps every linear relation both ends share (``C_1 = C_s``, ``C_2 = C_3``, ``C_m = -C_4``), so a
+    ramp between two presets of one architecture is a valid set at each step.  ``a`` and ``b`` must have the
+    same saturation and flags.
+    """
+    if (a.saturation_V, a.passivity, a.energy_reflection) != (b.saturation_V, b.passivity, b.energy_reflection):
+        raise ValueError("blend_gains: the two sets differ in saturation or architecture")
+    if not 0.0 <= w <= 1.0:
+        raise ValueError(f"blend_gains: w must lie in [0, 1], got {w!r}")
+    if w == 1.0:
+        return b
+
+    def mix(x: float, y: float) -> float:
+        return x + w * (y - x)
+
+    return FourChannelGains(mix(a.c1, b.c1), mix(a.c2, b.c2), mix(a.c3, b.c3), mix(a.c4, b.c4), mix(a.c5, b.c5),
+                            mix(a.c6, b.c6), mix(a.cm, b.cm), mix(a.cs, b.cs), a.saturation_V, a.passivity,
+                            a.energy_reflection)
+
+
 def _clip(u: float, limit: float) -> float:
     """``u`` limited to ``±limit``; a non-finite ``u`` (a NaN or an infinity got through) gives 0 V, the null."""
     if not math.isfinite(u):

@@ -57,7 +57,7 @@ import math
 from dataclasses import dataclass, field
 from typing import Any, ClassVar
 
-from pneu_sim.control.four_channel import FourChannelGains, master_command, slave_command
+from pneu_sim.control.four_channel import FourChannelGains, blend_gains, master_command, slave_command
 from pneu_sim.control.tdpa import PassivityParams, PassivityPort
 from pneu_sim.model.params import finite, positive
 
@@ -177,6 +177,13 @@ class SupervisorState:
     enable_refused: int = 0
 
 
+def _check_gains(gains: FourChannelGains) -> None:
+    if gains.c1 != gains.cs:  # the resume ramp is jump-free only then (every preset has it)
+        raise ValueError("the supervisor's resume ramp needs C_1 == C_s")
+    if gains.passivity and not (gains.c2 == gains.c3 > 0.0 and gains.cm == -gains.c4 == gains.c1):
+        raise ValueError("tdpa needs the 4-channel position-force gains (C_2 = C_3 > 0, C_m = -C_4 = C_1)")
+
+
 def _clamp(u: float, limit: float) -> float:
     """``u`` limited to ``±limit``; 0 V (the valve's null) for a NaN or an infinity."""
     if not math.isfinite(u):
@@ -222,15 +229,12 @@ class Supervisor:
             raise TypeError("Supervisor is the roles' base: use SlaveSupervisor, MasterSupervisor or supervisor_for")
         if expected_delay_ns < 0:
             raise ValueError("expected_delay_ns must be >= 0")
-        if gains.c1 != gains.cs:  # the resume ramp is jump-free only then (every preset has it)
-            raise ValueError("the supervisor's resume ramp needs C_1 == C_s")
+        _check_gains(gains)
         self.port: PassivityPort | None = None
         """The passivity observer/controller with ``tdpa`` (None otherwise)."""
         if gains.passivity:
             if passivity is None or period_s is None:
                 raise ValueError("tdpa needs the passivity parameters and the control period")
-            if not (gains.c2 == gains.c3 > 0.0 and gains.cm == -gains.c4 == gains.c1):
-                raise ValueError("tdpa needs the 4-channel position-force gains (C_2 = C_3 > 0, C_m = -C_4 = C_1)")
             self.port = PassivityPort(passivity, period_s, force_gain_N_per_V * gains.saturation_V,
                                       velocity_noise_m_per_s, energy_reflection=gains.energy_reflection)
         self.gains = gains
@@ -245,10 +249,43 @@ class Supervisor:
         self._armed_ns: int | None = None       # first command: start of the start-up grace
         self._last_fault_ns: int | None = None
         self._hold_m = 0.0
+        self._ramp: tuple[FourChannelGains, FourChannelGains, int, int] | None = None
+
+    def set_gains(self, gains: FourChannelGains, now_ns: int, ramp_ns: int) -> None:
+        """Change the gains while running, bumpless: from ``now_ns`` they move linearly from those in use to
+        ``gains`` over ``ramp_ns`` (:func:`pneu_sim.control.four_channel.blend_gains`), so a gain change
+        moves the command by at most ``|dC_y| |e_y| + |dC_f| |e_f|`` (the position and force errors the
+        changed gains multiply) spread over ``ramp_ns / period`` periods instead of in one.  A change during
+        a ramp starts from where that ramp is.
+
+        Raises
+        ------
+        ValueError
+            ``gains`` of another architecture or saturation, or breaking what the modes need (C_1 = C_s;
+            with tdpa C_2 = C_3 > 0, C_m = -C_4 = C_1).
+        """
+        _check_gains(gains)
+        blend_gains(self.gains, gains, 1.0)  # same saturation and architecture
+        if ramp_ns < 0:
+            raise ValueError("ramp_ns must be >= 0")
+        self._ramp = (self.gains, gains, int(now_ns), int(ramp_ns))
+        self._ramped(now_ns)
+
+    def _ramped(self, now_ns: int) -> None:
+        old, new, t0, n = self._ramp  # type: ignore[misc]
+        w = 1.0 if n == 0 else min(1.0, max(0.0, (now_ns - t0) / n))
+        self.gains = blend_gains(old, new, w)
+        if w >= 1.0:
+            self._ramp = None
 
     @property
     def mode(self) -> str:
         return self.state.mode
+
+    @property
+    def ramping(self) -> bool:
+        """A gain change (:meth:`set_gains`) is still being ramped in."""
+        return self._ramp is not None
 
     def status_values(self) -> dict[str, str]:
         """Key/values for ``/{master,slave}/status``: ``mode`` first, then the reason and the counters.
@@ -361,6 +398,8 @@ class Supervisor:
         ``remote_energy_in_J`` (the other side's energy in its latest accepted
         sample) are used by ``tdpa`` only.
         """
+        if self._ramp is not None:
+            self._ramped(now_ns)
         fresh = self._fresh(now_ns)
         if self.port is not None:
             v, e_r = velocity_m_per_s, remote_energy_in_J

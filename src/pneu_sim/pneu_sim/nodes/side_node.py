@@ -36,7 +36,11 @@ from pneu_sim.control.scenario import load_model
 from pneu_sim.drivers.sides import build_side, open_driver
 from pneu_sim.model.rig import MAX_HOSE_M, MAX_SUPPLY_PA, MIN_SUPPLY_PA, PLANTS
 
-_STAMP = struct.Struct("<iI")  # header.stamp right after the 4-byte CDR encapsulation header
+_STAMP = struct.Struct("<iI")
+MAX_POSITION_GAIN = 1e4
+"""Largest C_y a node accepts, V/m (12x the paper's 800)."""
+MAX_FORCE_GAIN = 100.0
+"""Largest C_f a node accepts, V/N (25x the paper's 4)."""  # header.stamp right after the 4-byte CDR encapsulation header
 
 SIDE_PARAMETERS: tuple[ParamSpec, ...] = (
     ParamSpec("params_dir", "", "model parameter directory ('' = the project's params/)"),
@@ -60,8 +64,16 @@ SIDE_PARAMETERS: tuple[ParamSpec, ...] = (
     ParamSpec("supply_Pa", -1.0, f"supply pressure of the simulated plant, Pa absolute, in [{MIN_SUPPLY_PA:g}, "
               f"{MAX_SUPPLY_PA:g}], the valve refitted at it (-1: plant.yaml's)", low=-1.0, high=MAX_SUPPLY_PA),
     ParamSpec("seed", 0, "the scenario's seed (the rig's sensor noise of this side is drawn from it)", low=0),
+    ParamSpec("position_gain_V_per_m", -1.0, f"C_y, V/m, in [0, {MAX_POSITION_GAIN:g}] (-1: the gain set's); "
+              "changes while running, ramped in over gain_ramp_s; set it on both sides", read_only=False,
+              low=-1.0, high=MAX_POSITION_GAIN),
+    ParamSpec("force_gain_V_per_N", -1.0, f"C_f, V/N, in [0, {MAX_FORCE_GAIN:g}] (-1: the gain set's); changes "
+              "while running, ramped in over gain_ramp_s; set it on both sides", read_only=False,
+              low=-1.0, high=MAX_FORCE_GAIN),
+    ParamSpec("gain_ramp_s", 0.5, "a gain change moves linearly from the old value to the new over this time, s "
+              "(bumpless: the command moves by dC * error spread over it)", low=0.0, high=10.0),
 )
-"""Parameters of both side nodes (all read-only: they cannot change while running)."""
+"""Parameters of both side nodes: all read-only (they cannot change while running) but the two gains."""
 
 
 class SideNode(NodeProcess):
@@ -102,6 +114,21 @@ class SideNode(NodeProcess):
             driver=open_driver(p.str("driver"), p.float("driver_timeout_s"), model.valve.rated_input_V),
             plant=p.str("plant"), hose_m=None if hose < 0 else hose, seed=p.int("seed"),
             supply_Pa=None if supply == -1.0 else supply)
+        self._model, self._arch = model, p.str("arch")
+        gain_set = model.gain_sets[p.str("gains")]
+        self._gain_ramp_ns = int(round(p.float("gain_ramp_s") * 1e9))
+        self._gains = {"position_gain_V_per_m": gain_set.position_gain_V_per_m,
+                       "force_gain_V_per_N": gain_set.force_gain_V_per_N}
+        for name in self._gains:  # -1: the set's; a value: it, from the start
+            if p.float(name) != -1.0:
+                if p.float(name) < 0.0:
+                    raise NodeArgumentError(f"{self.name}: parameter {name}: -1 (the gain set's) or a gain >= 0, "
+                                            f"got {p.float(name)!r}")
+                self._gains[name] = p.float(name)
+        self.side.supervisor.set_gains(self._preset(self._gains), 0, 0)
+        for name, value in self._gains.items():  # what is in use, for ros2 param get and dump
+            node.set_parameter(name, value)
+        node.on_parameter_change(self._set_gain)
         self.driver.warm_up()
         self.hardware_id = p.str("driver")
         self.delays = DelayStats()
@@ -180,6 +207,28 @@ class SideNode(NodeProcess):
             if self.trace:
                 self.trace.save()
 
+    def _preset(self, gains: dict[str, float]):
+        from pneu_sim.control.four_channel import FourChannelGains, GainSet
+
+        return FourChannelGains.preset(self._arch, GainSet(gains["position_gain_V_per_m"], gains["force_gain_V_per_N"]),
+                                       self._model.valve.rated_input_V, self._model.force_gain_N_per_V)
+
+    def _set_gain(self, name: str, value) -> str | None:
+        """``ros2 param set`` of a gain while running: ramped in from the next period (None), or why not."""
+        if name not in self._gains:
+            return "read-only while running"
+        if not value > 0.0:
+            return "a gain must be > 0 (-1 is only a start value: the gain set's)"
+        wanted = {**self._gains, name: float(value)}
+        try:
+            gains = self._preset(wanted)
+            self.side.supervisor.set_gains(gains, time.time_ns(), self._gain_ramp_ns)
+        except ValueError as exc:
+            return str(exc)
+        self._gains = wanted
+        log(self.name, f"{name} := {value!r}, ramped in over {self._gain_ramp_ns / 1e9:g} s")
+        return None
+
     def _deactivate(self) -> str | None:
         """A lifecycle client's ``deactivate``: safe hold, at once (the slave where it is, the master's valve at
         null), as on a fault but without one."""
@@ -253,6 +302,7 @@ class SideNode(NodeProcess):
         self.publish_status(self.pub_status, now, mode, {
             **self.side.status_values(), "cycles": str(clock.k), "overruns": str(clock.overruns),
             "lost": str(self.sub.lost), **delays, **self._status_extra(), **self.node.info,
+            **{k: repr(v) for k, v in self._gains.items()}, "gain_ramping": str(self.side.supervisor.ramping).lower(),
             "publish_max_ms": f"{max(p.max_ns for p in self.publishers) / 1e6:.3f}",
             **{k: f"{v:.3f}" for k, v in clock.stats_ms(recent=True).items()}},
             reason=reason, level=diagnostic_level(mode, held_by_operator=reason == DEACTIVATED))
