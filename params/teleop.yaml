@@ -9,7 +9,8 @@ pneu_master:
     gains: sim              # gain set of control.yaml
     arch: 4ch               # 4ch, 4ch-literal, peb, dfr, tdpa
     duration_s: 0.0         # 0: until stopped
-    start: auto             # auto: when peers are matched; stdin: READY / START <t0_ns>
+    start: auto             # auto: when peers are matched; stdin: READY / START <t0_ns>; lifecycle: on activate
+    start_at_ns: 0          # start:=lifecycle: the run's start, wall clock ns (0: at activation; -1: the next value set)
     rt_priority: 0          # SCHED_FIFO priority (0: normal scheduler)
     expected_delay_s: 0.0   # one-way delay of the channel: samples older than this + safety.stale_margin_s are stale
     session: ""             # the run's id (header.frame_id); samples of another session are rejected
@@ -30,6 +31,7 @@ pneu_slave:
     arch: 4ch
     duration_s: 0.0
     start: auto
+    start_at_ns: 0
     rt_priority: 0
     expected_delay_s: 0.0
     session: ""
@@ -51,6 +53,7 @@ pneu_channel:
     seed: 0
     duration_s: 0.0
     start: auto
+    start_at_ns: 0
     rt_priority: 0
     outage_start_s: 0.0     # cut link: drop everything stamped in [start, start + length) after the run's start
     outage_length_s: 0.0    # 0: no outage

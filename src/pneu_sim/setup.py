@@ -36,6 +36,8 @@ setup(
             'pneu_valve_table = pneu_sim.tools.valve_table:main',
             'pneu_linearize = pneu_sim.analysis.linearize:main',
             'pneu_orchestrate = pneu_sim.tools.orchestrate:main',
+            'pneu_host = pneu_sim.tools.host:main',
+            'pneu_preflight = pneu_sim.tools.preflight:main',
             'pneu_analyze = pneu_sim.tools.analyze:main',
             'pneu_replay = pneu_sim.tools.replay:main',
             'pneu_live = pneu_sim.tools.live:main',

@@ -1,23 +1,21 @@
 """Two hosts: master in one network namespace, slave, channel and recorder in another, joined by a veth pair.
 
-The test creates its own namespaces and link (nothing leaves them) and runs a full scenario across it,
-with the deployment's discovery settings: each host's Fast DDS profile from ``python -m pneu_msgs_py.fastdds
---interface <its address> --peers <both>`` (UDP on that interface only, unicast, no multicast, no shared
-memory), with ``ROS_AUTOMATIC_DISCOVERY_RANGE=SYSTEM_DEFAULT``, and a start instant sent to every process,
-as the orchestrator does.  The veth's byte counters show that the master's streams crossed the link.  It skips,
-saying why, where the machine forbids network namespaces (not root, no `ip`, no veth).
+The test creates its own namespaces and link (nothing leaves them) and runs a full scenario across it with
+the per-host commands of docs/deployment.md, read from the guide (``pneu_host slave ...`` and ``pneu_host
+master ...`` after ``. .venv/bin/activate``), with the namespaces' addresses for the guide's, and a bag
+directory, ``--duration`` and ``--json`` added: each host's nodes get the deployment's Fast DDS profile
+(UDP on that interface only, unicast, no multicast, no shared memory), and the slave's host drives the
+master across the link through the lifecycle services.  The veth's byte counters show that the master's
+streams crossed the link.  It skips, saying why, where the machine forbids network namespaces (not root, no
+`ip`, no veth).
 """
 from __future__ import annotations
 
 import json
 import os
-import queue
-import signal
+import shlex
 import subprocess
 import sys
-import threading
-import time
-import warnings
 from pathlib import Path
 
 import numpy as np
@@ -25,56 +23,34 @@ import pytest
 from netns import ip as _ip
 
 from pneu_msgs_py.bag import read_arrays
-from pneu_msgs_py.node_runtime import TEARDOWN_TIMEOUT_MARK
-from pneu_sim.model.params import params_dir
 
 DURATION_S = 6.0
 DELAY_S = 0.1
+ROOT = Path(__file__).resolve().parents[2]
+GUIDE_ADDRESSES = {"10.0.0.1": 0, "10.0.0.2": 1}
+"""The guide's master and slave host addresses, replaced by the namespaces' (index into the fixture's)."""
 
 
-def _lines(proc: subprocess.Popen) -> queue.Queue:
-    """Its stdout, line by line, from a reader thread (so that waiting for a line can time out)."""
-    q: queue.Queue = queue.Queue()
-
-    def pump() -> None:
-        for line in proc.stdout:
-            q.put(line)
-        q.put(None)
-
-    threading.Thread(target=pump, daemon=True).start()
-    return q
-
-
-def _node(ns: str, profile: Path, module: str, params: list[str], log: Path) -> subprocess.Popen:
-    env = dict(os.environ, ROS_DOMAIN_ID="7", ROS_AUTOMATIC_DISCOVERY_RANGE="SYSTEM_DEFAULT",
-               FASTRTPS_DEFAULT_PROFILES_FILE=str(profile), PYTHONUNBUFFERED="1")
-    cmd = ["ip", "netns", "exec", ns, sys.executable, "-m", module, "--ros-args", *params]
-    with open(log, "w") as err:  # the child keeps its own descriptor
-        proc = subprocess.Popen(cmd, stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=err, text=True,
-                                env=env, start_new_session=True)
-    proc.lines = _lines(proc)
-    proc.log = log
-    return proc
+def guide_commands() -> dict[str, list[str]]:
+    """The per-host commands of docs/deployment.md (the lines starting ``pneu_host ROLE``), as argument lists."""
+    text = (ROOT / "docs" / "deployment.md").read_text().replace("\\\n", " ")
+    out: dict[str, list[str]] = {}
+    for line in text.splitlines():
+        if line.strip().startswith("pneu_host "):
+            words = shlex.split(line.strip())
+            if len(words) > 1 and words[1] in ("slave", "master"):
+                out.setdefault(words[1], words)
+    assert set(out) == {"slave", "master"}, "docs/deployment.md lost its per-host commands"
+    return out
 
 
-def _exit_code(name: str, proc: subprocess.Popen, timeout: float) -> int:
-    """Its exit code, 0 also when its run completed but its middleware's teardown timed out (the node then
-    prints its stacks and exits with 1; shown as a warning, as the orchestrator names it in
-    ``stuck_at_exit``); if it has not exited within ``timeout``, its threads' stacks (SIGUSR1: the nodes dump
-    them on stderr) in the failure."""
-    try:
-        code = proc.wait(timeout)
-        log = proc.log.read_text()
-        if code != 0 and TEARDOWN_TIMEOUT_MARK in log:
-            warnings.warn(f"{name}: teardown timed out after its run:\n{log[log.index(TEARDOWN_TIMEOUT_MARK):][:3000]}",
-                          stacklevel=2)
-            return 0
-        return code
-    except subprocess.TimeoutExpired:
-        os.kill(proc.pid, signal.SIGUSR1)  # `ip netns exec` execs the node: this is its PID
-        time.sleep(1.0)
-        tail = proc.log.read_text()[-3000:]
-        raise AssertionError(f"{name} did not exit within {timeout} s of STOP; its stderr:\n{tail}") from None
+def _host(ns: str, words: list[str], log: Path) -> subprocess.Popen:
+    """``words`` run in namespace ``ns`` after ``. .venv/bin/activate``, as a user types them."""
+    script = f". {shlex.quote(str(ROOT / '.venv' / 'bin' / 'activate'))} && exec {shlex.join(words)}"
+    env = {k: v for k, v in os.environ.items() if not k.startswith(("ROS_", "FASTRTPS_", "VIRTUAL_ENV"))}
+    with open(log, "w") as err:
+        return subprocess.Popen(["ip", "netns", "exec", ns, "bash", "-c", script], stdout=subprocess.PIPE,
+                                stderr=err, text=True, env=env, start_new_session=True)
 
 
 def _rx_bytes(ns: str, iface: str) -> int:
@@ -84,76 +60,40 @@ def _rx_bytes(ns: str, iface: str) -> int:
     return int(json.loads(r.stdout)[0]["stats64"]["rx"]["bytes"])
 
 
-def _wait_line(proc: subprocess.Popen, word: str, timeout: float) -> None:
-    end = time.monotonic() + timeout
-    while True:
-        left = end - time.monotonic()
-        if left <= 0:
-            raise AssertionError(f"no {word} within {timeout} s")
-        try:
-            line = proc.lines.get(timeout=left)
-        except queue.Empty:
-            raise AssertionError(f"no {word} within {timeout} s") from None
-        if line is None:
-            raise AssertionError(f"process ended before {word} (exit code {proc.wait()})")
-        if line.strip().startswith(word):
-            return
-
-
-def test_scenario_across_two_namespaces(two_hosts, tmp_path: Path) -> None:
+def test_guide_commands_run_a_scenario_across_two_namespaces(two_hosts, tmp_path: Path) -> None:
+    if not (ROOT / ".venv" / "bin" / "activate").exists():
+        pytest.skip("no .venv here (bash scripts/dev.sh setup makes it)")
     ns_m, ns_s = two_hosts["ns"]
-    v_m, v_s = two_hosts["veth"]
-    a_m, a_s = two_hosts["addr"]
-    prof_m, prof_s = tmp_path / "master_host.xml", tmp_path / "slave_host.xml"
-    for path, addr in ((prof_m, a_m), (prof_s, a_s)):
-        r = subprocess.run([sys.executable, "-m", "pneu_msgs_py.fastdds", "--interface", addr, "--peers",
-                            f"{a_m},{a_s}", "--out", str(path)], capture_output=True, text=True)
-        assert r.returncode == 0, r.stderr
-    teleop = str(params_dir() / "teleop.yaml")
-    common = ["--params-file", teleop, "-p", "start:=stdin", "-p", f"duration_s:={DURATION_S}",
-              "-p", f"expected_delay_s:={DELAY_S}", "-p", "session:=twohosts"]
+    _v_m, v_s = two_hosts["veth"]
+    addresses = two_hosts["addr"]
     bag = tmp_path / "bag"
-    procs = {
-        "recorder": _node(ns_s, prof_s, "pneu_msgs_py.recorder",
-                          ["--params-file", teleop, "-p", f"output:={bag}", "-p", "start:=stdin"],
-                          tmp_path / "recorder.log"),
-        "channel": _node(ns_s, prof_s, "pneu_channel.node",
-                         ["--params-file", teleop, "-p", f"delay_s:={DELAY_S}", "-p", "start:=stdin"],
-                         tmp_path / "channel.log"),
-        "slave": _node(ns_s, prof_s, "pneu_slave.node", [*common, "-p", "environment:=stiff"],
-                       tmp_path / "slave.log"),
-        "master": _node(ns_m, prof_m, "pneu_master.node", common, tmp_path / "master.log"),
-    }
+    cmds = {}
+    for role, words in guide_commands().items():
+        words = [",".join(addresses[GUIDE_ADDRESSES[a]] if a in GUIDE_ADDRESSES else a for a in w.split(","))
+                 for w in words]
+        words += ["--duration", str(DURATION_S), "--json"] + (["--out", str(bag)] if role == "slave" else [])
+        cmds[role] = words
+    for words in cmds.values():
+        assert words[2:4] == ["stiff", str(DELAY_S)], words
     rx0 = _rx_bytes(ns_s, v_s)
+    logs = {role: tmp_path / f"{role}.log" for role in ("master", "slave")}
+    procs = {role: _host(ns_m if role == "master" else ns_s, cmds[role], logs[role]) for role in ("master", "slave")}
+    out = {}
     try:
-        for p in procs.values():
-            _wait_line(p, "READY", 60.0)
-        t0 = time.time_ns() + 500_000_000
-        for name in ("channel", "slave", "master"):
-            procs[name].stdin.write(f"START {t0}\n")
-            procs[name].stdin.flush()
-        done = {}
-        for name in ("slave", "master"):
-            _wait_line(procs[name], "DONE", DURATION_S + 30)
-        procs["channel"].stdin.write("STOP\n")
-        procs["channel"].stdin.flush()
-        _exit_code("channel", procs["channel"], 15)
-        for name in ("slave", "master"):
-            procs[name].stdin.write("STOP\n")
-            procs[name].stdin.flush()
-        time.sleep(0.3)
-        procs["recorder"].stdin.write("STOP\n")
-        procs["recorder"].stdin.flush()
-        _exit_code("recorder", procs["recorder"], 60)
-        for name in ("slave", "master"):
-            done[name] = _exit_code(name, procs[name], 15)
-        assert done == {"slave": 0, "master": 0}, done
-        assert procs["recorder"].returncode == 0
+        for role in ("slave", "master"):
+            try:
+                out[role], _ = procs[role].communicate(timeout=180)
+            except subprocess.TimeoutExpired:
+                raise AssertionError(f"the {role} host did not finish: {logs[role].read_text()[-3000:]}") from None
+            assert procs[role].returncode == 0, (role, logs[role].read_text()[-3000:])
     finally:
         for p in procs.values():
             if p.poll() is None:
                 os.killpg(p.pid, 9)
                 p.wait(5)
+    slave, master = json.loads(out["slave"]), json.loads(out["master"])
+    assert master["exit_code"] == 0 and master["nodes"]["pneu_master"]["cycles"] >= DURATION_S * 500
+    assert set(slave["nodes"]) == {"pneu_recorder", "pneu_channel", "pneu_slave"}
     # the master's four streams crossed the veth (not shared memory): about 4 x 500 Hz x 100 bytes
     crossed = _rx_bytes(ns_s, v_s) - rx0
     assert crossed > 0.5 * 4 * 500 * 80 * DURATION_S, crossed
@@ -167,11 +107,13 @@ def test_scenario_across_two_namespaces(two_hosts, tmp_path: Path) -> None:
     rx = arrays["/slave/master_state"]
     delay_ms = (rx.log_time_ns - rx.stamp_ns) / 1e6
     assert np.median(delay_ms) == pytest.approx(DELAY_S * 1e3, abs=3.0)
-    # and the run is the scenario's: same metric names and sound figures as in process
+    # and the run is the scenario's: same metric names and sound figures as in process (the slave host's
+    # figures are the analysis of its bag)
     res = subprocess.run([sys.executable, "-m", "pneu_sim.analyze", str(bag), "--json"], capture_output=True,
                          text=True)
     assert res.returncode == 0, res.stderr
     m = json.loads(res.stdout)
+    assert m["first_contact_s"] == slave["first_contact_s"]
     assert m["first_contact_s"] == pytest.approx(1.59, abs=0.05)
     # bounded, and free motion not oscillating (in contact the sim gains ring against the stiff obstacle,
     # in process too: test_sim_simulate)

@@ -115,8 +115,10 @@ def test_contract_matches_design() -> None:
     assert tp.QOS_EVENTS == tp.QosSpec('reliable', 'volatile', 'keep_last', 10)
     assert tp.QOS_LATCHED == tp.QosSpec('reliable', 'transient_local', 'keep_last', 1)
     constants = {v for k, v in vars(tp).items() if k.isupper() and isinstance(v, str)}
-    # besides the recorded contract: ROS 2's /diagnostics (it repeats the statuses) and the enable service
-    assert constants == set(EXPECTED) | {tp.DIAGNOSTICS, tp.SLAVE_ENABLE_SERVICE}
+    # besides the recorded contract: ROS 2's /diagnostics (it repeats the statuses), the enable service and
+    # the pre-flight's probes
+    assert constants == set(EXPECTED) | {tp.DIAGNOSTICS, tp.SLAVE_ENABLE_SERVICE, tp.PREFLIGHT_PING,
+                                         tp.PREFLIGHT_PONG}
     assert tp.DIAGNOSTICS == '/diagnostics' and tp.DIAGNOSTICS not in tp.TOPICS
     assert (tp.DIAGNOSTICS_TOPIC.ros_type, tp.DIAGNOSTICS_TOPIC.qos) == (
         'diagnostic_msgs/msg/DiagnosticArray', tp.QOS_EVENTS)

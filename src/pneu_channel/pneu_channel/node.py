@@ -41,6 +41,8 @@ from pneu_msgs_py import topics as T
 from pneu_msgs_py.middleware import ParamSpec, publish_report
 from pneu_msgs_py.node_runtime import (
     SERVE_EVERY_S,
+    START_AT_PARAMETER,
+    START_PARAMETER,
     DelayStats,
     LatencyTrace,
     NodeArgumentError,
@@ -70,8 +72,8 @@ CHANNEL_PARAMETERS: tuple[ParamSpec, ...] = (
               choices=tuple(ORDER_POLICIES)),
     ParamSpec("seed", 0, "seed of the channel's random draws", low=0),
     ParamSpec("duration_s", 0.0, "run length, s (0: until stopped)", low=0.0, high=1e6),
-    ParamSpec("start", "auto", "auto: when the peers are matched; stdin: READY / START <t0_ns> (orchestrator)",
-              choices=("auto", "stdin")),
+    START_PARAMETER,
+    START_AT_PARAMETER,
     ParamSpec("rt_priority", 0, "SCHED_FIFO priority of the relay thread (middleware threads one above; "
               "0: normal scheduler)", low=0, high=98),
     ParamSpec("outage_start_s", 0.0, "cut link: start, s after the run's start", low=0.0, high=1e6),
@@ -125,9 +127,8 @@ class ChannelNode(NodeProcess):
         self.trace = LatencyTrace.from_env(self.name)
         self.start_mode = p.str("start")
         self.gate = StartGate(self.start_mode, self._peers_ready, serve=node.serve, node=self.name,
-                              on_start=self.started)
+                              on_start=self.started, lifecycle=self.lifecycle_start)
         self.gate.commands.on_stop(self._stop)
-        node.on_parameter_change(self.set_parameter)
         set_priorities(p.int("rt_priority"), self.name)
 
     @staticmethod
@@ -142,9 +143,12 @@ class ChannelNode(NodeProcess):
     def _peers_ready(self) -> bool:
         """Both inputs matched, and each relay matched its readers: one alone, all of the graph's when
         orchestrated (:data:`pneu_msgs_py.topics.GRAPH_READERS`)."""
-        need = (lambda p: T.GRAPH_READERS[p.topic]) if self.start_mode == "stdin" else (lambda p: 1)
+        need = (lambda p: T.GRAPH_READERS[p.topic]) if self.start_mode != "auto" else (lambda p: 1)
         return self.sub_m.matched() > 0 and self.sub_s.matched() > 0 and all(
             p.matched() >= need(p) for p in (*self._pubs, self.pub_status))
+
+    def ready(self) -> bool:
+        return self._peers_ready()
 
     def _relay_arrivals(self, woke_ns: int) -> None:
         """Take what arrived, one sample of each direction in turn (the master's first), and schedule each;
@@ -177,6 +181,9 @@ class ChannelNode(NodeProcess):
             for release, item in d.line.pop_due(time.time_ns()):
                 d.publish(item)
                 d.release_late.add(time.time_ns() - release)
+
+    def _set_live(self, name: str, value: object) -> str | None:
+        return self.set_parameter(name, value)
 
     def set_parameter(self, name: str, value: object) -> str | None:
         """Change ``delay_s``, ``jitter_s`` or ``loss`` while running; the reason if refused, else None."""

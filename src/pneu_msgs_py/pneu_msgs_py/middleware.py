@@ -610,3 +610,107 @@ def create_node(name: str, argv: Sequence[str] = (), params: Sequence[ParamSpec]
                 managed: bool = False) -> Node:
     """A ROS 2 node named ``name`` with its parameters declared (``managed``: a lifecycle node); see :class:`Node`."""
     return Node(name, argv, params, managed)
+
+
+class NodeManager:
+    """A manager of the graph's nodes through the standard ROS 2 services: not real time, an rclpy executor.
+
+    What a stock lifecycle client does (``lifecycle_msgs/srv/GetState``, ``ChangeState`` by the transition's
+    label, ``rcl_interfaces/srv/SetParameters``), and the nodes' request services
+    (:meth:`Node.request_service`).  Each call waits for the service (discovery included) and its answer at
+    most ``timeout_s``; None means no answer.  The node names are absolute or relative to the root
+    (``pneu_slave`` -> ``/pneu_slave/get_state``).
+    """
+
+    def __init__(self, name: str = "pneu_manager") -> None:
+        rclpy = _require_rclpy()
+        from rclpy.executors import SingleThreadedExecutor
+        from rclpy.signals import SignalHandlerOptions
+
+        self._context = rclpy.Context()
+        try:
+            rclpy.init(args=[name], context=self._context, signal_handler_options=SignalHandlerOptions.NO)
+            self._node = rclpy.create_node(name, context=self._context)
+        except Exception as exc:  # a bad domain id, the RMW refusing
+            raise MiddlewareError(f"cannot create node {name}: {_rcl_message(exc)}") from None
+        self._executor = SingleThreadedExecutor(context=self._context)
+        self._executor.add_node(self._node)
+        self._clients: dict[str, Any] = {}
+
+    def _call(self, srv_type: Any, service: str, request: Any, timeout_s: float) -> Any:
+        cli = self._clients.get(service)
+        if cli is None:
+            cli = self._clients[service] = self._node.create_client(srv_type, service)
+        end = time.monotonic() + timeout_s
+        while not cli.service_is_ready():
+            if time.monotonic() > end:
+                return None
+            self._executor.spin_once(timeout_sec=0.02)
+        fut = cli.call_async(request)
+        self._executor.spin_until_future_complete(fut, timeout_sec=max(0.0, end - time.monotonic()))
+        if not fut.done():
+            cli.remove_pending_request(fut)
+            return None
+        return fut.result()
+
+    @staticmethod
+    def _path(node: str, service: str) -> str:
+        return f"/{node.lstrip('/')}/{service}"
+
+    def state(self, node: str, timeout_s: float = 2.0) -> str | None:
+        """The node's lifecycle state label (``unconfigured``, ``inactive``, ``active``, ...), or None."""
+        from lifecycle_msgs.srv import GetState
+
+        got = self._call(GetState, self._path(node, "get_state"), GetState.Request(), timeout_s)
+        return None if got is None else got.current_state.label
+
+    def change(self, node: str, label: str, timeout_s: float = 5.0) -> bool | None:
+        """Ask the node for the transition ``label`` (``activate``, ``deactivate``, ``shutdown``, ...): True when
+        it completed, False when refused, None without an answer."""
+        from lifecycle_msgs.msg import Transition
+        from lifecycle_msgs.srv import ChangeState
+
+        got = self._call(ChangeState, self._path(node, "change_state"),
+                         ChangeState.Request(transition=Transition(label=label)), timeout_s)
+        return None if got is None else bool(got.success)
+
+    def set_parameters(self, node: str, values: dict[str, Any], timeout_s: float = 5.0
+                       ) -> list[tuple[bool, str]] | None:
+        """Set the node's parameters (``ros2 param set``): ``(successful, reason)`` per value, or None."""
+        from rcl_interfaces.srv import SetParameters
+        from rclpy.parameter import Parameter
+
+        request = SetParameters.Request(parameters=[Parameter(k, value=v).to_parameter_msg()
+                                                    for k, v in values.items()])
+        got = self._call(SetParameters, self._path(node, "set_parameters"), request, timeout_s)
+        return None if got is None else [(r.successful, r.reason) for r in got.results]
+
+    def get_parameters(self, node: str, names: list[str], timeout_s: float = 5.0) -> dict[str, Any] | None:
+        """The node's values of ``names`` (``ros2 param get``), or None; a name it does not declare is absent."""
+        from rcl_interfaces.srv import GetParameters
+        from rclpy.parameter import parameter_value_to_python
+
+        got = self._call(GetParameters, self._path(node, "get_parameters"), GetParameters.Request(names=names),
+                         timeout_s)
+        if got is None:
+            return None
+        return {n: parameter_value_to_python(v) for n, v in zip(names, got.values) if v.type != 0}
+
+    def request(self, service: str, arguments: dict[str, Any], timeout_s: float = 5.0) -> tuple[bool, str] | None:
+        """Call a request service (:meth:`Node.request_service`): ``(accepted, reason)``, or None."""
+        from rcl_interfaces.srv import SetParameters
+        from rclpy.parameter import Parameter
+
+        request = SetParameters.Request(parameters=[Parameter(k, value=v).to_parameter_msg()
+                                                    for k, v in arguments.items()])
+        got = self._call(SetParameters, service, request, timeout_s)
+        return None if got is None or not got.results else (got.results[0].successful, got.results[0].reason)
+
+    def close(self) -> None:
+        """Destroy the node and shut its context down (idempotent)."""
+        node, self._node = self._node, None
+        if node is not None:
+            self._executor.remove_node(node)
+            node.destroy_node()
+        if self._context.ok():
+            self._context.try_shutdown()

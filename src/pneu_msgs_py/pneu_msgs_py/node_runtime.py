@@ -34,8 +34,9 @@ from .middleware import MiddlewareError, Node, NodeArgumentError, ParamSpec, cre
 from .msg import DiagnosticArray, DiagnosticStatus, Header, KeyValue, Time
 
 __all__ = ["DelayStats", "DiagnosticsOut", "LatencyTrace", "LoopClock", "MiddlewareError", "NodeArgumentError",
-           "NodeProcess", "Parameters", "StartGate", "Samples", "StdinCommands", "diagnostic_level", "help_text", "log",
-           "node_main", "periodic_run", "say", "set_priorities", "status_message"]
+           "NodeProcess", "Parameters", "START_AT_PARAMETER", "START_MODES", "START_PARAMETER", "Samples",
+           "StartGate", "StdinCommands", "diagnostic_level", "help_text", "log", "node_main", "periodic_run", "say",
+           "set_priorities", "status_message"]
 
 SWITCH_INTERVAL_S = 0.0002
 """GIL switch interval of the node processes.  Each node runs one Python thread
@@ -179,9 +180,9 @@ class NodeProcess:
         self._error: BaseException | None = None
         node = self.node
         node.on_transition("configure", self._configure)
-        node.on_transition("activate", lambda: None if not self._running else self._activate())
-        node.on_transition("deactivate", lambda: "not running yet" if not self._running else self._deactivate())
-        node.on_transition("cleanup", lambda: "refused during a run (shutdown ends it)" if self._running else None)
+        node.on_transition("activate", lambda: self._arm() if not self._running else self._activate())
+        node.on_transition("deactivate", lambda: None if not self._running else self._deactivate())
+        node.on_transition("cleanup", lambda: "this node releases its driver and topics at shutdown, not before")
         node.on_transition("shutdown", self._shutdown)
         try:
             if not node.trigger("configure"):
@@ -189,6 +190,7 @@ class NodeProcess:
         except BaseException:
             node.close()
             raise
+        node.on_parameter_change(self._on_parameter)
 
     def _configure(self) -> str | None:
         try:
@@ -203,9 +205,32 @@ class NodeProcess:
         raise NotImplementedError
 
     def started(self) -> None:
-        """The run starts: the node becomes ``active``."""
-        self.node.trigger("activate")
+        """The run starts: the node becomes ``active`` (with ``start:=lifecycle`` a client activated it)."""
+        if self.node.lifecycle_state != "active":
+            self.node.trigger("activate")
         self._running = True
+
+    def ready(self) -> bool:
+        """The node's peers are matched (``start:=lifecycle`` refuses ``activate`` until then)."""
+        return True
+
+    def lifecycle_start(self) -> tuple[str, int]:
+        """The node's lifecycle state and its ``start_at_ns`` (for :class:`StartGate`)."""
+        return self.node.lifecycle_state, int(self.node.parameters.get("start_at_ns", 0))
+
+    def _arm(self) -> str | None:
+        if getattr(self, "start_mode", "") == "lifecycle" and not self.ready():
+            return "its peers are not matched yet"
+        return None
+
+    def _on_parameter(self, name: str, value: Any) -> str | None:
+        if name == "start_at_ns":
+            return "the run has started" if self._running else None
+        return self._set_live(name, value)
+
+    def _set_live(self, name: str, value: Any) -> str | None:
+        """A live parameter set while running (``ros2 param set``): None when applied, else why not."""
+        return "read-only while running"
 
     def _activate(self) -> str | None:
         """``activate`` during the run (after a ``deactivate``): None, or why not."""
@@ -301,6 +326,19 @@ class StdinCommands:
             cb()
 
 
+START_MODES = ('auto', 'stdin', 'lifecycle')
+"""How a node's run starts (its ``start`` parameter): :class:`StartGate`."""
+
+
+START_PARAMETER = ParamSpec(
+    "start", "auto", "auto: when the peers are matched (after 30 s anyway); stdin: READY / START <t0_ns> "
+    "(the orchestrator); lifecycle: when a lifecycle client activates it, at start_at_ns", choices=START_MODES)
+START_AT_PARAMETER = ParamSpec(
+    "start_at_ns", 0, "start:=lifecycle: the run starts at this wall-clock time, ns (0: at activation; -1: at the "
+    "time set next: a coordinator arms every node, then gives them one start)", read_only=False, low=-1)
+"""The start parameters of the channel and the side nodes (the recorder has its own ``start``)."""
+
+
 class StartGate:
     """Decides when a node's run starts.
 
@@ -308,8 +346,13 @@ class StartGate:
     ----------
     mode : str
         ``auto``: start as soon as ``ready()`` is true (peers matched), or
-        after ``timeout_s`` anyway; ``stdin``: when ``ready()``, print
-        ``READY`` and wait for ``START <t0_ns>`` on stdin (:class:`StdinCommands`).
+        after ``timeout_s`` anyway (with a warning); ``stdin``: when ``ready()``, print
+        ``READY`` and wait for ``START <t0_ns>`` on stdin (:class:`StdinCommands`);
+        ``lifecycle``: when a lifecycle client has activated the node (which it
+        refuses until ``ready()``) and its ``start_at_ns`` parameter is not -1:
+        at that wall-clock time, or at once for 0 (``lifecycle()`` gives the
+        state and that value).  A coordinator arms every node with -1, activates
+        them, then sets one start time on all.
     ready : callable
         True once the node's peers are matched.
     serve : callable, optional
@@ -318,13 +361,16 @@ class StartGate:
     """
 
     def __init__(self, mode: str, ready: Callable[[], bool], timeout_s: float = 30.0,
-                 serve: Callable[[], Any] | None = None, node: str = '', on_start: Callable[[], Any] | None = None
-                 ) -> None:
-        if mode not in ('auto', 'stdin'):
-            raise NodeArgumentError(f'start mode {mode!r}: choose auto or stdin')
+                 serve: Callable[[], Any] | None = None, node: str = '', on_start: Callable[[], Any] | None = None,
+                 lifecycle: Callable[[], tuple[str, int]] | None = None) -> None:
+        if mode not in START_MODES:
+            raise NodeArgumentError(f'start mode {mode!r}: choose {", ".join(START_MODES)}')
+        if mode == 'lifecycle' and lifecycle is None:
+            raise ValueError('the lifecycle start needs the node\'s state and start time')
         self.mode = mode
         self._node = node
         self._on_start = on_start or (lambda: None)
+        self._lifecycle = lifecycle or (lambda: ('active', 0))
         self._ready = ready
         self._timeout = timeout_s
         self._serve = serve or (lambda: None)
@@ -332,6 +378,15 @@ class StartGate:
 
     def wait(self, stop: threading.Event) -> int | None:
         """Block until the run may start; return its start time (ns) or None if stopped."""
+        if self.mode == 'lifecycle':
+            while not stop.is_set():
+                state, start_at_ns = self._lifecycle()
+                if state == 'active' and start_at_ns >= 0:  # activated, and a start time given (0: now)
+                    self._on_start()
+                    return start_at_ns or time.time_ns()
+                self._serve()
+                time.sleep(0.01)
+            return None
         t_end = time.monotonic() + self._timeout
         while not stop.is_set() and not self._ready():
             if self.mode == 'auto' and time.monotonic() > t_end:
@@ -359,11 +414,13 @@ class StartGate:
 
     def linger(self, stop: threading.Event, serve: Callable[[], Any] | None = None,
                timeout_s: float = 30.0) -> None:
-        """After the run (``stdin`` mode): keep the middleware up until ``STOP``, answering services."""
-        if self.mode != 'stdin':
+        """After the run (``stdin``: until ``STOP``; ``lifecycle``: until the ``shutdown`` transition): keep the
+        middleware up, answering services, at most ``timeout_s``."""
+        if self.mode == 'auto':
             return
         end = time.monotonic() + timeout_s
-        while not self.commands.stopped.wait(0.02) and not stop.is_set() and time.monotonic() < end:
+        stopped = self.commands.stopped if self.mode == 'stdin' else stop
+        while not stopped.wait(0.02) and not stop.is_set() and time.monotonic() < end:
             if serve is not None:
                 serve()
 

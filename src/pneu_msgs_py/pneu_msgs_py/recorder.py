@@ -32,6 +32,7 @@ from . import topics as T
 from .bag import BagWriter
 from .middleware import ParamSpec
 from .node_runtime import (
+    START_MODES,
     NodeArgumentError,
     NodeProcess,
     Parameters,
@@ -55,8 +56,9 @@ STATUS_EVERY_S = 1.0
 RECORDER_PARAMETERS: tuple[ParamSpec, ...] = (
     ParamSpec("output", "", "bag directory to create (required)"),
     ParamSpec("scenario_file", "", "YAML file published once on /scenario (transient local)"),
-    ParamSpec("start", "auto", "auto: record at once; stdin: READY when every stream is matched, STOP to end",
-              choices=("auto", "stdin")),
+    ParamSpec("start", "auto", "auto: record at once; stdin: READY when every stream is matched, STOP to end; "
+              "lifecycle: record at once, activate is refused until every stream is matched, shutdown ends it",
+              choices=START_MODES),
     ParamSpec("rt_priority", 0, "SCHED_FIFO priority of the middleware threads, which stamp arrivals (the loop "
               "that writes the bag stays on the normal scheduler; 0: normal scheduler)", low=0, high=98),
     ParamSpec("flush_every_s", FLUSH_EVERY_S, "close the MCAP chunk and hand the bytes to the OS this often, s: "
@@ -105,6 +107,9 @@ class RecorderNode(NodeProcess):
     def _ready(self) -> bool:
         return all(self.subs[t].matched() > 0 for t in self.expect)
 
+    def ready(self) -> bool:
+        return self._ready()
+
     def _drain(self, bag: BagWriter) -> None:
         write, counts = bag.write, self.counts
         for topic, sub in self.subs.items():
@@ -117,7 +122,8 @@ class RecorderNode(NodeProcess):
     def run(self) -> int:
         bag = BagWriter(self.path)
         bag.open()
-        self.started()  # it records from its start: active at once
+        if self.start_mode != "lifecycle":
+            self.started()  # it records from its start: active at once (lifecycle: a client activates it)
         try:
             if self.pub_scenario is not None and self.scenario is not None:
                 self.pub_scenario.publish(cdr.serialize_string(self.scenario))

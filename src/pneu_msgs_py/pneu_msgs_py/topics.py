@@ -25,6 +25,10 @@ __all__ = [
     'MASTER_STATE',
     'MASTER_STATUS',
     'MASTER_VALVE_CMD',
+    'PREFLIGHT_PING',
+    'PREFLIGHT_PING_TOPIC',
+    'PREFLIGHT_PONG',
+    'PREFLIGHT_PONG_TOPIC',
     'QOS_EVENTS',
     'QOS_LATCHED',
     'QOS_STREAM',
@@ -224,6 +228,15 @@ DIAGNOSTICS_TOPIC = TopicSpec(DIAGNOSTICS, DiagnosticArray, QOS_EVENTS,
                               "every node's status as on its own status topic, at 1 Hz and on a change of level "
                               "(ROS 2's aggregate; not recorded: the status topics carry the same statuses)")
 """ROS 2's ``/diagnostics``: outside :data:`TOPICS` (the recorded contract), since it repeats the status topics."""
+
+PREFLIGHT_PING = '/preflight/ping'
+PREFLIGHT_PONG = '/preflight/pong'
+PREFLIGHT_PING_TOPIC = TopicSpec(PREFLIGHT_PING, JointState, QOS_STREAM,
+                                 'pre-flight probe: header.stamp the send time, name ["ping"], position [number]')
+PREFLIGHT_PONG_TOPIC = TopicSpec(PREFLIGHT_PONG, JointState, QOS_STREAM,
+                                 'pre-flight answer: header.stamp the probe\'s reception, name ["pong"], position '
+                                 '[number], velocity [reception to answer, s], effort [probes received]')
+"""``python -m pneu_sim.preflight``'s probes and answers, with the streams' QoS (not part of a run)."""
 
 GRAPH_READERS: Mapping[str, int] = {
     name: 1 + (name in (MASTER_STATE, SLAVE_STATE, SLAVE_MASTER_STATE, MASTER_SLAVE_STATE))

@@ -35,7 +35,8 @@ def node_parameters(scenario: Scenario, *, params_dir: str, session: str = "", s
     session : str
         The run's id (``header.frame_id``): always a string, also when it is all digits.
     start : str
-        ``stdin`` (the orchestrator releases the nodes) or ``auto`` (they start once matched).
+        ``stdin`` (the orchestrator releases the nodes), ``lifecycle`` (a lifecycle client activates them:
+        ``pneu_sim.host``) or ``auto`` (they start once matched).
     rt_priority : int, optional
         The sides' real-time priority (0: none).
     drivers : mapping, optional

@@ -18,6 +18,8 @@ from pneu_msgs_py import cdr
 from pneu_msgs_py import topics as T
 from pneu_msgs_py.middleware import ParamSpec, publish_report
 from pneu_msgs_py.node_runtime import (
+    START_AT_PARAMETER,
+    START_PARAMETER,
     DelayStats,
     LatencyTrace,
     LoopClock,
@@ -47,8 +49,8 @@ SIDE_PARAMETERS: tuple[ParamSpec, ...] = (
     ParamSpec("gains", "sim", "gain set of control.yaml (sim: C_y = 800 V/m, C_f = 4 V/N; exp: 500 V/m, 0.5 V/N)"),
     ParamSpec("arch", "4ch", "controller architecture", choices=tuple(ARCHITECTURES)),
     ParamSpec("duration_s", 0.0, "run length, s (0: until stopped)", low=0.0, high=1e6),
-    ParamSpec("start", "auto", "auto: when the peers are matched; stdin: READY / START <t0_ns> (orchestrator)",
-              choices=("auto", "stdin")),
+    START_PARAMETER,
+    START_AT_PARAMETER,
     ParamSpec("rt_priority", 0, "SCHED_FIFO priority of the loop (middleware threads one above; 0: normal "
               "scheduler)", low=0, high=98),
     ParamSpec("expected_delay_s", 0.0, "one-way delay of the channel, s: samples older than this + "
@@ -128,7 +130,6 @@ class SideNode(NodeProcess):
         self.side.supervisor.set_gains(self._preset(self._gains), 0, 0)
         for name, value in self._gains.items():  # what is in use, for ros2 param get and dump
             node.set_parameter(name, value)
-        node.on_parameter_change(self._set_gain)
         self.driver.warm_up()
         self.hardware_id = p.str("driver")
         self.delays = DelayStats()
@@ -145,7 +146,7 @@ class SideNode(NodeProcess):
         self._pending: list[tuple[bytes, int]] = []
         self._now = 0
         self.gate = StartGate(self.start_mode, self._peers_ready, serve=node.serve, node=self.name,
-                              on_start=self.started)
+                              on_start=self.started, lifecycle=self.lifecycle_start)
         self._setup_extra(p)
         # tdpa: the passivity observer's energies travel with each sample, as a second joint
         self._js = self.side.sample_serializer(self.session)
@@ -157,12 +158,16 @@ class SideNode(NodeProcess):
     def _setup_extra(self, p: Parameters) -> None:
         """Role-specific publishers and subscriptions."""
 
+    def ready(self) -> bool:
+        return self._peers_ready()
+
     def _peers_ready(self) -> bool:
-        """Alone (``start:=auto``): its input and one reader of its state.  Orchestrated (``stdin``): every
-        publisher matched with all its readers of the graph (:data:`pneu_msgs_py.topics.GRAPH_READERS`)."""
+        """Alone (``start:=auto``): its input and one reader of its state.  Orchestrated (``stdin``,
+        ``lifecycle``): every publisher matched with all its readers of the graph
+        (:data:`pneu_msgs_py.topics.GRAPH_READERS`)."""
         if self.sub.matched() < 1:
             return False
-        if self.start_mode != "stdin":
+        if self.start_mode == "auto":
             return self.pub_state.matched() > 0
         return all(p.matched() >= T.GRAPH_READERS[p.topic] for p in self.publishers)
 
@@ -213,7 +218,7 @@ class SideNode(NodeProcess):
         return FourChannelGains.preset(self._arch, GainSet(gains["position_gain_V_per_m"], gains["force_gain_V_per_N"]),
                                        self._model.valve.rated_input_V, self._model.force_gain_N_per_V)
 
-    def _set_gain(self, name: str, value) -> str | None:
+    def _set_live(self, name: str, value) -> str | None:
         """``ros2 param set`` of a gain while running: ramped in from the next period (None), or why not."""
         if name not in self._gains:
             return "read-only while running"

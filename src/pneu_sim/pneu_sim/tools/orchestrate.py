@@ -274,9 +274,10 @@ def priority_ladder(rt_priority: int) -> dict[str, int]:
 
 def node_commands(scenario: Scenario, params_dir: str, bag: Path, scenario_file: Path,
                   rt_priority: int = 0, session: str = "", drivers: dict[str, str] | None = None,
-                  driver_timeout_s: float = 0.005) -> list[Child]:
+                  driver_timeout_s: float = 0.005, start: str = "stdin") -> list[Child]:
     """The four processes of a run, in start order; the nodes' parameters from
-    :func:`pneu_sim.control.node_params.node_parameters` (the launch file's map too).
+    :func:`pneu_sim.control.node_params.node_parameters` (the launch file's map too), started by
+    ``start`` (``stdin``: the orchestrator's protocol; ``lifecycle``: :mod:`pneu_sim.tools.host`).
 
     The parameter file comes first: rcl lets the node's section of a file
     override ``-p`` values given before the file (they land in ``/**``), so
@@ -289,7 +290,7 @@ def node_commands(scenario: Scenario, params_dir: str, bag: Path, scenario_file:
     defaults = ["--params-file", str(Path(params_dir) / "teleop.yaml")]
     prio = priority_ladder(rt_priority)
     sides = {role: (drivers or {}).get(role, "sim") for role in ("master", "slave")}
-    params = node_parameters(scenario, params_dir=str(params_dir), session=session, start="stdin",
+    params = node_parameters(scenario, params_dir=str(params_dir), session=session, start=start,
                              rt_priority=rt_priority, drivers=sides, driver_timeout_s=driver_timeout_s)
     params["pneu_channel"]["rt_priority"] = prio["pneu_channel"]
 
@@ -298,7 +299,7 @@ def node_commands(scenario: Scenario, params_dir: str, bag: Path, scenario_file:
 
     return [
         Child("pneu_recorder", py + ["pneu_msgs_py.recorder", "--ros-args", *defaults, *p("output", str(bag)),
-                                     *p("scenario_file", str(scenario_file)), *p("start", "stdin"),
+                                     *p("scenario_file", str(scenario_file)), *p("start", start),
                                      *p("rt_priority", prio["pneu_recorder"])]),
         Child("pneu_channel", py + ["pneu_channel.node", "--ros-args", *defaults, *args("pneu_channel")]),
         Child("pneu_slave", py + ["pneu_slave.node", "--ros-args", *defaults, *args("pneu_slave")]),
