@@ -19,6 +19,55 @@ def test_package_xml_is_valid_format_3(name: str) -> None:
     assert [e.content for e in pkg.exports if e.tagname == "build_type"] == ["ament_python"]
 
 
+ROSDEP_KEYS = {"numpy": "python3-numpy", "scipy": "python3-scipy", "yaml": "python3-yaml",
+               "matplotlib": "python3-matplotlib", "numba": "python3-numba", "serial": "python3-serial",
+               "rosbags": "python3-rosbags-pip", "mcap": "python3-mcap-pip", "foxglove": "python3-foxglove-sdk-pip",
+               "rclpy": "rclpy", "rcl_interfaces": "rcl_interfaces", "lifecycle_msgs": "lifecycle_msgs",
+               "launch": "launch", "launch_ros": "launch_ros", "ament_index_python": "ament_index_python"}
+"""The rosdep key of each third-party module the packages import (the ``-pip`` ones: deploy/rosdep.yaml)."""
+
+
+def _imports(name: str) -> set[str]:
+    import sys
+
+    found = set()
+    for path in (ROOT / "src" / name).rglob("*.py"):
+        if ".egg-info" in str(path):
+            continue
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, ast.Import):
+                found |= {a.name.split(".")[0] for a in node.names}
+            elif isinstance(node, ast.ImportFrom) and node.level == 0 and node.module:
+                found.add(node.module.split(".")[0])
+    return {m for m in found if m not in sys.stdlib_module_names and m not in ("setuptools", name)}
+
+
+@pytest.mark.parametrize("name", PACKAGES)
+def test_package_xml_declares_every_import_for_rosdep(name: str) -> None:
+    """``rosdep install --from-paths src`` installs what the code imports: every third-party module (also one
+    imported inside a function) and, for pneu_msgs_py, the message packages of the topic contract, each under
+    its rosdep key; the keys rosdep's lists lack are defined in deploy/rosdep.yaml."""
+    import yaml
+
+    declared = {d.name for d in parse_package(ROOT / "src" / name / "package.xml").exec_depends}
+    wanted = set()
+    for module in _imports(name):
+        if module in PACKAGES:
+            wanted.add(module)
+        else:
+            assert module in ROSDEP_KEYS, f"{name} imports {module}: give it a rosdep key here"
+            wanted.add(ROSDEP_KEYS[module])
+    if name == "pneu_msgs_py":
+        from pneu_msgs_py.topics import DIAGNOSTICS_TOPIC, TOPICS
+
+        wanted |= {s.ros_type.split("/")[0] for s in (*TOPICS.values(), DIAGNOSTICS_TOPIC)} | {"builtin_interfaces"}
+    assert wanted <= declared, f"{name}/package.xml lacks {sorted(wanted - declared)}"
+    ours = yaml.safe_load((ROOT / "deploy" / "rosdep.yaml").read_text())
+    for key in declared:
+        if key.endswith("-pip"):
+            assert set(ours[key]) >= {"ubuntu", "debian"}, key
+
+
 @pytest.mark.parametrize("name", PACKAGES)
 def test_ament_python_layout(name: str) -> None:
     base = ROOT / "src" / name

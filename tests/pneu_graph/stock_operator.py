@@ -14,7 +14,8 @@ on a clock of its own:
    slave, ``GetState``, waits for the level the hold gives, then activate, and waits for OK again;
 5. waits for the slave's last status (STALE: stopped), and prints one JSON line: every ``/diagnostics``
    status of the slave it saw (time, level, message, hardware id), the service answers, the lifecycle
-   states, and the ``/rosout`` lines of the graph's nodes.
+   states, the ``/rosout`` lines of the graph's nodes, each node's publishers, subscriptions and
+   services as the ROS graph shows them, and the slave's parameters as ``ros2 param dump`` gives them.
 """
 import argparse
 import json
@@ -25,7 +26,7 @@ from diagnostic_msgs.msg import DiagnosticArray
 from lifecycle_msgs.msg import Transition
 from lifecycle_msgs.srv import ChangeState, GetState
 from rcl_interfaces.msg import Log, Parameter, ParameterType, ParameterValue
-from rcl_interfaces.srv import SetParameters
+from rcl_interfaces.srv import GetParameters, ListParameters, SetParameters
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.qos import qos_profile_sensor_data
 from sensor_msgs.msg import JointState
@@ -42,7 +43,8 @@ def main() -> None:
     ex = SingleThreadedExecutor()
     ex.add_node(node)
     end = time.monotonic() + args.timeout
-    seen = {"diagnostics": [], "rosout": [], "session": None, "calls": {}, "states": {}, "failed": None}
+    seen = {"diagnostics": [], "rosout": [], "session": None, "calls": {}, "states": {}, "failed": None,
+            "endpoints": {}, "dump": None}
 
     def on_diag(msg: DiagnosticArray) -> None:
         for st in msg.status:
@@ -64,6 +66,8 @@ def main() -> None:
     get_state = node.create_client(GetState, "/pneu_slave/get_state")
     change = node.create_client(ChangeState, "/pneu_slave/change_state")
     enable = node.create_client(SetParameters, "/slave/enable")
+    list_params = node.create_client(ListParameters, "/pneu_slave/list_parameters")
+    get_params = node.create_client(GetParameters, "/pneu_slave/get_parameters")
 
     def spin_until(cond) -> bool:
         while time.monotonic() < end:
@@ -96,6 +100,18 @@ def main() -> None:
         until = time.monotonic() + seconds
         spin_until(lambda: time.monotonic() > until)
 
+    def dump() -> dict | None:
+        """What ``ros2 param dump /pneu_slave`` writes: every parameter and its value."""
+        names = call(list_params, ListParameters.Request())
+        if names is None:
+            return None
+        got = call(get_params, GetParameters.Request(names=list(names.result.names)))
+        if got is None:
+            return None
+        field = {1: "bool_value", 2: "integer_value", 3: "double_value", 4: "string_value"}
+        return {"/pneu_slave": {"ros__parameters": {n: getattr(v, field[v.type]) for n, v in
+                                                    zip(names.result.names, got.values) if v.type in field}}}
+
     def fail(why: str) -> None:
         seen["failed"] = why
 
@@ -103,6 +119,12 @@ def main() -> None:
         fail("the slave's OK status (or /master/state) never came")
     else:
         seen["states"]["running"] = state()
+        seen["dump"] = dump()
+        for name in NODES:  # what each node has in the graph, as ROS 2 sees it (for the SROS2 policy's check)
+            seen["endpoints"][name] = {
+                "publish": sorted(t for t, _ in node.get_publisher_names_and_types_by_node(name, "/")),
+                "subscribe": sorted(t for t, _ in node.get_subscriber_names_and_types_by_node(name, "/")),
+                "reply": sorted(t for t, _ in node.get_service_names_and_types_by_node(name, "/"))}
         if not spin_until(lambda: level() not in (None, 0)):
             fail("the slave's level never left OK")
         else:

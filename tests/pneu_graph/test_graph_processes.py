@@ -112,9 +112,20 @@ def test_bad_parameter_file_starts_nothing(tmp_path: Path, params_copy: Path) ->
 
 
 def test_node_start_failure_is_reported(tmp_path: Path) -> None:
-    """A node that exits at start (an RMW that does not exist) stops the run, named, exit code 1."""
+    """A node that exits at start (its board's serial port does not exist) stops the run, named, exit code 1."""
+    res = subprocess.run([sys.executable, "-m", "pneu_sim.orchestrate", "free", "0", "--duration", "2",
+                          "--slave-driver", "serial:/dev/pneu_no_such_port", "--out", str(tmp_path / "b")],
+                         capture_output=True, text=True, timeout=60)
+    assert res.returncode == 1
+    assert re.search(r"node pneu_slave exited with code 2: .*pneu_no_such_port", res.stderr), res.stderr
+
+
+def test_an_rmw_this_ros_lacks_starts_nothing(tmp_path: Path) -> None:
+    """RMW_IMPLEMENTATION naming an RMW that is not there: one line, exit code 2, before any node starts (rcl
+    would end the orchestrator itself when it joins the graph)."""
     env = dict(os.environ, RMW_IMPLEMENTATION="rmw_nonexistent_cpp")
     res = subprocess.run([sys.executable, "-m", "pneu_sim.orchestrate", "free", "0", "--duration", "2",
                           "--out", str(tmp_path / "b")], capture_output=True, text=True, timeout=60, env=env)
-    assert res.returncode == 1
-    assert re.search(r"node pneu_\w+ exited with code \d+: .*rmw_nonexistent_cpp", res.stderr), res.stderr
+    assert res.returncode == 2 and not (tmp_path / "b").exists()
+    lines = res.stderr.strip().splitlines()
+    assert len(lines) == 1 and "RMW_IMPLEMENTATION" in lines[0] and "rmw_nonexistent_cpp" in lines[0], res.stderr

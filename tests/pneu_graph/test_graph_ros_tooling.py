@@ -61,6 +61,14 @@ def test_a_stock_console_drives_the_slave_and_reads_its_diagnostics(tmp_path: Pa
     # the run's own figures: the bag holds what was published
     result = json.loads(run.stdout)
     assert all(c["published"] == c["recorded"] for c in result["counts"].values())
+    # `ros2 param dump` gives a file that starts the node again: configured (inactive) from it alone
+    _starts_from_dump(seen["dump"], tmp_path)
+    # the shipped SROS2 policy (deploy/sros2/policy.xml) allows each node exactly what it has in the graph
+    from pneu_msgs_py.sros2 import node_endpoints
+
+    for node, ends in node_endpoints().items():
+        want = {k: sorted(n.replace("~/", f"/{node}/") for n in v) for k, v in ends.items()}
+        assert seen["endpoints"][node] == want, node
 
 
 GAIN = Path(__file__).with_name("stock_gain.py")
@@ -117,3 +125,43 @@ def test_a_gain_set_mid_run_is_ramped_in_without_a_valve_step(tmp_path: Path) ->
     assert all(g == 500.0 for t, g, _r in gains if t < t_set)
     assert any(r == "true" for t, _g, r in gains if t > t_set)
     assert gains[-1][1:] == (250.0, "false")
+
+
+def _starts_from_dump(dumped: dict, tmp_path: Path) -> None:
+    import signal
+
+    import yaml
+
+    from pneu_msgs_py.middleware import NodeManager
+    from pneu_sim.tools.orchestrate import free_domain
+
+    params = dumped["/pneu_slave"]["ros__parameters"]
+    assert params["position_gain_V_per_m"] == 800.0 and params["force_gain_V_per_N"] == 4.0  # the values in use
+    assert params["start"] == "lifecycle" and isinstance(params["session"], str)
+    path = tmp_path / "slave.yaml"
+    path.write_text(yaml.safe_dump(dumped))
+    domain = str(free_domain())
+    env = dict(os.environ, ROS_DOMAIN_ID=domain)
+    node = subprocess.Popen([sys.executable, "-m", "pneu_slave.node", "--ros-args",
+                             "--params-file", str(path)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            env=env, start_new_session=True)
+    old = os.environ.get("ROS_DOMAIN_ID")
+    os.environ["ROS_DOMAIN_ID"] = domain
+    manager = NodeManager("dump_check")
+    try:
+        state = None
+        for _ in range(100):  # configured within 20 s (the wait is for the answer, not a sleep)
+            state = manager.state("pneu_slave", timeout_s=0.2)
+            if state is not None or node.poll() is not None:
+                break
+        assert state == "inactive", (state, node.poll(), node.stderr.read() if node.poll() is not None else "")
+    finally:
+        manager.close()
+        if old is None:
+            os.environ.pop("ROS_DOMAIN_ID", None)
+        else:
+            os.environ["ROS_DOMAIN_ID"] = old
+        if node.poll() is None:
+            os.killpg(node.pid, signal.SIGINT)
+        code = node.wait(20)
+    assert code == 0, node.stderr.read()[-2000:]

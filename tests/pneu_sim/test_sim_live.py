@@ -60,8 +60,34 @@ def test_bag_served_and_decoded_by_a_foxglove_client(bag: Path) -> None:
     assert all(b - a >= 10_000_000 for a, b in zip(times, times[1:]))
 
 
+def test_a_bag_plays_from_its_start_for_a_client_that_comes_late(bag: Path) -> None:
+    """Without --loop, the playback waits for the first subscription (and says so): the first state a client
+    gets is the bag's first, however late it connects."""
+    from pneu_msgs_py.bag import read_arrays
+
+    port = _free_port()
+    server = subprocess.Popen([sys.executable, "-m", "pneu_sim.live", str(bag), "--port", str(port),
+                               "--display-rate", "0"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        assert "serving" in server.stderr.readline()
+        assert "the playback starts at its first subscription" in server.stderr.readline()
+        client = FoxgloveClient(f"ws://127.0.0.1:{port}")
+        client.read_until_advertised(["/master/state"])
+        client.subscribe(["/master/state"])
+        got = client.receive(20, timeout_s=30)
+        client.close()
+        assert server.stderr.readline().startswith("playing ")
+    finally:
+        server.terminate()
+        server.wait(10)
+    first = client.decode("/master/state", got[0][2])
+    stamps = read_arrays(bag, ["/master/state"])["/master/state"].stamp_ns
+    assert first.header.stamp.sec * 1_000_000_000 + first.header.stamp.nanosec == int(min(stamps))
+
+
 @pytest.mark.parametrize("args, needle", [(["--port", "x"], "--port"), (["--display-rate", "-1"], "--display-rate"),
-                                          (["--rate", "2"], "--rate"), (["/nonexistent"], "not a rosbag2")])
+                                          (["--rate", "2"], "--rate"), (["--now"], "--now"),
+                                          (["/nonexistent"], "not a rosbag2")])
 def test_bad_arguments(args: list[str], needle: str) -> None:
     res = subprocess.run([sys.executable, "-m", "pneu_sim.live", *args], capture_output=True, text=True, timeout=30)
     assert res.returncode == 2 and needle in res.stderr and len(res.stderr.strip().splitlines()) == 1

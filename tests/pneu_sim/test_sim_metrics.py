@@ -92,3 +92,25 @@ def test_sustained_flag_of_a_diverged_run() -> None:
     with np.errstate(invalid="ignore"):  # inf - inf in the tracking error
         st = M.compute(_run(y, y, 0 * t, 0 * t, np.zeros(t.size, bool), t))["stability"]
     assert st["verdict"] == "diverged" and st["sustained"] is True
+
+
+def test_repeat_summary_gives_medians_spreads_and_verdicts() -> None:
+    """``orchestrate --repeat N``'s figures: the median, the extremes and their spread of each metric, and how
+    many runs got each verdict; a metric no run had is None, a non-finite one an error."""
+    from pneu_sim.analysis.metrics import REPEATED, repeat_summary, repeat_text
+
+    def run(peak: float, verdict: str, contact: float | None = 1.59) -> dict:
+        r = {key: 1.0 for key, _l, _f in REPEATED}
+        r.update(contact_force_peak_N=peak, first_contact_s=contact, stability={"verdict": verdict})
+        return r
+
+    rep = repeat_summary([run(5.7, "stable"), run(10.2, "oscillating"), run(7.0, "stable", None)])
+    assert rep["runs"] == 3 and rep["verdicts"] == {"stable": 2, "oscillating": 1}
+    assert (rep["median"]["contact_force_peak_N"], rep["min"]["contact_force_peak_N"],
+            rep["max"]["contact_force_peak_N"]) == (7.0, 5.7, 10.2)
+    assert rep["spread"]["contact_force_peak_N"] == pytest.approx(4.5, abs=1e-12)
+    assert rep["median"]["first_contact_s"] == 1.59 and rep["spread"]["first_contact_s"] == 0.0  # two runs had it
+    text = repeat_text(rep)
+    assert "peak f_e (N)" in text and "7.00       5.70      10.20       4.50" in text
+    with pytest.raises(ValueError, match="contact_force_peak_N"):
+        repeat_summary([run(float("nan"), "stable")])

@@ -69,6 +69,7 @@ def _stubs() -> dict[str, types.ModuleType]:
     mods["launch.actions"].DeclareLaunchArgument = DeclareLaunchArgument
     mods["launch.actions"].ExecuteProcess = Action
     mods["launch.actions"].OpaqueFunction = Action
+    mods["launch.actions"].Shutdown = Action
     mods["launch.conditions"].IfCondition = Action
     mods["launch.substitutions"].LaunchConfiguration = LaunchConfiguration
     mods["launch.substitutions"].PathJoinSubstitution = PathJoinSubstitution
@@ -100,7 +101,11 @@ def _launch(monkeypatch, overrides: dict[str, str]) -> dict[str, dict]:
     opaque = next(a for a in ld if getattr(a, "kw", {}).get("function") is not None)
     out = {}
     for node in opaque.kw["function"](context):
+        if "parameters" not in node.kw:  # the recording
+            out["record"] = node.kw["cmd"]
+            continue
         file_params, params = node.kw["parameters"]
+        out[f"{node.kw['name']} on_exit"] = node.kw.get("on_exit")
         out[node.kw["name"]] = {k: (v.value if hasattr(v, "value_type") else v) for k, v in params.items()}
         assert all(isinstance(v.value, str) for v in params.values() if hasattr(v, "value_type"))
     return out
@@ -109,7 +114,8 @@ def _launch(monkeypatch, overrides: dict[str, str]) -> dict[str, dict]:
 def _orchestrated(scenario: Scenario, session: str, tmp_path: Path) -> dict[str, dict]:
     """Each node's ``-p`` values on the orchestrator's command lines, as rcl reads them (YAML)."""
     out = {}
-    for child in node_commands(scenario, "/params", tmp_path / "bag", tmp_path / "scenario.json", session=session):
+    for child in node_commands(scenario, "/params", tmp_path / "bag", tmp_path / "scenario.json", session=session,
+                               start="lifecycle"):
         if child.name not in NODES:
             continue
         argv = child.argv if hasattr(child, "argv") else child.cmd
@@ -122,8 +128,10 @@ def _orchestrated(scenario: Scenario, session: str, tmp_path: Path) -> dict[str,
     return out
 
 
-ORCHESTRATOR_ONLY = {"start", "rt_priority", "driver", "driver_timeout_s"}
-"""What the orchestrator sets and the launch file leaves to teleop.yaml (``start:=auto`` there)."""
+ORCHESTRATOR_ONLY = {"start", "rt_priority", "driver", "driver_timeout_s", "duration_s@pneu_channel"}
+"""What each sets its own way: the start (the orchestrator's lifecycle, the launch file's auto), the priority
+and the driver (their own defaults), the driver's deadline (the orchestrator's), the channel's duration (the
+orchestrator shuts it down; a launched one ends two seconds after the sides)."""
 
 
 @pytest.mark.parametrize("overrides, scenario", [
@@ -140,36 +148,53 @@ def test_launch_file_and_orchestrator_give_the_same_parameters(monkeypatch, tmp_
     session = overrides.get("session", "")
     launched = _launch(monkeypatch, {"params_dir": "/params", **overrides})
     orchestrated = _orchestrated(scenario, session, tmp_path)
-    assert set(launched) == set(orchestrated) == set(NODES)
+    assert set(NODES) <= set(launched) and set(orchestrated) == set(NODES)
     for node in NODES:
         lp, op = launched[node], orchestrated[node]
-        assert {k: v for k, v in op.items() if k not in ORCHESTRATOR_ONLY} == \
-            {k: v for k, v in lp.items() if k not in ORCHESTRATOR_ONLY}, node
-        assert lp["start"] == "auto" and op["start"] == "stdin"
+
+        def same(d: dict, node: str = node) -> dict:
+            return {k: v for k, v in d.items() if k not in ORCHESTRATOR_ONLY and f"{k}@{node}" not in ORCHESTRATOR_ONLY
+                    and k != "session"}
+
+        assert same(op) == same(lp), node
+        assert lp["start"] == "auto" and op["start"] == "lifecycle"
     # What drifted before: the expected delay (nominal + 4 jitter deviations) and the session's type.
     for side in ("pneu_master", "pneu_slave"):
         assert launched[side]["expected_delay_s"] == pytest.approx(scenario.expected_delay_ns / 1e9)
-        assert launched[side]["session"] == orchestrated[side]["session"] == session
-        assert isinstance(orchestrated[side]["session"], str)
+        assert orchestrated[side]["session"] == session and isinstance(orchestrated[side]["session"], str)
+        assert launched[side]["session"] == (session or launched["pneu_slave"]["session"])  # '': a new one
 
 
 EXPECTED_KEYS = {
-    "pneu_channel": {"delay_s", "jitter_s", "loss", "order", "seed", "start"},
+    "pneu_channel": {"delay_s", "jitter_s", "loss", "order", "seed", "start", "duration_s", "rt_priority"},
     "pneu_slave": {"params_dir", "gains", "arch", "duration_s", "expected_delay_s", "session", "start", "plant",
-                   "seed", "supply_Pa", "hose_m", "environment"},
+                   "seed", "supply_Pa", "hose_m", "environment", "rt_priority", "driver"},
     "pneu_master": {"params_dir", "gains", "arch", "duration_s", "expected_delay_s", "session", "start", "plant",
-                    "seed", "supply_Pa", "hose_m"},
+                    "seed", "supply_Pa", "hose_m", "rt_priority", "driver"},
 }
 """What the launch file gives each node: the scenario's parameters (the channel's outage only with one)."""
 
 
 def test_launch_gives_each_node_its_parameters_and_runs_until_stopped_with_duration_0(monkeypatch) -> None:
     launched = _launch(monkeypatch, {"params_dir": "/params"})
-    assert {k: set(v) for k, v in launched.items()} == EXPECTED_KEYS
+    assert {k: set(v) for k, v in launched.items() if k in NODES} == EXPECTED_KEYS
     assert launched["pneu_slave"]["duration_s"] == 10.0 and launched["pneu_master"]["hose_m"] == -1.0
+    assert launched["pneu_channel"]["duration_s"] == 12.0  # it outlives the sides; a side's end ends the launch
+    assert launched["pneu_channel"]["rt_priority"] == 22 and launched["pneu_slave"]["rt_priority"] == 20
+    assert launched["pneu_master on_exit"] and launched["pneu_slave on_exit"] and not launched["pneu_channel on_exit"]
+    assert launched["pneu_slave"]["driver"] == "sim"
+    # a typed session of its own when none is given, the same on both sides; a new bag directory each launch
+    session = launched["pneu_slave"]["session"]
+    assert isinstance(session, str) and len(session) == 16 and launched["pneu_master"]["session"] == session
+    again = _launch(monkeypatch, {"params_dir": "/params"})
+    assert again["pneu_slave"]["session"] != session
+    bag = launched["record"][launched["record"].index("-o") + 1]
+    assert bag.startswith("bags/launch_stiff_0.1_") and bag.endswith("Z")
+    assert launched["record"][:4] == ["ros2", "bag", "record", "-s"]
+    assert "record" not in _launch(monkeypatch, {"params_dir": "/params", "record": "false"})
     forever = _launch(monkeypatch, {"params_dir": "/params", "duration_s": "0.0"})
     assert forever["pneu_slave"]["duration_s"] == forever["pneu_master"]["duration_s"] == 0.0
-    assert "duration_s" not in forever["pneu_channel"]
+    assert forever["pneu_channel"]["duration_s"] == 0.0
     cut = _launch(monkeypatch, {"params_dir": "/params", "outage_start_s": "1.0", "outage_length_s": "0.2"})
     assert set(cut["pneu_channel"]) == EXPECTED_KEYS["pneu_channel"] | {"outage_start_s", "outage_length_s"}
 

@@ -171,6 +171,8 @@ def test_stability_command_plots_and_errors(tmp_path) -> None:
                           "--sweep", "--nyquist", str(ny), "--plot", str(st)], capture_output=True, text=True)
     assert res.returncode == 0, res.stderr
     assert "boundary: predicted None, observed None -> agree" in res.stdout
+    # the sweep's progress, on stderr
+    assert res.stderr.splitlines() == ["simulated  50.0 % of the sweep", "simulated 100.0 % of the sweep"], res.stderr
     for png in (ny, st):
         assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and png.stat().st_size > 20_000
     for args, word in ((["--plot", str(st)], "--plot"), (["--delays", "0.1,0"], "--delays"),

@@ -49,6 +49,22 @@ apart) used to wait up to 3 s to be discovered; 4 s of initial announcements cov
 per participant for those 4 s, on loopback)."""
 
 
+MAX_PARTICIPANTS = 32
+"""Participants per host a peer probes (``maxInitialPeersRange``): a host's nodes, its coordinator, its
+pre-flight and its watchers together."""
+
+
+def udp_ports(domain: int) -> tuple[int, int]:
+    """The UDP ports (first, last, inclusive) the graph's participants of ``domain`` listen on: RTPS's
+    well-known unicast ports (metatraffic ``7410 + 250 d + 2 p``, user ``7411 + 250 d + 2 p``) for participants
+    ``p`` in ``[0, MAX_PARTICIPANTS)``; no multicast port (the profile has none).  What a host's firewall opens
+    to its peer."""
+    if isinstance(domain, bool) or not isinstance(domain, int) or not 0 <= domain <= 232:
+        raise ProfileError(f"--domain-id: {domain!r} is not a DDS domain in [0, 232]")
+    first = 7410 + 250 * domain
+    return first, first + 2 * (MAX_PARTICIPANTS - 1) + 1
+
+
 class ProfileError(ValueError):
     """An interface or peer that is not an IPv4 address (exit code 2, one line)."""
 
@@ -92,7 +108,7 @@ def profile_xml(interface: str = LOOPBACK, peers: list[str] | None = None) -> st
       <non_blocking_send>true</non_blocking_send>
       <sendBufferSize>{SOCKET_BUFFER_BYTES}</sendBufferSize>
       <receiveBufferSize>{SOCKET_BUFFER_BYTES}</receiveBufferSize>
-      <maxInitialPeersRange>32</maxInitialPeersRange>
+      <maxInitialPeersRange>{MAX_PARTICIPANTS}</maxInitialPeersRange>
     </transport_descriptor>
   </transport_descriptors>
   <participant profile_name="{PROFILE_NAME}" is_default_profile="true">
@@ -152,7 +168,18 @@ def command(argv: list[str] | None) -> int:
     parser.add_argument("--peers", default=None, metavar="A,B",
                         help="addresses of every host of the run, comma-separated (default: the interface)")
     parser.add_argument("--out", type=Path, default=None, metavar="FILE", help="write here (default: stdout)")
+    parser.add_argument("--ports", action="store_true", help="print the UDP port range of --domain-id instead "
+                                                             "(for a firewall)")
+    parser.add_argument("--domain-id", default="0", metavar="N", help="with --ports: the domain (default 0)")
     args = parser.parse_args(argv)
+    if args.ports:
+        try:
+            lo, hi = udp_ports(int(args.domain_id))
+        except (ValueError, ProfileError):
+            print(f"error: --domain-id: {args.domain_id!r} is not a DDS domain in [0, 232]", file=sys.stderr)
+            return 2
+        print(f"{lo}-{hi}")
+        return 0
     try:
         text = profile_xml(args.interface, [p for p in (args.peers or "").split(",") if p.strip()] or None)
     except ProfileError as exc:

@@ -157,6 +157,30 @@ def middleware_info() -> dict[str, str]:
             "ros_source": source}
 
 
+def rmw_problem(environ: dict[str, str] | None = None) -> str | None:
+    """Why ``RMW_IMPLEMENTATION`` cannot work here (no ``lib<it>.so`` where this ROS 2's libraries are), or None.
+
+    rcl ends a process whose ``RMW_IMPLEMENTATION`` it cannot load (exit code 102) as soon as its library is
+    loaded, ``import rclpy`` included: a tool that starts nodes and then joins the graph itself asks this
+    first, without loading rcl.  The places looked in: the venv's ``lib/`` (the PyPI wheels'), every
+    ``AMENT_PREFIX_PATH`` entry's ``lib/``, and ``LD_LIBRARY_PATH``.
+    """
+    env = os.environ if environ is None else environ
+    wanted = env.get("RMW_IMPLEMENTATION", "")
+    if not wanted:
+        return None
+    dirs = [os.path.join(sys.prefix, "lib")]
+    dirs += [os.path.join(p, "lib") for p in env.get("AMENT_PREFIX_PATH", "").split(os.pathsep) if p]
+    dirs += [p for p in env.get("LD_LIBRARY_PATH", "").split(os.pathsep) if p]
+    if any(os.path.exists(os.path.join(d, f"lib{wanted}.so")) for d in dirs):
+        return None
+    have = sorted({f[3:-3] for d in dirs if os.path.isdir(d) for f in os.listdir(d)
+                   if f.startswith("librmw_") and f.endswith("_cpp.so") and "__" not in f
+                   and not f.endswith("_shared_cpp.so")})
+    return f"{wanted}: no lib{wanted}.so here" + (f" (this ROS 2 has {', '.join(have)})"
+                                                                   if have else "")
+
+
 def _ros_class(ros_type: str) -> Any:
     pkg, _, name = ros_type.split("/")
     return getattr(importlib.import_module(f"{pkg}.msg"), name)

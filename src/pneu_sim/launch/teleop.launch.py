@@ -4,12 +4,17 @@
 
 Starts the channel, slave and master nodes with the scenario's parameters
 (the same rclpy nodes ``python -m pneu_sim.orchestrate`` starts, with the
-RMW that ``RMW_IMPLEMENTATION`` selects) and, with ``record:=true``
-(default), ``ros2 bag record -s mcap`` of every topic of the contract into
-``bag`` (default ``bags/launch_<env>_<delay>``; it subscribes with the
-publishers' QoS, best effort for the 500 Hz streams).  The nodes start on
-their own once their peers are matched (``start:=auto``); with
-``duration_s:=0.0`` they run until Ctrl-C.  Discovery follows the
+RMW that ``RMW_IMPLEMENTATION`` selects, at ``rt_priority``, with the drivers
+``master_driver`` and ``slave_driver``) and, with ``record:=true`` (default),
+``ros2 bag record -s mcap`` of every topic of the contract into ``bag``
+(default ``bags/launch_<env>_<delay>_<UTC time>``, a new one each launch; it
+subscribes with the publishers' QoS, best effort for the 500 Hz streams).
+The nodes start on their own once their peers are matched (``start:=auto``);
+the channel runs two seconds longer than the sides, and when a side ends its
+run the launch shuts down (the recording closes its bag).  With
+``duration_s:=0.0`` everything runs until Ctrl-C.  An empty ``session`` gets a
+random one (a string in ``header.frame_id``: the two sides accept only each
+other's samples).  Discovery follows the
 environment. To keep it on this host as the orchestrator does, on Fast DDS
 give the nodes the shipped profile (UDP on 127.0.0.1, no shared memory:
 a stopped reader cannot hold a writer): ``export
@@ -21,9 +26,8 @@ parameters by :mod:`pneu_sim.control.node_params`, the map the orchestrator uses
 hoses per side and the session's type cannot differ between the two; a test compares them).
 """
 from launch import LaunchDescription
-from launch.actions import DeclareLaunchArgument, ExecuteProcess, OpaqueFunction
-from launch.conditions import IfCondition
-from launch.substitutions import LaunchConfiguration, PathJoinSubstitution, PythonExpression
+from launch.actions import DeclareLaunchArgument, ExecuteProcess, OpaqueFunction, Shutdown
+from launch.substitutions import LaunchConfiguration, PathJoinSubstitution
 from launch_ros.actions import Node
 from launch_ros.parameter_descriptions import ParameterValue
 from launch_ros.substitutions import FindPackageShare
@@ -42,14 +46,34 @@ def _typed(value):
 
 
 def nodes(context, *_args, **_kwargs) -> list:
-    """The channel, slave and master nodes with the parameters of the launch arguments' scenario."""
+    """The channel, slave and master nodes with the parameters of the launch arguments' scenario, and the
+    recording; the launch ends (every process is stopped, the bag closed) when a side has ended its run."""
+    import datetime
+    import secrets
+
     lc = LaunchConfiguration
     values = {name: lc(name).perform(context) for name in SCENARIO_ARGS}
     params_dir = lc("params_dir").perform(context)
-    params = launch_parameters(values, params_dir=params_dir, session=lc("session").perform(context))
+    session = lc("session").perform(context) or secrets.token_hex(8)  # a run's own: another run's are refused
+    rt = lc("rt_priority").perform(context)
+    try:
+        rt_priority = int(rt)
+    except ValueError:
+        raise ValueError(f"rt_priority: not an integer: {rt!r}") from None
+    drivers = {role: lc(f"{role}_driver").perform(context) for role in ("master", "slave")}
+    params = launch_parameters(values, params_dir=params_dir, session=session, rt_priority=rt_priority,
+                               drivers=drivers)
     defaults = PathJoinSubstitution([params_dir, "teleop.yaml"])
-    return [Node(package=name, executable=name, name=name, output="screen",
-                 parameters=[defaults, {k: _typed(v) for k, v in params[name].items()}]) for name in NODES]
+    out = [Node(package=name, executable=name, name=name, output="screen",
+                parameters=[defaults, {k: _typed(v) for k, v in params[name].items()}],
+                on_exit=[Shutdown(reason=f"{name} ended")] if name != "pneu_channel" else None)
+           for name in NODES]
+    if lc("record").perform(context).lower() in ("true", "1", "yes"):
+        bag = lc("bag").perform(context) or (
+            f"bags/launch_{values['environment']}_{values['delay_s']}_"
+            f"{datetime.datetime.now(datetime.UTC).strftime('%Y%m%dT%H%M%SZ')}")  # a new directory each launch
+        out.append(ExecuteProcess(cmd=["ros2", "bag", "record", "-s", "mcap", "-o", bag, *TOPICS], output="screen"))
+    return out
 
 
 def generate_launch_description() -> LaunchDescription:
@@ -73,16 +97,16 @@ def generate_launch_description() -> LaunchDescription:
         arg("supply_Pa", "-1.0", "supply pressure of the simulated plants, Pa absolute (-1: plant.yaml's; "
             "the paper's rig: 3e5)"),
         arg("duration_s", "10.0", "run length, s (0: until stopped)"),
-        arg("session", "", "the run's id in header.frame_id: master and slave accept only each other's"),
+        arg("session", "", "the run's id in header.frame_id, a string ('' = a new random one): master and slave "
+            "accept only each other's"),
+        arg("rt_priority", "20", "SCHED_FIFO priority of the sides' loops (the channel two above; 0: none)"),
+        arg("master_driver", "sim", "the master's driver: sim or serial:PORT"),
+        arg("slave_driver", "sim", "the slave's driver: sim or serial:PORT"),
         arg("outage_start_s", "0.0", "cut link: start, s after the channel's start"),
         arg("outage_length_s", "0.0", "cut link: length, s (0: none)"),
         arg("params_dir", PathJoinSubstitution([FindPackageShare("pneu_sim"), "params"]),
             "parameter directory (model files and teleop.yaml)"),
         arg("record", "true", "record every topic with ros2 bag record -s mcap"),
-        arg("bag", PythonExpression(["'bags/launch_' + '", LaunchConfiguration("environment"), "' + '_' + '",
-                                     LaunchConfiguration("delay_s"), "'"]), "bag directory"),
+        arg("bag", "", "bag directory ('' = bags/launch_<environment>_<delay_s>_<UTC time>, new each launch)"),
     ]
-    lc = LaunchConfiguration
-    record = ExecuteProcess(cmd=["ros2", "bag", "record", "-s", "mcap", "-o", lc("bag"), *TOPICS],
-                            output="screen", condition=IfCondition(lc("record")))
-    return LaunchDescription([*args, record, OpaqueFunction(function=nodes)])
+    return LaunchDescription([*args, OpaqueFunction(function=nodes)])

@@ -308,3 +308,48 @@ def summary(metrics: dict[str, Any]) -> str:
         rec = sum(c.get("recorded", 0) for c in metrics["counts"].values())
         lines.append(f"messages                 {pub} published, {rec} recorded")
     return "\n".join(lines)
+
+
+REPEATED = (("first_contact_s", "first contact (s)", ".3f"), ("free_tracking_rms_mm", "free tracking RMS (mm)", ".4f"),
+            ("free_force_peak_N", "free peak |f_h| (N)", ".3f"),
+            ("contact_force_rms_N", "contact f_h-f_e RMS (N)", ".3f"),
+            ("contact_force_peak_N", "peak f_e (N)", ".2f"), ("contact_force_mean_N", "mean f_e (N)", ".2f"),
+            ("contact_tracking_rms_mm", "contact tracking RMS (mm)", ".3f"))
+"""The metrics :func:`repeat_summary` gathers over repeated runs: (key, label, format)."""
+
+
+def repeat_summary(results: list[dict[str, Any]]) -> dict[str, Any]:
+    """Medians and spreads of :data:`REPEATED` over runs of one scenario (``orchestrate --repeat N``).
+
+    Returns ``{"runs": n, "median": {key: v}, "min": {...}, "max": {...}, "spread": {key: max - min},
+    "verdicts": {verdict: count}}``; a metric a run did not have (no contact) is left out of that run's
+    figures, and is None where no run had it.
+    """
+    out: dict[str, Any] = {"runs": len(results), "median": {}, "min": {}, "max": {}, "spread": {}}
+    for key, _label, _fmt in REPEATED:
+        vals = np.array([r[key] for r in results if r.get(key) is not None], dtype=float)
+        if vals.size == 0:
+            for part in ("median", "min", "max", "spread"):
+                out[part][key] = None
+            continue
+        if not np.all(np.isfinite(vals)):
+            raise ValueError(f"{key}: a run gave a non-finite value")
+        out["median"][key], out["min"][key], out["max"][key] = (float(np.median(vals)), float(vals.min()),
+                                                                  float(vals.max()))
+        out["spread"][key] = out["max"][key] - out["min"][key]
+    verdicts: dict[str, int] = {}
+    for r in results:
+        v = r["stability"]["verdict"]
+        verdicts[v] = verdicts.get(v, 0) + 1
+    out["verdicts"] = verdicts
+    return out
+
+
+def repeat_text(rep: dict[str, Any]) -> str:
+    """:func:`repeat_summary` as a table."""
+    lines = [f"{'metric':28s} {'median':>10} {'min':>10} {'max':>10} {'spread':>10}"]
+    for key, label, fmt in REPEATED:
+        lines.append(f"{label:28s} " + " ".join(f"{_f(rep[part][key], fmt):>10}"
+                                                 for part in ("median", "min", "max", "spread")))
+    lines.append("stability verdicts        " + ", ".join(f"{v} {n}" for v, n in sorted(rep["verdicts"].items())))
+    return "\n".join(lines)

@@ -114,13 +114,23 @@ def scenario_from_launch(args: Mapping[str, str]) -> Scenario:
                     hose_master_m=master, hose_slave_m=slave, supply_Pa=None if supply < 0 else supply)
 
 
-def launch_parameters(args: Mapping[str, str], *, params_dir: str, session: str = "") -> dict[str, dict[str, Any]]:
+CHANNEL_OVERRUN_S = 2.0
+"""A launched channel runs this much longer than the sides (each node starts once its peers are matched, the
+channel first): the sides' last samples still cross it; the launch ends when a side ends."""
+
+
+def launch_parameters(args: Mapping[str, str], *, params_dir: str, session: str = "", rt_priority: int | None = None,
+                      drivers: Mapping[str, str] | None = None) -> dict[str, dict[str, Any]]:
     """Each node's parameters for ``teleop.launch.py``'s arguments: :func:`node_parameters` of
-    :func:`scenario_from_launch`, started when matched (``start: auto``), ``duration_s:=0`` kept as 0
-    (every node runs until stopped)."""
-    params = node_parameters(scenario_from_launch(args), params_dir=params_dir, session=session, start="auto")
-    if _number(args, "duration_s") == 0.0:
-        for node in params.values():
-            if "duration_s" in node:
-                node["duration_s"] = 0.0
+    :func:`scenario_from_launch`, started when matched (``start: auto``), the channel's duration
+    :data:`CHANNEL_OVERRUN_S` beyond the sides', ``duration_s:=0`` kept as 0 (every node runs until stopped)."""
+    params = node_parameters(scenario_from_launch(args), params_dir=params_dir, session=session, start="auto",
+                             rt_priority=rt_priority, drivers=drivers)
+    duration = _number(args, "duration_s")
+    for node in params.values():
+        if "duration_s" in node and duration == 0.0:
+            node["duration_s"] = 0.0
+    params["pneu_channel"]["duration_s"] = 0.0 if duration == 0.0 else float(duration) + CHANNEL_OVERRUN_S
+    if rt_priority is not None:  # the channel two above the sides (the orchestrator's ladder)
+        params["pneu_channel"]["rt_priority"] = int(rt_priority) + 2 if rt_priority > 0 else 0
     return params

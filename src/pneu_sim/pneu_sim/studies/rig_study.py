@@ -583,6 +583,9 @@ def command(argv: list[str] | None) -> int:
     parser = argparse.ArgumentParser(prog="python -m pneu_sim.rig_study", description=__doc__.split("\n\n")[0])
     parser.add_argument("--params-dir", default=None)
     parser.add_argument("--json", action="store_true", help="print the results as one JSON object")
+    parser.add_argument("--out", type=Path, default=None, metavar="FILE.json", help="also write the results here")
+    parser.add_argument("--plot", type=Path, default=None, metavar="DIR",
+                        help="draw the stability boundary and the controllers' table into DIR (two PNG files)")
     parser.add_argument("--jobs", type=int, default=None, metavar="N",
                         help="worker processes (default: one per CPU; 1: one after another, the same results)")
     parser.add_argument("--diagnose", type=Path, default=None, metavar="BAG",
@@ -600,16 +603,66 @@ def command(argv: list[str] | None) -> int:
         raise ScenarioError("--jobs", f"must be >= 1, got {args.jobs}")
     if args.diagnose is not None:
         return _diagnose_command(args, json_safe)
+    from pneu_sim.base.cli import check_writable
+
+    if args.out is not None:
+        check_writable("--out", args.out, ".json")
+    if args.plot is not None:
+        import os
+
+        if args.plot.exists() and not (args.plot.is_dir() and os.access(args.plot, os.W_OK)):
+            raise ScenarioError("--plot", f"{args.plot} is not a writable directory")
+        if not args.plot.exists():
+            check_writable("--plot", args.plot)  # its parent: it is made
     model = load_model(args.params_dir)
     from pneu_sim.base.parallel import executor
 
     with executor(args.jobs) as pool:
-        res = study(model, _show if not args.json else _quiet, pool)
-    if args.json:
-        print(json.dumps(json_safe(res), allow_nan=False))
-    else:
-        print(json.dumps(json_safe(res["summary"]), indent=1))
+        res = study(model, _show, pool)  # progress on stderr, with --json too
+    text = json.dumps(json_safe(res), allow_nan=False)
+    if args.out is not None:
+        args.out.write_text(text + "\n")
+    if args.plot is not None:
+        from pneu_sim.analysis.plots import plot_boundary, plot_controllers
+
+        args.plot.mkdir(parents=True, exist_ok=True)
+        plot_boundary(res["boundary"], res["force_gain_boundary"], args.plot / "rig_boundary.png",
+                      title="Stability boundary of the rig model in persistent contact (4ch, experimental gains)")
+        plot_controllers(res["controllers"], args.plot / "rig_controllers.png",
+                         title="4ch (solid) and tdpa (dashed), rig model, experimental gains: the task's metrics")
+    print(text if args.json else tables(res))
     return 0
+
+
+def tables(res: dict) -> str:
+    """The study's main results as text: the stability boundary, the controllers' table and its summary."""
+    lines = ["stability boundary in persistent contact (4ch, exp gains): largest stable delay, s "
+             "(simulator / linear model; - : unstable at 0 s)",
+             f"{'env':6} {'hose m':>6} {'friction':>8} {'simulator':>9} {'linear':>7}"]
+
+    def d(x) -> str:
+        return "-" if x is None else f"{x:g}"
+
+    for r in res["boundary"]:
+        lines.append(f"{r['environment']:6} {r['hose_m']:6g} {'x' + format(r['friction'], 'g'):>8} "
+                     f"{d(r['largest_stable_s']):>9} {d(r['largest_stable_linear_s']):>7}")
+    lines += ["", "controllers (rig model, exp gains): the whole scenario and the persistent contact",
+              f"{'env':6} {'hose m':>6} {'delay s':>7} {'arch':5} {'scenario':12} {'held in contact':16} "
+              f"{'mean f_e N':>10} {'f_h-f_e RMS N':>13}"]
+    for r in res["controllers"]:
+        sc = r["scenario"]
+
+        def num(x, f: str) -> str:
+            return "-" if x is None else format(x, f)
+
+        lines.append(f"{r['environment']:6} {r['hose_m']:6g} {r['delay_s']:7g} {r['architecture']:5} "
+                     f"{sc['verdict']:12} {r['contact']['observed']:16} {num(sc['contact_force_mean_N'], '.1f'):>10} "
+                     f"{num(sc['contact_force_rms_N'], '.2f'):>13}")
+    sm = res["summary"]
+    lines += ["", "stable (scenario and held in contact): " + ", ".join(
+        f"{arch} {sm[arch]['stable']} of {sm[arch]['cells']} cells (task done in {sm[arch]['task_done']})"
+        for arch in sm), f"elapsed {res['elapsed_s']:.0f} s"]
+    return "\n".join(lines)
 
 
 def main(argv: list[str] | None = None) -> None:

@@ -557,8 +557,10 @@ def nyquist_curves(model: Model, environment: str, gains: str, delays: list[floa
 
 def contact_stability(model: Model, environment: str, gains: str, delays: list[float], *,
                       architecture: str = "4ch", plant: str = "paper", hose_m: float | None = None,
-                      sweep: bool = False) -> dict:
+                      sweep: bool = False, progress=None) -> dict:
     """Stability in contact at each of ``delays`` (s, increasing): what ``python -m pneu_sim.stability`` prints.
+
+    ``progress(fraction)``, with ``sweep``: called after each simulated delay.
 
     Each row: the sampled-data model's spectral radius and dominant mode (:func:`dominant_mode`; with
     ``sweep`` also the simulator's verdict, :func:`delay_sweep`), the continuous Eq. (14)/(16)'s right-half-plane
@@ -568,7 +570,7 @@ def contact_stability(model: Model, environment: str, gains: str, delays: list[f
     """
     if sweep:
         result = delay_sweep(model, environment, gains, delays, architecture=architecture, plant=plant,
-                             hose_m=hose_m)
+                             hose_m=hose_m, progress=progress)
     else:
         law = law_of(architecture)
         result = {"environment": environment, "gains": gains, "architecture": architecture, "plant": plant,
@@ -624,8 +626,11 @@ def command(argv: list[str] | None) -> int:
     model = load_model(args.params_dir)
     model.controller(Scenario(args.env, 0.0, gains=args.gains, architecture=args.arch, plant=args.plant,
                               hose_m=hose))
+    def progress(fraction: float) -> None:  # on stderr, with --json too
+        print(f"simulated {100 * fraction:5.1f} % of the sweep", file=sys.stderr, flush=True)
+
     result = contact_stability(model, args.env, args.gains, delays, architecture=args.arch, plant=args.plant,
-                               hose_m=hose, sweep=args.sweep)
+                               hose_m=hose, sweep=args.sweep, progress=progress)
     unstable = result["largest_stable_delay_sampled_s"] != result["rows"][-1]["delay_s"]
     if args.nyquist is not None:
         from pneu_sim.analysis.plots import plot_nyquist

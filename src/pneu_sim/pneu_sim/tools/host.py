@@ -17,7 +17,8 @@ driver.  The slave's host coordinates the run through the standard services, the
    parameters, ``GetParameters``): two hosts given different scenarios stop here, naming the parameter;
 2. it arms the channel and both sides (``start_at_ns`` = -1) and activates the recorder, the channel,
    the slave and the master (``ChangeState``; each refuses until its peers are matched, and is asked again);
-3. it gives them one start time (``start_at_ns``, half a second ahead), re-enables the slave at the
+3. it gives them one start time (``start_at_ns``, half a second ahead; :mod:`pneu_sim.tools.coordination`,
+   as the orchestrator does on one host), re-enables the slave at the
    scenario's ``--enable-at`` times (the ``/slave/enable`` service), and after the run shuts every node
    down (``ChangeState`` shutdown: the master's too), and prints the metrics from the bag.
 
@@ -51,13 +52,7 @@ from pneu_sim.control.scenario import (
     scenario_from_args,
     scenario_yaml,
 )
-from pneu_sim.tools.orchestrate import (
-    DEFAULT_RT_PRIORITY,
-    EXIT_TIMEOUT_S,
-    START_MARGIN_S,
-    RunError,
-    node_commands,
-)
+from pneu_sim.tools.orchestrate import DEFAULT_RT_PRIORITY, EXIT_TIMEOUT_S, RunError, node_commands
 
 ROLES = ("slave", "master")
 WAIT_S = 120.0
@@ -135,35 +130,19 @@ class HostRun:
 
     # -- the slave's host -------------------------------------------------------------------------
     def coordinate(self, manager: Any) -> int:
-        """Configure check, arm, activate, start; return the run's start time (wall clock, ns)."""
+        """Configured, the master's scenario checked, armed, activated, started; the start (wall clock, ns)."""
+        from pneu_sim.tools import coordination as C
+
         names = [c.name for c in self.children] + ["pneu_master"]
-        end = time.monotonic() + self.wait_s
+        deadline = time.monotonic() + self.wait_s
         _say(self.progress, f"waiting for {', '.join(names)} to be configured (the master on the other host)")
-        for name in names:
-            while manager.state(name, timeout_s=0.5) != "inactive":
-                self._check()
-                if time.monotonic() > end:
-                    raise RunError(f"{name} was not configured within {self.wait_s:g} s (is the other host's "
-                                   "command running, with the same --domain-id and --peers?)")
-        self._check_master(manager)
-        armed = ("pneu_channel", "pneu_slave", "pneu_master")
-        for name in armed:
-            got = manager.set_parameters(name, {"start_at_ns": -1})
-            if got is None or not got[0][0]:
-                raise RunError(f"{name} refused to be armed: {got}")
-        for name in ("pneu_recorder", *armed):
-            while manager.change(name, "activate") is not True:  # refused until its peers are matched
-                self._check()
-                if time.monotonic() > end:
-                    raise RunError(f"{name} did not match its peers within {self.wait_s:g} s")
-                time.sleep(0.05)
-        t0 = time.time_ns() + int(START_MARGIN_S * 1e9)
-        for name in armed:
-            got = manager.set_parameters(name, {"start_at_ns": t0})
-            if got is None or not got[0][0]:
-                raise RunError(f"{name} refused the start time: {got}")
-        print(f"run starts at {t0} ns (wall clock)", file=sys.stderr, flush=True)
-        return t0
+        try:
+            C.wait_configured(manager, names, deadline, self._check, hint=f" ({self.wait_s:g} s: is the other "
+                              "host's command running, with the same --domain-id and --peers?)")
+            self._check_master(manager)
+            return C.start_together(manager, names, deadline, self._check)
+        except C.CoordinationError as exc:
+            raise RunError(str(exc)) from None
 
     def _check_master(self, manager: Any) -> None:
         want = self.expected["pneu_master"]
@@ -178,6 +157,8 @@ class HostRun:
     def follow_and_end(self, manager: Any, t0: int) -> None:
         """Re-enable at ``--enable-at``, wait for the run's end, shut every node down in order."""
         end = t0 + int(self.scenario.duration_s * 1e9)
+        from pneu_sim.tools import coordination as C
+
         enables = sorted(t0 + int(round(x * 1e9)) for x in self.scenario.enable_at)
         last = 0.0
         slave = next(c for c in self.children if c.name == "pneu_slave")
@@ -186,7 +167,7 @@ class HostRun:
             now = time.time_ns()
             while enables and enables[0] <= now:
                 enables.pop(0)
-                got = manager.request("/slave/enable", {"session": self.session})
+                got = C.re_enable(manager, self.session)
                 _say(self.progress, f"re-enable: {'accepted' if got and got[0] else 'refused'}"
                                     f"{': ' + got[1] if got and got[1] else ''}")
             if self.progress and time.monotonic() - last > 2.0 and now < end:
@@ -196,11 +177,12 @@ class HostRun:
             if now > end + 30e9:
                 raise RunError("the slave did not end its run 30 s after its duration")
             time.sleep(0.02)
+        from pneu_sim.tools import coordination as C
+
         time.sleep(0.2)  # the master's last samples and status reach the recorder
-        for name in ("pneu_channel", "pneu_slave", "pneu_master"):
-            manager.change(name, "shutdown")
+        C.shut_down(manager, ("pneu_channel", "pneu_slave", "pneu_master"))
         time.sleep(0.3)  # what was in flight reaches the recorder
-        manager.change("pneu_recorder", "shutdown")
+        C.shut_down(manager, ("pneu_recorder",))
         for c in self.children:
             limit = time.monotonic() + (EXIT_TIMEOUT_S + 60.0 if c.name == "pneu_recorder" else EXIT_TIMEOUT_S)
             while (code := c.exited()) is None:
@@ -242,7 +224,9 @@ def run_host(role: str, scenario: Scenario, model: Any, *, session: str, interfa
             if role == "master":
                 code = run.serve_master()
                 return {"role": role, "exit_code": code, "nodes": run.results()}
-            manager = _manager(env)
+            from pneu_sim.tools.coordination import manager_for
+
+            manager = manager_for(env, "pneu_host")
             t0 = run.coordinate(manager)
             run.follow_and_end(manager, t0)
         finally:
@@ -257,28 +241,6 @@ def run_host(role: str, scenario: Scenario, model: Any, *, session: str, interfa
     result.update(role=role, scenario=dataclasses.asdict(scenario), bag=str(bag), domain_id=domain, session=session,
                   nodes=run.results())
     return result
-
-
-def _manager(env: dict[str, str]) -> Any:
-    """A :class:`pneu_msgs_py.middleware.NodeManager` on the host's domain and profile (this process's
-    environment is the nodes' for the time it is made: the RMW reads it then)."""
-    from pneu_msgs_py.middleware import NodeManager
-
-    saved = {k: os.environ.get(k) for k in ("ROS_DOMAIN_ID", "ROS_AUTOMATIC_DISCOVERY_RANGE",
-                                            "FASTRTPS_DEFAULT_PROFILES_FILE", "ROS_STATIC_PEERS")}
-    try:
-        for k in saved:
-            if k in env:
-                os.environ[k] = env[k]
-            else:
-                os.environ.pop(k, None)
-        return NodeManager("pneu_host")
-    finally:
-        for k, v in saved.items():
-            if v is None:
-                os.environ.pop(k, None)
-            else:
-                os.environ[k] = v
 
 
 def _addresses(flag: str, text: str) -> list[str]:
@@ -342,6 +304,9 @@ def command(argv: list[str] | None) -> int:
     scenario = scenario_from_args(args)
     model = load_model(args.params_dir)
     model.controller(scenario)
+    from pneu_sim.tools.coordination import check_rmw
+
+    check_rmw()
     bag = None
     if args.role == "slave":
         bag = args.out if args.out is not None else default_bag_dir(scenario)

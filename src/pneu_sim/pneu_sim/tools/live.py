@@ -1,11 +1,13 @@
 """Live view in Foxglove: the contract's topics over the Foxglove WebSocket protocol.
 
-``python -m pneu_sim.live [BAG] [--host H] [--port P] [--display-rate HZ] [--rate R] [--loop] [--domain-id N]``
+``python -m pneu_sim.live [BAG] [--host H] [--port P] [--display-rate HZ] [--rate R] [--loop] [--now] [--domain-id N]``
 
 Without ``BAG`` it joins the ROS graph (``ROS_DOMAIN_ID`` or ``--domain-id``,
 the orchestrator's discovery by default) as the node ``pneu_live`` and serves
 what the graph publishes; with ``BAG`` it serves a recorded bag at its
-recorded timing (``--rate`` 2: twice as fast; ``--loop``: again and again).
+recorded timing (``--rate`` 2: twice as fast; ``--loop``: again and again),
+from the first client's first subscription (it says so on the console;
+``--now``: at once).
 Open ``ws://127.0.0.1:8765`` (the default; another address or port only with
 ``--host``/``--port``) in the Foxglove app: "Open connection", "Foxglove
 WebSocket", and import the layout ``src/pneu_sim/foxglove/pneu_teleop.json``
@@ -126,8 +128,17 @@ class FoxgloveSink:
             text, _ = ts.generate_msgdef(ros_type, ros_version=2)
             return foxglove.Schema(name=ros_type, encoding="ros2msg", data=text.encode())
 
+        self.subscribed = threading.Event()
+        """Set at a client's first subscription to a channel."""
+        subscribed = self.subscribed
+
+        class Listener(foxglove.ServerListener):
+            def on_subscribe(self, client, channel) -> None:
+                subscribed.set()
+
         try:
-            self.server = foxglove.start_server(name="pneu_live", host=host, port=port, message_backlog_size=BACKLOG)
+            self.server = foxglove.start_server(name="pneu_live", host=host, port=port, message_backlog_size=BACKLOG,
+                                                server_listener=Listener())
         except Exception as exc:  # the SDK raises its own error types (address in use, bad host)
             raise ScenarioError("--port", f"cannot serve on {host}:{port}: {exc}") from None
         self.channels = {t: foxglove.Channel(t, schema=schema(T.TOPICS[t].ros_type), message_encoding="cdr")
@@ -202,9 +213,18 @@ def bag_messages(bag: Path, topics: list[str]) -> Iterator[tuple[str, int, bytes
 
 
 def serve_bag(sink: FoxgloveSink, bag: Path, topics: list[str], display_hz: float, rate: float, loop: bool,
-              stop: threading.Event) -> Decimator:
-    """Serve ``bag`` at its recorded timing (scaled by ``rate``), log times shifted to now."""
+              stop: threading.Event, wait_for_client: bool = True) -> Decimator:
+    """Serve ``bag`` at its recorded timing (scaled by ``rate``), log times shifted to now; from a client's
+    first subscription (``wait_for_client``), so that a viewer who connects late sees the bag from its start."""
     dec = Decimator(display_hz, _events())
+    if wait_for_client:
+        print("waiting for a Foxglove client: the playback starts at its first subscription", file=sys.stderr,
+              flush=True)
+        while not stop.is_set() and not sink.subscribed.wait(0.1):
+            pass
+        if stop.is_set():
+            return dec
+    print(f"playing {bag}" + (" (again and again)" if loop else ""), file=sys.stderr, flush=True)
     while not stop.is_set():
         for topic, log_ns, data, due in at_recorded_timing(bag_messages(bag, topics), rate, time.time_ns, stop.wait,
                                                            min_wait_ns=1_000_000):
@@ -261,6 +281,8 @@ def command(argv: list[str] | None) -> int:
                         help=f"streams forwarded at most this often, Hz (default {DEFAULT_DISPLAY_HZ:g}; 0: every sample)")
     parser.add_argument("--rate", default="1.0", help="bag playback speed factor (default 1)")
     parser.add_argument("--loop", action="store_true", help="play the bag again and again until Ctrl-C")
+    parser.add_argument("--now", action="store_true",
+                        help="play the bag at once (default: at the first client's first subscription)")
     parser.add_argument("--topics", nargs="+", default=None, help="only these topics")
     parser.add_argument("--domain-id", default=None, metavar="N", help="ROS 2 domain (default ROS_DOMAIN_ID)")
     parser.add_argument("--stdin", action="store_true",
@@ -273,8 +295,8 @@ def command(argv: list[str] | None) -> int:
         if not args.domain_id.isdigit() or not 0 <= int(args.domain_id) <= 232:
             raise ScenarioError("--domain-id", f"must be an integer in [0, 232], got {args.domain_id!r}")
         os.environ["ROS_DOMAIN_ID"] = args.domain_id
-    if args.bag is None and (args.rate != "1.0" or args.loop):
-        raise ScenarioError("--rate" if args.rate != "1.0" else "--loop", "only with a BAG")
+    if args.bag is None and (args.rate != "1.0" or args.loop or args.now):
+        raise ScenarioError("--rate" if args.rate != "1.0" else "--loop" if args.loop else "--now", "only with a BAG")
     topics = _topics(args.bag, args.topics)
     stop = threading.Event()
     import signal
@@ -297,7 +319,7 @@ def command(argv: list[str] | None) -> int:
         if args.bag is None:
             dec = serve_graph(sink, topics, display, stop, announce=args.stdin)
         else:
-            dec = serve_bag(sink, args.bag, topics, display, rate, args.loop, stop)
+            dec = serve_bag(sink, args.bag, topics, display, rate, args.loop, stop, wait_for_client=not args.now)
     finally:
         sink.close()
     print(f"forwarded {dec.forwarded} of {dec.offered} messages", file=sys.stderr)

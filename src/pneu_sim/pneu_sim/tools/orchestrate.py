@@ -7,12 +7,16 @@
 
 Starts the recorder, the channel, the slave and the master as separate OS
 processes on one DDS domain (default: a free one, found by probing the
-domain's discovery ports on loopback), waits until every node has matched
-its peers (each prints ``READY``), starts them on the same instant
-(``START <t0_ns>`` on their stdin; ``run starts at <t0_ns> ns`` on stderr,
-also with ``--json``), shows progress, stops everything cleanly
-and prints the metrics of :mod:`pneu_sim.analysis.metrics` computed from the bag,
-plus the bag path (``bags/<env>_<delay>_<UTC time>/`` by default).
+domain's discovery ports on loopback), as managed nodes (``start:=lifecycle``),
+and drives them through the standard ROS 2 services, as any lifecycle client
+could (:mod:`pneu_sim.tools.coordination`): it waits until every node is
+configured (``GetState``), activates each (``ChangeState``; a node refuses
+until its peers are matched), gives them one start instant (their
+``start_at_ns`` parameter; ``run starts at <t0_ns> ns`` on stderr, also with
+``--json``), re-enables the slave at ``--enable-at`` (the ``/slave/enable``
+service), shows progress, shuts every node down (``ChangeState``), and prints
+the metrics of :mod:`pneu_sim.analysis.metrics` computed from the bag, plus the
+bag path (``bags/<env>_<delay>_<UTC time>/`` by default).
 
 No process outlives it: children run in their own process group, are told
 to die with it (``PR_SET_PDEATHSIG``), and are stopped (SIGINT, then SIGKILL)
@@ -20,11 +24,12 @@ on every way out, Ctrl-C included.  If a node dies or cannot start, the run
 stops, the node is named, and the exit code is 1.  Bad arguments or
 parameter files stop it before any process starts (exit code 2).
 
-This module is ROS-free: it only handles processes, files and the bag.
+This module is ROS-free: it handles processes, files and the bag; the service calls go through
+:class:`pneu_msgs_py.middleware.NodeManager`.
 """
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
     from pneu_sim.control.scenario import Model
@@ -58,10 +63,10 @@ from pneu_sim.control.scenario import (
     scenario_yaml,
 )
 from pneu_sim.model.params import read_parameter_file
+from pneu_sim.tools import coordination as C
 
 READY_TIMEOUT_S = 60.0
 DEFAULT_RT_PRIORITY = 20
-START_MARGIN_S = 0.5
 EXIT_TIMEOUT_S = 10.0
 """A node has this long to exit after its run before it is killed (and named)."""
 
@@ -274,10 +279,10 @@ def priority_ladder(rt_priority: int) -> dict[str, int]:
 
 def node_commands(scenario: Scenario, params_dir: str, bag: Path, scenario_file: Path,
                   rt_priority: int = 0, session: str = "", drivers: dict[str, str] | None = None,
-                  driver_timeout_s: float = 0.005, start: str = "stdin") -> list[Child]:
+                  driver_timeout_s: float = 0.005, start: str = "lifecycle") -> list[Child]:
     """The four processes of a run, in start order; the nodes' parameters from
     :func:`pneu_sim.control.node_params.node_parameters` (the launch file's map too), started by
-    ``start`` (``stdin``: the orchestrator's protocol; ``lifecycle``: :mod:`pneu_sim.tools.host`).
+    ``start`` (``lifecycle``: driven through the lifecycle services, :mod:`pneu_sim.tools.coordination`).
 
     The parameter file comes first: rcl lets the node's section of a file
     override ``-p`` values given before the file (they land in ``/**``), so
@@ -359,45 +364,52 @@ class Orchestrator:
             scen_file = Path(tmp) / "scenario.yaml"
             scen_file.write_text(scenario_yaml(self.scenario, model))
             self.children = node_commands(self.scenario, self.params_dir, self.bag, scen_file, self.rt_priority,
-                                          self.session, self.drivers, self.driver_timeout_s)
+                                          self.session, self.drivers, self.driver_timeout_s, start="lifecycle")
+            nodes = [c.name for c in self.children]
             if self.live is not None:  # a watcher like any other: it may die without stopping the run
                 host, port = self.live
                 self.children.append(Child("pneu_live", [sys.executable, "-m", "pneu_sim.live", "--host", host,
                                                          "--port", str(port), "--stdin"]))
                 self.allow_exit = (*self.allow_exit, "pneu_live")
+            manager = None
             try:
                 for c in self.children:
                     try:
                         c.start(env)
                     except OSError as exc:
                         raise RunError(f"node {c.name} cannot start: {exc}") from None
-                self._waiting = self.children
-                self._say(f"domain {self.domain}: waiting for {len(self.children)} nodes to discover each other")
-                self._wait(lambda c: c.ready, READY_TIMEOUT_S, "discovery")
-                t0 = time.time_ns() + int(START_MARGIN_S * 1e9)
-                for c in self.children[1:]:
-                    c.send(f"START {t0}")
-                # always, --json or not: what a watcher keys to (the run's t = 0 on the wall clock)
-                print(f"run starts at {t0} ns (wall clock)", file=sys.stderr, flush=True)
+                self._say(f"domain {self.domain}: waiting for {len(nodes)} nodes to configure and discover each "
+                          "other")
+                manager = C.manager_for(env)
+                deadline = time.monotonic() + READY_TIMEOUT_S
+                try:
+                    C.wait_configured(manager, nodes, deadline, self._check)
+                    self._waiting = [c for c in self.children if c.name == "pneu_live"]
+                    self._wait(lambda c: c.ready, READY_TIMEOUT_S, "the live view")  # it shows the first samples
+                    t0 = C.start_together(manager, nodes, deadline, self._check)
+                except C.CoordinationError as exc:
+                    raise RunError(f"start: {exc}") from None
                 cpu0 = {c.name: c.cpu_s() for c in self.children}
-                self._follow(t0)
+                self._follow(t0, manager)
                 self._waiting = [c for c in self.children if c.name in ("pneu_master", "pneu_slave")]
                 self._wait(lambda c: c.done, 30.0, "end of run")
                 cpu1 = {c.name: c.cpu_s() for c in self.children}
                 wall = (time.time_ns() - t0) / 1e9
-                channel, recorder = self.children[1], self.children[0]
+                by_name = {c.name: c for c in self.children}
+                channel, recorder = by_name["pneu_channel"], by_name["pneu_recorder"]
                 if channel.name not in self.died:
-                    channel.send("STOP")
+                    C.shut_down(manager, [channel.name])
                     self._waiting = [channel]
                     self._wait(lambda c: c.done, 10.0, "channel stop")
-                for c in self.children[2:]:  # master and slave kept their middleware up until now
-                    c.send("STOP")
+                C.shut_down(manager, ["pneu_slave", "pneu_master"])  # they kept their middleware up until now
                 time.sleep(0.3)  # last messages in flight reach the recorder
                 if recorder.name not in self.died:
-                    recorder.send("STOP")
+                    C.shut_down(manager, [recorder.name])
                     self._waiting = [recorder]
                     self._wait(lambda c: c.done, 60.0, "bag finalization")
                 for c in self.children:
+                    if c.name == "pneu_live":
+                        c.send("STOP")
                     if not self._wait_exit(c, EXIT_TIMEOUT_S):
                         continue
                     if c.proc.returncode != 0 and c.teardown_dump is not None:
@@ -409,6 +421,8 @@ class Orchestrator:
                     if c.proc.returncode != 0 and c.name not in self.died:
                         raise RunError(f"node {c.name} exited with code {c.proc.returncode}: {c.why()}")
             finally:
+                if manager is not None:
+                    manager.close()
                 for c in reversed(self.children):
                     c.stop()
         out = {c.name: dict(c.result) for c in self.children}
@@ -441,22 +455,23 @@ class Orchestrator:
         self._say(f"node {c.name} did not exit {timeout_s:g} s after its run; killed")
         return False
 
-    def _follow(self, t0: int) -> None:
+    def _follow(self, t0: int, manager: Any) -> None:
         """Wait for the run's end, showing progress (a live line on a terminal, else a line every 2 s).
 
-        Sends ``ENABLE`` to the slave at the scenario's ``enable_at`` times.
+        Re-enables the slave (its ``/slave/enable`` service) at the scenario's ``enable_at`` times.
         """
         end = t0 + int(self.scenario.duration_s * 1e9)
         tty = sys.stderr.isatty()
         last = 0.0
         enables = sorted(t0 + int(round(x * 1e9)) for x in self.scenario.enable_at)
-        slave = next(c for c in self.children if c.name == "pneu_slave")
         while time.time_ns() < end:
             self._check()
             now = time.time_ns()
             while enables and enables[0] <= now:
                 enables.pop(0)
-                slave.send("ENABLE")
+                got = C.re_enable(manager, self.session)
+                self._say(f"re-enable at {(now - t0) / 1e9:.2f} s: "
+                          + ("no answer" if got is None else "accepted" if got[0] else f"refused: {got[1]}"))
             if self.progress and time.monotonic() - last > (0.25 if tty else 2.0):
                 frac = min(1.0, max(0.0, (now - t0) / (end - t0)))
                 print(f"{chr(13) if tty else ''}running {self.scenario.environment} {self.scenario.delay_s:g} s "
@@ -533,7 +548,18 @@ def command(argv: list[str] | None) -> int:
     parser.add_argument("--master-driver", default="sim", metavar="SPEC", help="the master's driver, as --slave-driver")
     parser.add_argument("--driver-timeout", default="0.005", metavar="S",
                         help="longest wait for a board's reply, s (serial drivers; default 0.005)")
+    parser.add_argument("--repeat", default="1", metavar="N",
+                        help="run the scenario N times (graph runs differ from run to run): the medians and "
+                             "spreads of the metrics; the bags in --out/run_1 ... run_N")
     args = parser.parse_args(argv)
+    try:
+        repeat = int(args.repeat)
+    except ValueError:
+        raise ScenarioError("--repeat", f"not an integer: {args.repeat!r}") from None
+    if not 1 <= repeat <= 100:
+        raise ScenarioError("--repeat", f"must be in [1, 100], got {repeat}")
+    if repeat > 1 and (args.plot is not None or args.live is not None):
+        raise ScenarioError("--plot" if args.plot is not None else "--live", "not with --repeat")
     try:
         driver_timeout = float(args.driver_timeout)
     except ValueError:
@@ -554,6 +580,7 @@ def command(argv: list[str] | None) -> int:
     scenario = scenario_from_args(args)
     model = load_model(args.params_dir)
     model.controller(scenario)
+    C.check_rmw()
     teleop = Path(model.source) / "teleop.yaml"
     for node in ("pneu_recorder", "pneu_channel", "pneu_slave", "pneu_master"):
         read_parameter_file(teleop, node)  # the nodes' defaults: refuse a missing or broken file now
@@ -583,8 +610,11 @@ def command(argv: list[str] | None) -> int:
         raise KeyboardInterrupt
 
     signal.signal(signal.SIGTERM, on_sigterm)
-    try:
-        result = orchestrate(scenario, model, bag, domain, progress=not args.json,
+    if repeat > 1:
+        return _repeated(args, scenario, model, bag, domain if args.domain_id is not None else None, repeat,
+                         rt_priority, allow, drivers, driver_timeout)
+    try:  # progress on stderr, with --json too
+        result = orchestrate(scenario, model, bag, domain, progress=True,
                              plot=args.plot, rt_priority=rt_priority, allow_exit=allow, drivers=drivers, live=live,
                              driver_timeout_s=driver_timeout)
     except RunError as exc:
@@ -618,6 +648,29 @@ def command(argv: list[str] | None) -> int:
               "messages); the metrics cover what it kept")
     if args.plot is not None:
         print(f"plot {args.plot}")
+    return 0
+
+
+def _repeated(args, scenario: Scenario, model: Model, bag: Path, domain: int | None, repeat: int, rt_priority: int,
+              allow: tuple[str, ...], drivers: dict[str, str], driver_timeout: float) -> int:
+    """``--repeat N``: N runs (each on a free domain unless ``--domain-id``), their medians and spreads."""
+    results = []
+    for k in range(1, repeat + 1):
+        print(f"run {k} of {repeat}", file=sys.stderr, flush=True)
+        try:
+            results.append(orchestrate(scenario, model, bag / f"run_{k}", domain if domain is not None
+                                       else free_domain(), progress=True, rt_priority=rt_priority, allow_exit=allow,
+                                       drivers=drivers, driver_timeout_s=driver_timeout))
+        except RunError as exc:
+            print(f"error: run {k} of {repeat}: {exc}", file=sys.stderr)
+            return 1
+    rep = M.repeat_summary(results)
+    if args.json:
+        print(json.dumps({"repeat": rep, "runs": results}, sort_keys=True))
+        return 0
+    print(f"{repeat} graph runs {scenario.describe()}")
+    print(M.repeat_text(rep))
+    print(f"bags {bag}/run_1 ... run_{repeat}")
     return 0
 
 
