@@ -73,6 +73,7 @@ FLAT: dict[str, str] = {
     "pneu_msgs_py.middleware": "middleware",
     "pneu_msgs_py.node_runtime": "middleware",
     "pneu_msgs_py.rclpy_internals": "middleware",
+    "pneu_msgs_py.sros2": "middleware",
     "pneu_msgs_py.recorder": "nodes",
     "pneu_channel": "nodes",
     "pneu_channel.node": "nodes",

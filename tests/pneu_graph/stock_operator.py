@@ -146,6 +146,7 @@ def main() -> None:
                 seen["states"]["deactivated"] = state()
                 spin_until(lambda: level() not in (None, 0))
                 seen["calls"]["level_deactivated"] = level()
+                seen["calls"]["enable_while_deactivated"] = enable_with(seen["session"])
                 got = call(change, ChangeState.Request(transition=Transition(id=Transition.TRANSITION_ACTIVATE)))
                 seen["calls"]["activate"] = None if got is None else got.success
                 seen["states"]["activated"] = state()

@@ -49,7 +49,8 @@ def test_preflight_measures_a_relays_delay_jitter_and_loss(relayed_hosts, tmp_pa
         assert "stale_margin_s: 0.01" in (strict / "safety.yaml").read_text()
         nogo = subprocess.run(["ip", "netns", "exec", ns["a"], sys.executable, "-m", "pneu_sim.preflight", "--peer",
                                addr["b"], "--interface", addr["a"], "--domain-id", DOMAIN, "--duration", "2",
-                               "--expected-delay", "0", "--params-dir", str(strict)], capture_output=True, text=True,
+                               "--expected-delay", "0", "--params-dir", str(strict), "--json"], capture_output=True,
+                              text=True,
                               timeout=120, env={k: v for k, v in os.environ.items()
                                                 if not k.startswith(("ROS_", "FASTRTPS_"))})
     finally:
@@ -83,4 +84,7 @@ def test_preflight_measures_a_relays_delay_jitter_and_loss(relayed_hosts, tmp_pa
     # both "hosts" share one kernel clock: the offset estimated across the jittered link is below the jitter
     assert abs(fig["clock_offset_ms"]) < 1.0, fig["clock_offset_ms"]
     assert nogo.returncode == 1, nogo.stdout + nogo.stderr
-    assert "NO-GO" in nogo.stdout and "rejected as stale" in nogo.stdout, nogo.stdout
+    second = json.loads(nogo.stdout)
+    assert second["go"] is False and "rejected as stale" in second["failed"][0], second["failed"]
+    # a second probe of the same responder counts only its own probes (each prober has its session)
+    assert 0.0 <= second["loss_to_peer"] < 0.05 and 0.0 <= second["loss_from_peer"] < 0.05, second

@@ -42,6 +42,9 @@ def test_a_stock_console_drives_the_slave_and_reads_its_diagnostics(tmp_path: Pa
     assert seen["states"] == {"running": "active", "deactivated": "inactive", "activated": "active"}, seen["states"]
     assert seen["calls"]["deactivate"] is True and seen["calls"]["activate"] is True
     assert seen["calls"]["level_deactivated"] == WARN
+    # only activate ends an operator's hold: the enable service refuses, saying so
+    held = seen["calls"]["enable_while_deactivated"]
+    assert held["successful"] is False and "deactivated" in held["reason"], held
     assert "safe_hold (deactivated)" in messages
     # diagnostics: ERROR in the link cut's safe hold, OK again after the re-enable, STALE at the end
     assert "safe_hold (timeout)" in messages
@@ -165,3 +168,47 @@ def _starts_from_dump(dumped: dict, tmp_path: Path) -> None:
             os.killpg(node.pid, signal.SIGINT)
         code = node.wait(20)
     assert code == 0, node.stderr.read()[-2000:]
+
+
+def test_safety_limits_are_read_only_node_parameters(tmp_path: Path) -> None:
+    """A side's safety limits are node parameters: the model file itself is a valid --params-file, a -p value
+    overrides it, ros2 param get shows what is in use, a set is refused (read-only), a bad value stops the
+    node with one line naming the file and the key."""
+    import signal
+
+    from pneu_msgs_py.middleware import NodeManager
+    from pneu_sim.model.params import params_dir
+    from pneu_sim.tools.orchestrate import free_domain
+
+    domain = str(free_domain())
+    env = dict(os.environ, ROS_DOMAIN_ID=domain)
+    cmd = [sys.executable, "-m", "pneu_slave.node", "--ros-args", "--params-file", str(params_dir() / "safety.yaml")]
+    node = subprocess.Popen([*cmd, "-p", "safety.timeout_s:=0.2", "-p", "start:=lifecycle"], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True, env=env, start_new_session=True)
+    old = os.environ.get("ROS_DOMAIN_ID")
+    os.environ["ROS_DOMAIN_ID"] = domain
+    manager = NodeManager("safety_check")
+    try:
+        state = None
+        for _ in range(100):
+            state = manager.state("pneu_slave", timeout_s=0.2)
+            if state is not None or node.poll() is not None:
+                break
+        assert state == "inactive", (state, node.poll())
+        got = manager.get_parameters("pneu_slave", ["safety.timeout_s", "safety.hold_force_limit_N"])
+        assert got == {"safety.timeout_s": 0.2, "safety.hold_force_limit_N": 20.0}
+        refused = manager.set_parameters("pneu_slave", {"safety.timeout_s": 0.5})
+        assert refused is not None and refused[0][0] is False and "read-only" in refused[0][1]
+    finally:
+        manager.close()
+        if old is None:
+            os.environ.pop("ROS_DOMAIN_ID", None)
+        else:
+            os.environ["ROS_DOMAIN_ID"] = old
+        if node.poll() is None:
+            os.killpg(node.pid, signal.SIGINT)
+        node.wait(20)
+    bad = subprocess.run([*cmd, "-p", "safety.timeout_s:=-1.0"], capture_output=True, text=True, timeout=60, env=env)
+    lines = bad.stderr.strip().splitlines()
+    assert bad.returncode == 2 and len(lines) == 1, bad.stderr
+    assert "safety.yaml: safety.timeout_s: must be a finite number > 0" in lines[0]

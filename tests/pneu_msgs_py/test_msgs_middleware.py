@@ -186,6 +186,11 @@ def test_a_managed_node_answers_the_stock_lifecycle_services(nodes) -> None:
     calls = []
     n.on_transition("configure", lambda: calls.append("configure"))
     n.on_transition("deactivate", lambda: "not in this test")
+
+    def broken():
+        raise RuntimeError("a handler that fails")
+
+    n.on_transition("shutdown", broken)
     assert n.lifecycle_state == "unconfigured"
     assert n.trigger("configure") and n.lifecycle_state == "inactive" and calls == ["configure"]
     client, done = _StockClient(), threading.Event()
@@ -202,6 +207,8 @@ def test_a_managed_node_answers_the_stock_lifecycle_services(nodes) -> None:
         assert change(Transition.TRANSITION_ACTIVATE) and state() == "active" and n.lifecycle_state == "active"
         assert not change(Transition.TRANSITION_DEACTIVATE) and state() == "active"  # refused: stays
         assert not change(Transition.TRANSITION_CONFIGURE)  # not a transition of 'active'
+        # a handler that raises refuses; a shutdown finalizes all the same (ROS 2's design), and the node tracks it
+        assert not change(Transition.TRANSITION_ACTIVE_SHUTDOWN) and state() == "finalized" == n.lifecycle_state
     finally:
         done.set()
         server.join()

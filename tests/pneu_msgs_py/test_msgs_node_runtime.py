@@ -206,3 +206,26 @@ def test_help_text_lists_every_parameter_from_its_descriptor() -> None:
     assert text.splitlines()[2] == "The x node."
     assert "  delay_s (double, default 0.0; in [0, 60]; live)\n      one-way delay, s" in text
     assert "  order (string, default 'fifo'; one of fifo, latest)" in text
+
+
+def test_a_lifecycle_start_waits_for_its_time_answering_services_and_refuses_the_past() -> None:
+    """start:=lifecycle: the run starts at start_at_ns, the node answering services until then; a start_at_ns
+    from the past (an old parameter file's) starts it at once instead of running the missed periods."""
+    import threading
+    import time
+
+    from pneu_msgs_py.node_runtime import START_PREPARE_NS, StartGate
+
+    served = []
+    ahead = time.time_ns() + START_PREPARE_NS + 200_000_000
+    gate = StartGate("lifecycle", lambda: True, serve=lambda: served.append(1), lifecycle=lambda: ("active", ahead))
+    # answering services until the start is START_PREPARE_NS away, then back to the loop (which waits the rest)
+    assert gate.wait(threading.Event()) == ahead and len(served) > 5
+    assert ahead - START_PREPARE_NS - 50_000_000 <= time.time_ns() <= ahead
+    past = time.time_ns() - 10_000_000_000
+    gate = StartGate("lifecycle", lambda: True, lifecycle=lambda: ("active", past))
+    t0 = gate.wait(threading.Event())
+    assert abs(t0 - time.time_ns()) < 100_000_000  # now, not 10 s ago
+    armed = iter([("inactive", 0), ("active", -1), ("active", -1), ("active", 0)])
+    gate = StartGate("lifecycle", lambda: True, lifecycle=lambda: next(armed))
+    assert abs(gate.wait(threading.Event()) - time.time_ns()) < 100_000_000  # armed (-1) until a time is given

@@ -65,3 +65,20 @@ def test_node_section_overrides_wildcard(tmp_path: Path) -> None:
                  "pneu_slave:\n  ros__parameters:\n    a: {y: 3.0}\n")
     assert read_parameter_file(f, "pneu_slave") == {"a": {"x": 1.0, "y": 3.0}}
     assert read_parameter_file(f) == {"a": {"x": 1.0, "y": 2.0}}
+
+
+def test_a_parameter_overlay_replaces_a_files_value_and_only_where_the_file_has_the_key() -> None:
+    """What a node's command line gives over the model files (parameter_overlay): the key's value, validated
+    as the file's would be; a key no file has changes nothing."""
+    from pneu_sim.base.errors import ParameterError
+    from pneu_sim.control.scenario import load_model
+    from pneu_sim.model.params import parameter_overlay
+
+    base = load_model()
+    with parameter_overlay({"safety.timeout_s": 0.25, "safety.nothing_s": 1.0, "nowhere.x": 2.0}):
+        m = load_model()
+    assert m.safety.timeout_s == 0.25 and m.safety.fade_s == base.safety.fade_s
+    assert load_model().safety.timeout_s == base.safety.timeout_s  # only within the block
+    with pytest.raises(ParameterError, match=r"safety\.yaml.*safety\.timeout_s"):
+        with parameter_overlay({"safety.timeout_s": -1.0}):
+            load_model()

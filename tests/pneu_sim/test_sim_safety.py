@@ -334,6 +334,12 @@ def test_an_operators_hold_and_its_release(model, gains) -> None:
     master.fault(t, 0.05, "driver")
     master.hold(t, 0.05)
     assert master.mode == "safe_hold" and master.state.reason == "driver" and master.release(t) is False
+    # nor does it end a fault that came during an operator's hold: the hold becomes the fault's
+    other = _sup(model, gains, role="master", delay_ms=0)
+    other.command(0, 0.05, 0.0, 0.05, 0.0)
+    other.hold(PERIOD, 0.05)
+    other.fault(2 * PERIOD, 0.05, "driver")
+    assert other.state.reason == "driver" and other.release(3 * PERIOD) is False and other.mode == "safe_hold"
 
 
 @pytest.mark.parametrize("role", ["slave", "master"])

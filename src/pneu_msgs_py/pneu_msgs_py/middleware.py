@@ -356,7 +356,8 @@ class Node:
             """``middleware``, ``rmw``, ``ros_distro``, ``rclpy``: what the node reports in its status."""
             self.specs = {s.name: s for s in params}
             self.parameters: dict[str, Any] = self._declare(params)
-            self._check_unknown()
+            if not managed:  # a managed node may declare more when it configures, then checks (check_unknown)
+                self._check_unknown()
         except BaseException:
             self.close()
             raise
@@ -364,6 +365,7 @@ class Node:
         if managed:
             self._node.pneu_transition = self._transition
         self._handlers: dict[str, Callable[[], str | None]] = {}
+        self._internal = False
         self._wait_set: Any = None
         self._guard = self._node.create_guard_condition(_noop_gc)
 
@@ -407,6 +409,18 @@ class Node:
     def _override(self, name: str) -> Any:
         over = rclpy_internals.parameter_overrides(self._node).get(name)
         return None if over is None else over.value
+
+    def declare(self, specs: Sequence[ParamSpec]) -> dict[str, Any]:
+        """Declare more parameters (a managed node's, when it configures: their defaults come from its model);
+        their values, with what the command line or a parameter file gave."""
+        got = self._declare(specs)
+        self.specs.update({s.name: s for s in specs})
+        self.parameters.update(got)
+        return got
+
+    def check_unknown(self) -> None:
+        """Refuse (:class:`NodeArgumentError`) a parameter given for this node that it did not declare."""
+        self._check_unknown()
 
     def _check_unknown(self) -> None:
         """A parameter given for this node but not declared by it is a typo: refused."""
@@ -472,9 +486,15 @@ class Node:
 
     def _transition(self, label: str) -> bool:
         handler = self._handlers.get(label)
-        why = handler() if handler is not None else None
+        try:
+            why = handler() if handler is not None else None
+        except Exception as exc:  # noqa: BLE001 - refused, not an error state the node does not track
+            why = f"{type(exc).__name__}: {exc}"
         if why is not None:
-            self.log("warning", f"{label} refused: {why}")
+            if not self._internal:  # a client's request: the node says why (its own start reports the error)
+                self.log("warning", f"{label} refused: {why}")
+            if label == "shutdown":  # ROS 2's lifecycle: a shutdown ends in finalized whatever its callback says
+                self.lifecycle_state = "finalized"
             return False
         self.lifecycle_state = _AFTER[label]
         return True
@@ -485,10 +505,13 @@ class Node:
             return True
         from rclpy.lifecycle import TransitionCallbackReturn
 
+        self._internal = True
         try:
             got = self._node.trigger_shutdown() if label == "shutdown" else getattr(self._node, f"trigger_{label}")()
         except Exception:  # noqa: BLE001 - not a transition of the current state
             return False
+        finally:
+            self._internal = False
         return got == TransitionCallbackReturn.SUCCESS
 
     # -- services ---------------------------------------------------------------------------------
@@ -654,7 +677,13 @@ class NodeManager:
         self._context = rclpy.Context()
         try:
             rclpy.init(args=[name], context=self._context, signal_handler_options=SignalHandlerOptions.NO)
-            self._node = rclpy.create_node(name, context=self._context)
+            from rclpy.parameter import Parameter
+
+            # a client only: no parameter or type-description services of its own (what an SROS2 enclave that
+            # may only request allows)
+            self._node = rclpy.create_node(name, context=self._context, start_parameter_services=False,
+                                           parameter_overrides=[Parameter("start_type_description_service",
+                                                                          value=False)])
         except Exception as exc:  # a bad domain id, the RMW refusing
             raise MiddlewareError(f"cannot create node {name}: {_rcl_message(exc)}") from None
         self._executor = SingleThreadedExecutor(context=self._context)

@@ -194,11 +194,16 @@ class NodeProcess:
 
     def _configure(self) -> str | None:
         try:
+            self._declare_late(Parameters(self.node.name, self.node.parameters, self.node.specs))
+            self.node.check_unknown()  # a misspelled parameter stops the node before it opens anything
             self._setup(Parameters(self.node.name, self.node.parameters, self.node.specs))
         except Exception as exc:  # noqa: BLE001 - kept, and raised again by the constructor
             self._error = exc
             return str(exc)
         return None
+
+    def _declare_late(self, p: Parameters) -> None:
+        """Declare the parameters whose defaults depend on the others (a side's safety limits: its model's)."""
 
     def _setup(self, p: Parameters) -> None:
         """Read the parameters and build what the process runs."""
@@ -225,7 +230,13 @@ class NodeProcess:
 
     def _on_parameter(self, name: str, value: Any) -> str | None:
         if name == "start_at_ns":
-            return "the run has started" if self._running else None
+            if self._running:
+                return "the run has started"
+            now = time.time_ns()
+            if value > 0 and not now - START_LATE_NS <= value <= now + int(START_AHEAD_MAX_S * 1e9):
+                return (f"{value} is not a wall-clock time (ns) within [now - {START_LATE_NS / 1e9:g} s, "
+                        f"now + {START_AHEAD_MAX_S:g} s]")
+            return None
         return self._set_live(name, value)
 
     def _set_live(self, name: str, value: Any) -> str | None:
@@ -327,6 +338,15 @@ class StdinCommands:
 
 
 START_MODES = ('auto', 'stdin', 'lifecycle')
+START_LATE_NS = 100_000_000
+"""A ``start_at_ns`` more than this in the past is not a start time (an old parameter file's): the run starts
+at once, with a warning (a loop started in the past would run its missed periods back to back)."""
+START_PREPARE_NS = 300_000_000
+"""A lifecycle start this close (ns) is returned to the loop at once: what it does before its first period
+(a garbage collection, ``gc.freeze``) must not make it late; farther ahead, the node answers services until
+then."""
+START_AHEAD_MAX_S = 600.0
+"""The farthest ahead a ``start_at_ns`` may be set, s."""
 """How a node's run starts (its ``start`` parameter): :class:`StartGate`."""
 
 
@@ -381,9 +401,18 @@ class StartGate:
         if self.mode == 'lifecycle':
             while not stop.is_set():
                 state, start_at_ns = self._lifecycle()
+                now = time.time_ns()
                 if state == 'active' and start_at_ns >= 0:  # activated, and a start time given (0: now)
+                    if 0 < start_at_ns < now - START_LATE_NS:  # from an old parameter file: not a start time
+                        log(self._node, f'start_at_ns {start_at_ns} is {(now - start_at_ns) / 1e9:.1f} s in the '
+                                        'past: starting now', 'warning')
+                        start_at_ns = 0
+                    if start_at_ns - now > START_PREPARE_NS:  # not yet: keep answering services until close
+                        self._serve()
+                        time.sleep(0.01)
+                        continue
                     self._on_start()
-                    return start_at_ns or time.time_ns()
+                    return start_at_ns or now
                 self._serve()
                 time.sleep(0.01)
             return None

@@ -232,10 +232,12 @@ DIAGNOSTICS_TOPIC = TopicSpec(DIAGNOSTICS, DiagnosticArray, QOS_EVENTS,
 PREFLIGHT_PING = '/preflight/ping'
 PREFLIGHT_PONG = '/preflight/pong'
 PREFLIGHT_PING_TOPIC = TopicSpec(PREFLIGHT_PING, JointState, QOS_STREAM,
-                                 'pre-flight probe: header.stamp the send time, name ["ping"], position [number]')
+                                 'pre-flight probe: header.stamp the send time, frame_id the probe\'s session, '
+                                 'name ["ping"], position [number]')
 PREFLIGHT_PONG_TOPIC = TopicSpec(PREFLIGHT_PONG, JointState, QOS_STREAM,
-                                 'pre-flight answer: header.stamp the probe\'s reception, name ["pong"], position '
-                                 '[number], velocity [reception to answer, s], effort [probes received]')
+                                 'pre-flight answer: header.stamp the probe\'s reception, frame_id its session, name '
+                                 '["pong"], position [number], velocity [reception to answer, s], effort [probes of '
+                                 'the session received]')
 """``python -m pneu_sim.preflight``'s probes and answers, with the streams' QoS (not part of a run)."""
 
 GRAPH_READERS: Mapping[str, int] = {

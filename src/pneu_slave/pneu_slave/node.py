@@ -59,12 +59,17 @@ class SlaveNode(SideNode):
         self.node.request_service(T.SLAVE_ENABLE_SERVICE, self._enable_service)
 
     def _wrong_session(self, session: object) -> str | None:
-        """Why a re-enable naming ``session`` is refused (None: it names this run's); counted when refused.
-        Another run's operator cannot re-enable this slave."""
-        if session == self.session:
+        """Why a re-enable naming ``session`` is refused (None: it may go on); counted when refused.  Another
+        run's operator cannot re-enable this slave; nor can anyone a slave that a lifecycle client deactivated
+        (``activate`` ends that hold)."""
+        if session != self.session:
+            why = f"session {session!r} is not this run's"
+        elif self.node.lifecycle_state != "active":
+            why = "the node is deactivated: activate it (ros2 lifecycle set /pneu_slave activate)"
+        else:
             return None
         self.side.supervisor.state.enable_refused += 1
-        return f"session {session!r} is not this run's"
+        return why
 
     def _enable_service(self, args: dict) -> tuple[bool, str]:
         """``/slave/enable`` (service): accepted or refused at once, with the reason."""
@@ -99,6 +104,9 @@ class SlaveNode(SideNode):
                 self._on_enable(data)
         if self._enable_requested.is_set():
             self._enable_requested.clear()
+            if self.node.lifecycle_state != "active":
+                log(self.name, "re-enable refused: the node is deactivated (activate ends its hold)", "warning")
+                return
             ok = self.side.supervisor.request_enable(now)
             log(self.name, f"re-enable {'accepted' if ok else 'refused'} in mode {self.side.mode}")
 

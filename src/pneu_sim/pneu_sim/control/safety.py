@@ -361,6 +361,8 @@ class Supervisor:
             if math.isfinite(position_m):
                 self._hold_m = position_m
             self._enter("safe_hold", now_ns, reason)
+        elif self.state.reason == DEACTIVATED:  # a fault during an operator's hold: the hold is now the fault's
+            self.state.reason = reason
 
     def _fault_drops_enable(self) -> None:
         """What a driver fault cancels besides the mode (the slave's pending re-enable)."""
@@ -550,7 +552,7 @@ class MasterSupervisor(Supervisor):
         fresh slave samples ``remote_lost``).  A hold on the master's own driver fault is not released."""
         if self.mode != "safe_hold":
             return True
-        if self.state.reason != DEACTIVATED:
+        if self.state.reason != DEACTIVATED or self._last_fault_ns is not None:
             return False
         self._alpha, self._alpha_t_ns = 0.0, now_ns
         self._enter("resuming", now_ns, "activated")

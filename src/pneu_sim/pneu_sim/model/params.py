@@ -20,10 +20,12 @@ file and the dotted key.
 """
 from __future__ import annotations
 
+import contextlib
+import contextvars
 import dataclasses
 import math
 import os
-from collections.abc import Mapping
+from collections.abc import Iterator, Mapping
 from pathlib import Path
 from typing import Any, TypeVar
 
@@ -134,7 +136,36 @@ def read_parameter_file(path: str | os.PathLike[str], node: str | None = None) -
         found = True
     if not found:
         raise ParameterError(src, "", f"no '/**' section{' or ' + repr(node) if node else ''}")
+    _apply_overlay(merged)
     return merged
+
+
+_OVERLAY: contextvars.ContextVar[Mapping[str, Any] | None] = contextvars.ContextVar("pneu_parameter_overlay",
+                                                                                    default=None)
+
+
+@contextlib.contextmanager
+def parameter_overlay(values: Mapping[str, Any]) -> Iterator[None]:
+    """Within the block, every parameter file read gives ``values`` (dotted names, ``safety.timeout_s``) instead
+    of its own for the keys it has: a node's parameters set on its command line or in a ``--params-file``
+    over the model files' (the file and key are still the ones an error names)."""
+    token = _OVERLAY.set(dict(values))
+    try:
+        yield
+    finally:
+        _OVERLAY.reset(token)
+
+
+def _apply_overlay(merged: dict[str, Any]) -> None:
+    for dotted, value in (_OVERLAY.get() or {}).items():
+        *path, leaf = dotted.split(".")
+        node: Any = merged
+        for key in path:
+            node = node.get(key) if isinstance(node, dict) else None
+            if node is None:
+                break
+        if isinstance(node, dict) and leaf in node:
+            node[leaf] = value
 
 
 def _deep_merge(into: dict[str, Any], other: Mapping[str, Any]) -> None:

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import struct
 import time
+from pathlib import Path
 
 from pneu_msgs_py import cdr
 from pneu_msgs_py import topics as T
@@ -66,10 +67,10 @@ SIDE_PARAMETERS: tuple[ParamSpec, ...] = (
     ParamSpec("supply_Pa", -1.0, f"supply pressure of the simulated plant, Pa absolute, in [{MIN_SUPPLY_PA:g}, "
               f"{MAX_SUPPLY_PA:g}], the valve refitted at it (-1: plant.yaml's)", low=-1.0, high=MAX_SUPPLY_PA),
     ParamSpec("seed", 0, "the scenario's seed (the rig's sensor noise of this side is drawn from it)", low=0),
-    ParamSpec("position_gain_V_per_m", -1.0, f"C_y, V/m, in [0, {MAX_POSITION_GAIN:g}] (-1: the gain set's); "
+    ParamSpec("position_gain_V_per_m", -1.0, f"C_y, V/m, > 0 and at most {MAX_POSITION_GAIN:g} (-1: the gain set's); "
               "changes while running, ramped in over gain_ramp_s; set it on both sides", read_only=False,
               low=-1.0, high=MAX_POSITION_GAIN),
-    ParamSpec("force_gain_V_per_N", -1.0, f"C_f, V/N, in [0, {MAX_FORCE_GAIN:g}] (-1: the gain set's); changes "
+    ParamSpec("force_gain_V_per_N", -1.0, f"C_f, V/N, > 0 and at most {MAX_FORCE_GAIN:g} (-1: the gain set's); changes "
               "while running, ramped in over gain_ramp_s; set it on both sides", read_only=False,
               low=-1.0, high=MAX_FORCE_GAIN),
     ParamSpec("gain_ramp_s", 0.5, "a gain change moves linearly from the old value to the new over this time, s "
@@ -96,7 +97,7 @@ class SideNode(NodeProcess):
 
     def _setup(self, p: Parameters) -> None:
         node = self.node
-        model = load_model(p.str("params_dir") or None)
+        model = self._load_model(p.str("params_dir") or None)
         self.duration_s = p.float("duration_s")
         self.period_ns = model.period_ns
         self.session = p.str("session")
@@ -123,8 +124,8 @@ class SideNode(NodeProcess):
                        "force_gain_V_per_N": gain_set.force_gain_V_per_N}
         for name in self._gains:  # -1: the set's; a value: it, from the start
             if p.float(name) != -1.0:
-                if p.float(name) < 0.0:
-                    raise NodeArgumentError(f"{self.name}: parameter {name}: -1 (the gain set's) or a gain >= 0, "
+                if p.float(name) <= 0.0:
+                    raise NodeArgumentError(f"{self.name}: parameter {name}: -1 (the gain set's) or a gain > 0, "
                                             f"got {p.float(name)!r}")
                 self._gains[name] = p.float(name)
         self.side.supervisor.set_gains(self._preset(self._gains), 0, 0)
@@ -154,6 +155,28 @@ class SideNode(NodeProcess):
         self._f64 = cdr.serialize_float64
         # the loop thread at rt_priority, the middleware's threads (they stamp arrivals) one above
         set_priorities(p.int("rt_priority"), self.name)
+
+    def _declare_late(self, p: Parameters) -> None:
+        """The safety limits of ``params_dir``'s ``safety.yaml`` as read-only node parameters (``safety.timeout_s``,
+        ...: ``ros2 param get`` shows them, ``-p`` or ``--params-file params/safety.yaml`` sets them; the file's
+        values are the defaults)."""
+        from pneu_sim.model.params import params_dir as default_dir
+        from pneu_sim.model.params import read_parameter_file
+
+        path = Path(p.str("params_dir") or default_dir()) / "safety.yaml"
+        limits = read_parameter_file(path).get("safety", {}) if path.is_file() else {}
+        self._safety_file = {f"safety.{k}": float(v) for k, v in limits.items()
+                             if isinstance(v, (int, float)) and not isinstance(v, bool)}
+        self.node.declare(tuple(ParamSpec(name, v, f"safety.yaml: {name[7:]} (read-only: the supervisor's limit)")
+                                for name, v in self._safety_file.items()))
+
+    def _load_model(self, params_dir: str | None):
+        """The model of ``params_dir``, with the safety limits the node was given over the file's."""
+        from pneu_sim.model.params import parameter_overlay
+
+        given = {k: self.node.parameters[k] for k in self._safety_file}
+        with parameter_overlay({k: v for k, v in given.items() if v != self._safety_file[k]}):
+            return load_model(params_dir)
 
     def _setup_extra(self, p: Parameters) -> None:
         """Role-specific publishers and subscriptions."""

@@ -219,6 +219,7 @@ def run_host(role: str, scenario: Scenario, model: Any, *, session: str, interfa
         if bag is not None:
             bag.parent.mkdir(parents=True, exist_ok=True)
         manager = None
+        ended = False
         try:
             run.start()
             if role == "master":
@@ -229,8 +230,13 @@ def run_host(role: str, scenario: Scenario, model: Any, *, session: str, interfa
             manager = manager_for(env, "pneu_host")
             t0 = run.coordinate(manager)
             run.follow_and_end(manager, t0)
+            ended = True
         finally:
             if manager is not None:
+                if not ended:  # a failed or interrupted run: the other host's master is told, not left running
+                    from pneu_sim.tools.coordination import shut_down
+
+                    shut_down(manager, ["pneu_master"])
                 manager.close()
             run.stop()
     from pneu_sim.analysis import metrics as M

@@ -5,7 +5,8 @@
 [--expected-delay S] [--json]`` on the other.
 
 The prober sends a ``sensor_msgs/msg/JointState`` sample at the control rate (500 Hz) with the nodes' QoS
-(best effort, depth 10, :data:`pneu_msgs_py.topics.QOS_STREAM`) and the deployment's discovery profile
+(best effort, depth 10, :data:`pneu_msgs_py.topics.QOS_STREAM`), stamped with a session of its own
+(``header.frame_id``: the responder counts and answers each prober apart), and the deployment's discovery profile
 (UDP on ``--interface`` only, unicast to the peers); the responder answers each at once.  Four time stamps a
 sample (sent and received on each side, the receptions stamped by the middleware on arrival, as the nodes'
 delays are) give, as NTP does:
@@ -90,7 +91,8 @@ def serve(interface: str, peers: list[str], domain: int, duration_s: float = 0.0
         try:
             sub = node.subscription(T.PREFLIGHT_PING_TOPIC)
             pub = node.publisher(T.PREFLIGHT_PONG_TOPIC)
-            read = cdr.joint_state_reader("ping")
+            ros_type = T.PREFLIGHT_PING_TOPIC.ros_type
+            counts: dict[str, int] = {}  # probes received, per prober's session (header.frame_id)
             answered = 0
             if progress:
                 print(f"pre-flight responder on {interface} (domain {domain}): answering probes", file=sys.stderr,
@@ -100,12 +102,16 @@ def serve(interface: str, peers: list[str], domain: int, duration_s: float = 0.0
                 node.wait([sub], 100_000_000)
                 while (got := sub.take_one()) is not None:
                     data, t2 = got
-                    sample = read(data)
-                    if sample is None:
+                    try:
+                        msg: Any = cdr.deserialize(data, ros_type)
+                        session, seq = str(msg.header.frame_id), float(msg.position[0])
+                    except (cdr.CdrError, IndexError, AttributeError):
                         continue
+                    counts[session] = counts.get(session, 0) + 1
                     answered += 1
                     t3 = time.time_ns()
-                    pub.publish(cdr.serialize_joint_state(t2, "pong", sample[1], (t3 - t2) / 1e9, float(answered)))
+                    pub.publish(cdr.joint_state_serializer("pong", session)(t2, seq, (t3 - t2) / 1e9,
+                                                                            float(counts[session])))
         finally:
             node.close()
     return answered
@@ -122,9 +128,13 @@ def probe(peer: str, interface: str, domain: int, duration_s: float, discovery_s
     with tempfile.TemporaryDirectory(prefix="pneu_preflight_") as tmp:
         node = _node("pneu_preflight_prober", interface, peers, domain, tmp)
         try:
+            import secrets
+
+            session = secrets.token_hex(8)  # this probe's: the answers to another prober's are not counted
             pub = node.publisher(T.PREFLIGHT_PING_TOPIC)
             sub = node.subscription(T.PREFLIGHT_PONG_TOPIC, depth=1000)
-            read = cdr.joint_state_reader("pong")
+            read = cdr.joint_state_reader("pong", session)
+            ping = cdr.joint_state_serializer("ping", session)
             end = time.monotonic() + discovery_s
             while pub.matched() < 1 or sub.matched() < 1:
                 if time.monotonic() > end:
@@ -143,7 +153,7 @@ def probe(peer: str, interface: str, domain: int, duration_s: float, discovery_s
                 while (got := sub.take_one()) is not None:
                     data, t4 = got
                     s = read(data)
-                    if s is not None:
+                    if s is not None and 0 <= s[1] < n:
                         rows.append((int(s[1]), s[0], s[2], s[3], t4))
 
             clock = LoopClock(time.time_ns() + period, period)
@@ -154,7 +164,7 @@ def probe(peer: str, interface: str, domain: int, duration_s: float, discovery_s
                 clock.wait_next(never)
                 t1 = time.time_ns()
                 sent[k] = t1
-                pub.publish(cdr.serialize_joint_state(t1, "ping", float(k), 0.0, 0.0))
+                pub.publish(ping(t1, float(k), 0.0, 0.0))
                 take()
             end = time.monotonic() + DRAIN_S
             while time.monotonic() < end:
