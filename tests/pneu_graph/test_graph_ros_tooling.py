@@ -120,6 +120,8 @@ def test_a_gain_set_mid_run_is_ramped_in_without_a_valve_step(tmp_path: Path) ->
     err_y = np.interp(t_steps[during], y_s[:, 0], y_s[:, 1]) - np.interp(t_steps[during], y_m[:, 0], y_m[:, 1])
     bound = 2.0 * before.max() + 250.0 * np.abs(err_y).max() / n
     immediate = 250.0 * abs(np.interp(t_set, y_s[:, 0], y_s[:, 1]) - np.interp(t_set, y_m[:, 0], y_m[:, 1]))
+    print(f"gain change: largest step before {before.max():.4f} V, during the ramp {steps[during].max():.4f} V, "
+          f"bound {bound:.4f} V, an immediate change {immediate:.3f} V")
     assert immediate > 5.0 * bound, (immediate, bound)  # the bound tells a ramp from a step
     assert steps[during].max() <= bound, (steps[during].max(), bound)
     # it took effect: the master's status shows the new gain, ramping, then ramped in
