@@ -22,3 +22,17 @@ python3-foxglove-sdk-pip:
   debian:
     pip:
       packages: [foxglove-sdk]
+python3-dask-distributed-pip:
+  ubuntu:
+    pip:
+      packages: [dask, distributed]
+  debian:
+    pip:
+      packages: [dask, distributed]
+python3-pyarrow-pip:
+  ubuntu:
+    pip:
+      packages: [pyarrow]
+  debian:
+    pip:
+      packages: [pyarrow]

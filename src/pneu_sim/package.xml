@@ -27,6 +27,8 @@
   <exec_depend>python3-rosbags-pip</exec_depend>
   <exec_depend>python3-foxglove-sdk-pip</exec_depend>
   <exec_depend>ament_index_python</exec_depend>
+  <exec_depend>python3-dask-distributed-pip</exec_depend>
+  <exec_depend>python3-pyarrow-pip</exec_depend>
   <test_depend>python3-pytest</test_depend>
 
   <export>

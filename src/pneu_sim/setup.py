@@ -38,6 +38,7 @@ setup(
             'pneu_orchestrate = pneu_sim.tools.orchestrate:main',
             'pneu_host = pneu_sim.tools.host:main',
             'pneu_preflight = pneu_sim.tools.preflight:main',
+            'pneu_sweep = pneu_sim.studies.sweep:main',
             'pneu_analyze = pneu_sim.tools.analyze:main',
             'pneu_replay = pneu_sim.tools.replay:main',
             'pneu_live = pneu_sim.tools.live:main',

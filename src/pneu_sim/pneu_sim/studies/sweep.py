@@ -1,0 +1,323 @@
+"""Stability maps at scale: a sweep of held-contact runs over the axes a researcher asks about, on Dask.
+
+``python -m pneu_sim.sweep [--env soft,stiff] [--delay 0:0.5:0.05] [--arch 4ch,tdpa,tdpa-er] [--gains exp]
+[--grip eq17,fingertip] [--hose-slave 0,5,10] [--plant rig] --out DIR [--scheduler ADDR | --workers N] [--json]``
+
+Each axis is a comma list or ``start:stop:step`` (both ends included).  Each cell is a pure function of its
+axes (:func:`run_cell`): the slave pressed on the obstacle and held there (the in-process simulator,
+:func:`pneu_sim.studies.stability.contact_run`), its verdict by the one classifier
+(:func:`pneu_sim.analysis.metrics.observation`), and the sampled-data linear model's prediction at the same
+point (:func:`pneu_sim.studies.stability.dominant_mode`; for ``tdpa``/``tdpa-er`` the 4-channel law it adds
+to).  The hoses: the slave's ``--hose-slave`` m, the master's valves on its cylinder (0 m).
+
+The cells run on Dask (``distributed``): by default a local cluster, one single-threaded worker process per
+core; ``--scheduler tcp://HOST:8786`` (or ``--scheduler-file F``) uses a running cluster (``dask scheduler``,
+``dask worker``, a dask-jobqueue cluster).  A cell whose worker is lost is run again on another (the
+scheduler does it); a cell that raises is an error of the sweep, named.  Progress and an ETA on stderr.
+
+Results: ``DIR/results.parquet``, one row per cell: one column per axis, ``cell``
+(the cell's id), ``observed``, ``verdict``, the dominant oscillation, ``predicted``,
+``spectral_radius``, ``mode_Hz``, ``elapsed_s``, and the provenance (``commit``,
+``params_sha256``; the package versions in the file's metadata).  Each finished cell is appended to
+``DIR/cells.jsonl`` at once: a sweep stopped (or a cluster lost) is resumed by running the same command
+again, which skips the cells already there and rewrites the parquet file.  Bad axes or an existing
+``DIR`` of another sweep: exit code 2, one line, nothing run.
+"""
+from __future__ import annotations
+
+import argparse
+import hashlib
+import itertools
+import json
+import math
+import os
+import subprocess
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+from pneu_sim.base.cli import run_command
+from pneu_sim.base.errors import ScenarioError
+
+AXES = ("environment", "delay_s", "architecture", "gains", "grip", "hose_slave_m", "plant")
+"""The sweep's axes, in the order of a cell's id and of the parquet file's columns."""
+FLAGS = {"environment": "--env", "delay_s": "--delay", "architecture": "--arch", "gains": "--gains",
+         "grip": "--grip", "hose_slave_m": "--hose-slave", "plant": "--plant"}
+NUMERIC = ("delay_s", "hose_slave_m")
+DEFAULTS = {"environment": "stiff", "delay_s": "0,0.1", "architecture": "4ch", "gains": "exp", "grip": "eq17",
+            "hose_slave_m": "0", "plant": "rig"}
+GRIPS = ("eq17", "fingertip")
+"""The operator's hand: Eq. (17)'s (``hand.yaml``), or :data:`pneu_sim.studies.rig_study.FINGERTIP`."""
+MAX_CELLS = 100_000
+
+
+def parse_axis(flag: str, text: str, numeric: bool) -> list[Any]:
+    """A comma list, or for a number ``start:stop:step`` (both ends, the step > 0); exit-2 error naming ``flag``."""
+    text = text.strip()
+    if not text:
+        raise ScenarioError(flag, "empty")
+    if numeric and ":" in text:
+        parts = text.split(":")
+        try:
+            start, stop, step = (float(p) for p in parts)
+        except ValueError:
+            raise ScenarioError(flag, f"{text!r}: START:STOP:STEP, three numbers") from None
+        if not (math.isfinite(start) and math.isfinite(stop) and step > 0 and stop >= start):
+            raise ScenarioError(flag, f"{text!r}: needs STEP > 0 and STOP >= START")
+        n = int(math.floor((stop - start) / step + 1e-9)) + 1
+        if n > MAX_CELLS:
+            raise ScenarioError(flag, f"{text!r}: {n} values")
+        return [round(start + i * step, 12) for i in range(n)]
+    values: list[Any] = [v.strip() for v in text.split(",")]
+    if any(not v for v in values):
+        raise ScenarioError(flag, f"{text!r}: an empty item")
+    if numeric:
+        try:
+            values = [float(v) for v in values]
+        except ValueError:
+            raise ScenarioError(flag, f"{text!r}: not numbers") from None
+        if not all(math.isfinite(v) for v in values):
+            raise ScenarioError(flag, f"{text!r}: not finite")
+    if len(set(values)) != len(values):
+        raise ScenarioError(flag, f"{text!r}: a value twice")
+    return values
+
+
+def cell_id(cell: dict[str, Any]) -> str:
+    """A cell's id: its axes' values, in :data:`AXES` order (``stiff|0.1|4ch|exp|eq17|5|rig``)."""
+    return "|".join(f"{cell[a]:g}" if a in NUMERIC else str(cell[a]) for a in AXES)
+
+
+def cells(axes: dict[str, list[Any]]) -> list[dict[str, Any]]:
+    """Every combination of the axes' values, in :data:`AXES` order (the last axis fastest)."""
+    return [dict(zip(AXES, combo)) for combo in itertools.product(*(axes[a] for a in AXES))]
+
+
+def check_axes(axes: dict[str, list[Any]], model: Any) -> None:
+    """Refuse (exit 2, naming the flag) a value no cell can run with."""
+    from pneu_sim.control.four_channel import ARCHITECTURES
+    from pneu_sim.model.environment import ENVIRONMENTS
+    from pneu_sim.model.rig import MAX_HOSE_M, PLANTS
+
+    choices = {"environment": [e for e in ENVIRONMENTS if e != "free"], "architecture": list(ARCHITECTURES),
+               "gains": sorted(model.gain_sets), "grip": list(GRIPS), "plant": list(PLANTS)}
+    for axis, allowed in choices.items():
+        for v in axes[axis]:
+            if v not in allowed:
+                raise ScenarioError(FLAGS[axis], f"{v!r}: choose from {', '.join(allowed)}")
+    for v in axes["delay_s"]:
+        if not 0.0 <= v <= 10.0:
+            raise ScenarioError("--delay", f"{v:g}: a delay in [0, 10] s")
+        if abs(v * 1e9 / model.period_ns - round(v * 1e9 / model.period_ns)) > 1e-6:
+            raise ScenarioError("--delay", f"{v:g}: not a whole number of {model.period_ns / 1e6:g} ms periods")
+    for v in axes["hose_slave_m"]:
+        if not 0.0 <= v <= MAX_HOSE_M:
+            raise ScenarioError("--hose-slave", f"{v:g}: a length in [0, {MAX_HOSE_M:g}] m")
+    n = math.prod(len(axes[a]) for a in AXES)
+    if n > MAX_CELLS:
+        raise ScenarioError("--delay", f"{n} cells: at most {MAX_CELLS}")
+
+
+_MODELS: dict[str | None, Any] = {}
+
+
+def _model(params_dir: str | None) -> Any:
+    """The model of ``params_dir``, loaded once per worker process."""
+    if params_dir not in _MODELS:
+        from pneu_sim.control.scenario import load_model
+
+        _MODELS[params_dir] = load_model(params_dir)
+    return _MODELS[params_dir]
+
+
+def run_cell(params_dir: str | None, cell: dict[str, Any]) -> dict[str, Any]:
+    """One cell: the held-contact run's verdict and the linear model's prediction (a flat row, no NaN)."""
+    from pneu_sim.analysis import metrics as M
+    from pneu_sim.control.four_channel import law_of
+    from pneu_sim.model.rig import HoseLengths
+    from pneu_sim.studies.rig_study import FINGERTIP, with_grip
+    from pneu_sim.studies.stability import contact_run, dominant_mode
+
+    t = time.perf_counter()
+    model = _model(params_dir)
+    if cell["grip"] == "fingertip":
+        model = with_grip(model, FINGERTIP)
+    hose: Any = HoseLengths(master_m=0.0, slave_m=float(cell["hose_slave_m"]))  # per side, as hose_m takes
+    run, _sim = contact_run(model, cell["environment"], cell["gains"], float(cell["delay_s"]),
+                            architecture=cell["architecture"], plant=cell["plant"], hose_m=hose)
+    obs = M.observation(M.compute(run)["stability"])
+    pred = dominant_mode(model, cell["environment"], cell["gains"], law_of(cell["architecture"]),
+                         float(cell["delay_s"]), plant=cell["plant"], hose_m=hose)
+    row = {**cell, "cell": cell_id(cell), "observed": obs["observed"], "verdict": obs["verdict"],
+           "phase": obs["phase"], "signal": obs["signal"], "frequency_Hz": obs["frequency_Hz"],
+           "amplitude": obs["amplitude"], "growth_per_s": obs["growth_per_s"],
+           "predicted": pred["predicted"], "spectral_radius": float(pred["spectral_radius"]),
+           "mode_Hz": float(pred["mode_Hz"]), "elapsed_s": time.perf_counter() - t}
+    for k, v in row.items():
+        if isinstance(v, float) and not math.isfinite(v):
+            raise ValueError(f"cell {row['cell']}: {k} is {v}")
+    return row
+
+
+def provenance(params_dir: str | None) -> dict[str, str]:
+    """The project's commit (``git describe``; ``unknown`` outside a checkout), the parameter files' SHA-256,
+    the versions of the packages that compute a cell."""
+    from importlib.metadata import version
+
+    from pneu_sim.model.params import params_dir as default_dir
+
+    root = Path(__file__).resolve().parents[3]
+    try:
+        commit = subprocess.run(["git", "-C", str(root), "describe", "--always", "--dirty"], capture_output=True,
+                                text=True, timeout=10).stdout.strip() or "unknown"
+    except (OSError, subprocess.SubprocessError):
+        commit = "unknown"
+    h = hashlib.sha256()
+    base = Path(params_dir or default_dir())
+    for f in sorted(base.iterdir()):
+        if f.is_file():
+            h.update(f.name.encode() + b"\0" + f.read_bytes())
+    versions = {p: version(p) for p in ("numpy", "scipy", "numba", "dask", "distributed", "pyarrow")}
+    return {"commit": commit, "params_sha256": h.hexdigest(), **{f"version_{k}": v for k, v in versions.items()}}
+
+
+def _journal(out: Path) -> dict[str, dict[str, Any]]:
+    path = out / "cells.jsonl"
+    done: dict[str, dict[str, Any]] = {}
+    if path.exists():
+        for line in path.read_text().splitlines():
+            if line.strip():
+                try:
+                    row = json.loads(line)
+                except json.JSONDecodeError:  # a line cut by a kill: that cell runs again
+                    continue
+                done[row["cell"]] = row
+    return done
+
+
+def write_parquet(out: Path, rows: list[dict[str, Any]], prov: dict[str, str]) -> Path:
+    """``out/results.parquet``: the rows (in the sweep's order), the provenance as columns and metadata."""
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    cols = list(rows[0]) if rows else list(AXES)
+    table = pa.Table.from_pylist([{**{c: r.get(c) for c in cols}, "commit": prov["commit"],
+                                   "params_sha256": prov["params_sha256"]} for r in rows])
+    table = table.replace_schema_metadata({**(table.schema.metadata or {}),
+                                           b"pneu_sweep": json.dumps(prov).encode()})
+    tmp = out / "results.parquet.tmp"
+    pq.write_table(table, tmp)
+    os.replace(tmp, out / "results.parquet")  # never a half-written results file
+    return out / "results.parquet"
+
+
+def sweep(axes: dict[str, list[Any]], out: Path, *, params_dir: str | None = None, client: Any = None,
+          progress: Any = None) -> dict[str, Any]:
+    """Run every cell of ``axes`` not in ``out/cells.jsonl`` yet on ``client`` (a ``distributed.Client``),
+    journal each as it finishes, write ``out/results.parquet``; a summary."""
+    from distributed import as_completed
+
+    out.mkdir(parents=True, exist_ok=True)
+    spec = {a: axes[a] for a in AXES}
+    spec_file = out / "sweep.json"
+    if spec_file.exists() and json.loads(spec_file.read_text())["axes"] != spec:
+        raise ScenarioError("--out", f"{out} holds another sweep (its sweep.json): choose a new directory")
+    spec_file.write_text(json.dumps({"axes": spec, "params_dir": params_dir}, indent=1))
+    todo = cells(spec)
+    done = _journal(out)
+    wanted = {cell_id(c) for c in todo}
+    done = {k: v for k, v in done.items() if k in wanted}
+    pending = [c for c in todo if cell_id(c) not in done]
+    t0 = time.monotonic()
+    computed = 0
+    if pending:
+        futures = [client.submit(run_cell, params_dir, c, key=f"pneu-cell-{cell_id(c)}", pure=False) for c in pending]
+        with open(out / "cells.jsonl", "a") as journal:
+            for fut in as_completed(futures):
+                row = fut.result()  # a cell that raised: the sweep stops, naming it (its worker's traceback)
+                fut.release()
+                journal.write(json.dumps(row) + "\n")
+                journal.flush()
+                done[row["cell"]] = row
+                computed += 1
+                if progress is not None:
+                    rate = computed / max(1e-9, time.monotonic() - t0)
+                    progress(computed, len(pending), (len(pending) - computed) / rate)
+    prov = provenance(params_dir)
+    rows = [done[cell_id(c)] for c in todo]
+    path = write_parquet(out, rows, prov)
+    return {"cells": len(todo), "computed": computed, "resumed": len(todo) - computed, "results": str(path),
+            "elapsed_s": time.monotonic() - t0, "provenance": prov,
+            "verdicts": {v: sum(1 for r in rows if r["observed"] == v) for v in ("stable", "unstable", None)}}
+
+
+def _show_progress(done: int, total: int, eta_s: float) -> None:
+    print(f"cells {done} of {total}, ETA {eta_s:.0f} s", file=sys.stderr, flush=True)
+
+
+def command(argv: list[str] | None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m pneu_sim.sweep", description=__doc__.split("\n\n")[0])
+    for axis in AXES:
+        parser.add_argument(FLAGS[axis], default=DEFAULTS[axis], metavar="LIST",
+                            help=f"{axis}: a comma list" + (" or START:STOP:STEP" if axis in NUMERIC else "")
+                                 + f" (default {DEFAULTS[axis]})")
+    parser.add_argument("--out", type=Path, required=True, help="the sweep's directory (results.parquet; resumable)")
+    parser.add_argument("--scheduler", default=None, metavar="ADDR", help="a running Dask scheduler (tcp://HOST:8786)")
+    parser.add_argument("--scheduler-file", default=None, metavar="FILE", help="or its scheduler file")
+    parser.add_argument("--workers", default=None, metavar="N", help="local cluster: worker processes (default: "
+                                                                     "one per core)")
+    parser.add_argument("--params-dir", default=None, metavar="DIR", help="parameter directory")
+    parser.add_argument("--json", action="store_true", help="print the summary as one JSON object")
+    args = parser.parse_args(argv)
+    axes = {a: parse_axis(FLAGS[a], getattr(args, FLAGS[a][2:].replace("-", "_")), a in NUMERIC) for a in AXES}
+    from pneu_sim.control.scenario import load_model
+
+    model = load_model(args.params_dir)
+    check_axes(axes, model)
+    if args.out.exists() and not args.out.is_dir():
+        raise ScenarioError("--out", f"{args.out} is not a directory")
+    if args.scheduler and args.scheduler_file:
+        raise ScenarioError("--scheduler", "give --scheduler or --scheduler-file, not both")
+    workers = None
+    if args.workers is not None:
+        try:
+            workers = int(args.workers)
+        except ValueError:
+            raise ScenarioError("--workers", f"not an integer: {args.workers!r}") from None
+        if not 1 <= workers <= 512:
+            raise ScenarioError("--workers", f"must be in [1, 512], got {workers}")
+    if args.scheduler_file and not Path(args.scheduler_file).is_file():
+        raise ScenarioError("--scheduler-file", f"{args.scheduler_file}: no such file")
+    from distributed import Client, LocalCluster
+
+    cluster = None
+    if args.scheduler or args.scheduler_file:
+        client = Client(args.scheduler, scheduler_file=args.scheduler_file, timeout="30s")
+    else:
+        cluster = LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1, processes=True,
+                               dashboard_address=None)
+        client = Client(cluster)
+    try:
+        n = len(cells(axes))
+        print(f"sweep of {n} cells on {len(client.scheduler_info()['workers'])} workers ({client.scheduler.address})",
+              file=sys.stderr, flush=True)
+        res = sweep(axes, args.out, params_dir=args.params_dir, client=client, progress=_show_progress)
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
+    if args.json:
+        print(json.dumps({**res, "verdicts": {str(k): v for k, v in res["verdicts"].items()}}, sort_keys=True))
+        return 0
+    v = res["verdicts"]
+    print(f"{res['cells']} cells ({res['computed']} computed, {res['resumed']} from an earlier run) in "
+          f"{res['elapsed_s']:.0f} s: {v['stable']} stable, {v['unstable']} unstable"
+          + (f", {v[None]} too short to judge" if v[None] else ""))
+    print(f"results {res['results']}")
+    return 0
+
+
+def main(argv: list[str] | None = None) -> None:
+    sys.exit(run_command(command, argv))
+

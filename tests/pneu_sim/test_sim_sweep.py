@@ -1,0 +1,133 @@
+"""The sweep (pneu_sim.studies.sweep) on real Dask clusters: a LocalCluster of two workers, and a scheduler and
+workers as separate processes with a worker killed mid-sweep and another joining; every cell exactly once,
+the same rows as the cell function run here, resumable."""
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from pneu_sim.studies import sweep as S
+
+AXES = {"environment": ["stiff"], "delay_s": [0.0, 0.1], "architecture": ["4ch", "tdpa"], "gains": ["exp"],
+        "grip": ["eq17"], "hose_slave_m": [0.0], "plant": ["rig"]}
+"""4 cells, about a second each here."""
+
+
+def _rows(out: Path) -> list[dict]:
+    import pyarrow.parquet as pq
+
+    return pq.read_table(out / "results.parquet").to_pylist()
+
+
+def _same(a: dict, b: dict) -> bool:
+    """Equal but for the wall time (bit for bit: the same machine, the same code, other processes)."""
+    return {k: v for k, v in a.items() if k not in ("elapsed_s", "commit", "params_sha256")} == \
+        {k: v for k, v in b.items() if k not in ("elapsed_s", "commit", "params_sha256")}
+
+
+def test_axes_parse_and_bad_ones_are_refused_in_one_line(capsys) -> None:
+    assert S.parse_axis("--delay", "0:0.5:0.1", True) == [0.0, 0.1, 0.2, 0.3, 0.4, 0.5]
+    assert S.parse_axis("--arch", "4ch, tdpa", False) == ["4ch", "tdpa"]
+    assert S.cell_id({**{a: v[0] for a, v in AXES.items()}, "delay_s": 0.1}) == "stiff|0.1|4ch|exp|eq17|0|rig"
+    assert len(S.cells(AXES)) == 4
+    for argv, flag in ((["--delay", "0:1:0"], "--delay"), (["--delay", "0.003"], "--delay"),
+                       (["--arch", "5ch"], "--arch"), (["--env", "free"], "--env"), (["--hose-slave", "99"],
+                                                                                     "--hose-slave"),
+                       (["--grip", "glove"], "--grip"), (["--delay", "0,0"], "--delay"), (["--workers", "0"],
+                                                                                          "--workers")):
+        with pytest.raises(SystemExit) as e:
+            S.main([*argv, "--out", "/tmp/never-made-by-this-test"])
+        err = capsys.readouterr().err.strip().splitlines()
+        assert e.value.code == 2 and len(err) == 1 and flag in err[0], (argv, err)
+    assert not Path("/tmp/never-made-by-this-test").exists()
+
+
+def test_a_local_cluster_of_two_workers_gives_every_cell_once_and_resumes(tmp_path: Path) -> None:
+    from distributed import Client, LocalCluster
+
+    out = tmp_path / "sweep"
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster, \
+            Client(cluster) as client:
+        assert len(client.scheduler_info()["workers"]) == 2
+        res = S.sweep(AXES, out, client=client)
+        assert (res["cells"], res["computed"]) == (4, 4)
+        again = S.sweep(AXES, out, client=client)  # resumed: nothing to compute
+        assert (again["cells"], again["computed"], again["resumed"]) == (4, 0, 4)
+    rows = _rows(out)
+    assert [r["cell"] for r in rows] == [S.cell_id(c) for c in S.cells(AXES)]  # each once, in order
+    here = [S.run_cell(None, c) for c in S.cells(AXES)]
+    assert all(_same(a, b) for a, b in zip(rows, here))
+    assert {r["observed"] for r in rows} <= {"stable", "unstable"} and all(r["commit"] for r in rows)
+    with pytest.raises(Exception, match="another sweep"):
+        S.sweep({**AXES, "delay_s": [0.2]}, out, client=None)
+
+
+def _dask(*args: str, log: Path) -> subprocess.Popen:
+    env = dict(os.environ, DASK_DISTRIBUTED__WORKER__DAEMON="False")
+    with open(log, "w") as fh:
+        return subprocess.Popen([str(Path(sys.executable).with_name("dask")), *args], stdout=fh, stderr=subprocess.STDOUT,
+                                env=env, start_new_session=True)
+
+
+def _stop(p: subprocess.Popen, sig: int = signal.SIGTERM) -> None:
+    if p.poll() is None:
+        os.killpg(p.pid, sig)
+    try:
+        p.wait(20)
+    except subprocess.TimeoutExpired:
+        os.killpg(p.pid, signal.SIGKILL)
+        p.wait(10)
+
+
+def test_a_worker_killed_mid_sweep_and_another_joining_loses_no_cell_and_repeats_none(tmp_path: Path) -> None:
+    """``dask scheduler`` and ``dask worker`` as separate processes; the first worker is killed (SIGKILL) once a
+    cell is in the journal, a second one joins; the sweep ends with every cell exactly once."""
+    sched_file = tmp_path / "scheduler.json"
+    axes = {**AXES, "delay_s": [0.0, 0.05, 0.1]}  # 6 cells
+    procs = [_dask("scheduler", "--scheduler-file", str(sched_file), "--port", "0", "--no-dashboard",
+                   log=tmp_path / "scheduler.log")]
+    try:
+        end = time.monotonic() + 60
+        while not sched_file.exists():
+            assert time.monotonic() < end and procs[0].poll() is None, (tmp_path / "scheduler.log").read_text()
+            time.sleep(0.05)
+        first = _dask("worker", "--scheduler-file", str(sched_file), "--nthreads", "1", "--nworkers", "1",
+                      "--no-dashboard", "--no-nanny", log=tmp_path / "worker1.log")
+        procs.append(first)
+        out = tmp_path / "sweep"
+        run = subprocess.Popen([sys.executable, "-m", "pneu_sim.sweep", "--env", "stiff", "--delay", "0,0.05,0.1",
+                                "--arch", "4ch,tdpa", "--scheduler-file", str(sched_file), "--out", str(out), "--json"],
+                               stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        procs.append(run)
+        journal = out / "cells.jsonl"
+        end = time.monotonic() + 120
+        while not (journal.exists() and journal.read_text().strip()):
+            assert time.monotonic() < end and run.poll() is None, run.stderr.read() if run.poll() is not None else ""
+            time.sleep(0.05)
+        os.killpg(first.pid, signal.SIGKILL)  # mid-sweep: cells left, one perhaps running on it
+        first.wait(10)
+        procs.append(_dask("worker", "--scheduler-file", str(sched_file), "--nthreads", "1", "--nworkers", "1",
+                           "--no-dashboard", "--no-nanny", log=tmp_path / "worker2.log"))
+        stdout, stderr = run.communicate(timeout=180)
+        assert run.returncode == 0, stderr[-3000:]
+    finally:
+        for p in reversed(procs):
+            if isinstance(p, subprocess.Popen) and p.args and "pneu_sim.sweep" in p.args:
+                if p.poll() is None:
+                    p.kill()
+                    p.wait(10)
+            else:
+                _stop(p)
+    res = json.loads(stdout)
+    assert res["cells"] == 6 and res["computed"] == 6
+    cells = [r["cell"] for r in _rows(out)]
+    assert sorted(cells) == sorted(S.cell_id(c) for c in S.cells(axes)) and len(set(cells)) == 6
+    lines = [json.loads(x)["cell"] for x in journal.read_text().splitlines() if x.strip()]
+    assert len(lines) == len(set(lines)) == 6  # journaled once each: none lost, none repeated
