@@ -50,11 +50,10 @@ def test_axes_parse_and_bad_ones_are_refused_in_one_line(capsys) -> None:
 
 
 def test_a_local_cluster_of_two_workers_gives_every_cell_once_and_resumes(tmp_path: Path) -> None:
-    from distributed import Client, LocalCluster
+    from distributed import Client
 
     out = tmp_path / "sweep"
-    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster, \
-            Client(cluster) as client:
+    with S.local_cluster(2) as cluster, Client(cluster) as client:
         assert len(client.scheduler_info()["workers"]) == 2
         res = S.sweep(AXES, out, client=client)
         assert (res["cells"], res["computed"]) == (4, 4)
@@ -67,10 +66,14 @@ def test_a_local_cluster_of_two_workers_gives_every_cell_once_and_resumes(tmp_pa
     assert {r["observed"] for r in rows} <= {"stable", "unstable"} and all(r["commit"] for r in rows)
     with pytest.raises(Exception, match="another sweep"):
         S.sweep({**AXES, "delay_s": [0.2]}, out, client=None)
+    from pneu_sim.analysis.plots import plot_sweep_map
+
+    png = plot_sweep_map(rows, tmp_path / "map.png", x="delay_s", y="grip", facet="architecture")
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and png.stat().st_size > 10_000
 
 
 def _dask(*args: str, log: Path) -> subprocess.Popen:
-    env = dict(os.environ, DASK_DISTRIBUTED__WORKER__DAEMON="False")
+    env = dict(os.environ, DASK_DISTRIBUTED__WORKER__DAEMON="False", **S.ONE_THREAD)
     with open(log, "w") as fh:
         return subprocess.Popen([str(Path(sys.executable).with_name("dask")), *args], stdout=fh, stderr=subprocess.STDOUT,
                                 env=env, start_new_session=True)

@@ -380,3 +380,56 @@ def plot_displayed(rows: list[dict], path: Path, title: str = "") -> Path:
             a.grid(True, alpha=0.3)
     ax[0, 0].legend(fontsize=8, title="filled: held contact stable", title_fontsize=7)
     return _save(fig, path, title)
+
+
+def plot_sweep_map(rows: list[dict], path: Path, x: str = "delay_s", y: str = "grip", facet: str = "architecture",
+                   title: str = "") -> Path:
+    """A stability map of a sweep (:func:`pneu_sim.studies.sweep.sweep`'s rows): one panel per value of
+    ``facet``, the cells over ``x`` (numeric) and ``y`` (categories), filled green where the simulator held
+    stable, red where it did not (grey: too short to judge); a black ring where the sampled-data model
+    predicts instability, and its boundary (the last predicted-stable ``x`` of each ``y``) as a black line.
+    Rows sharing ``x``, ``y`` and ``facet`` (other axes) are stacked as small offsets along ``y``.
+    """
+    plt = _pyplot()
+    facets = list(dict.fromkeys(r[facet] for r in rows))
+    ys = list(dict.fromkeys(r[y] for r in rows))
+    others = sorted({tuple((k, r[k]) for k in r if k not in (x, y, facet) and k in _SWEEP_AXES) for r in rows})
+    fig, axes = plt.subplots(1, len(facets), figsize=(5.5 * len(facets), 1.2 + 0.9 * len(ys) * max(1, len(others))),
+                             constrained_layout=True, squeeze=False)
+    color = {"stable": "tab:green", "unstable": "tab:red", None: "0.7"}
+    for ax, fv in zip(axes[0], facets):
+        for j, yv in enumerate(ys):
+            for k, other in enumerate(others):
+                off = (k - (len(others) - 1) / 2) * 0.8 / max(1, len(others))
+                sel = sorted((r for r in rows if r[facet] == fv and r[y] == yv
+                              and tuple((a, r[a]) for a, _ in other) == other), key=lambda r: r[x])
+                if not sel:
+                    continue
+                xs = [r[x] for r in sel]
+                ax.scatter(xs, [j + off] * len(sel), s=90, c=[color[r["observed"]] for r in sel], marker="s",
+                           edgecolors="none", zorder=2)
+                bad = [r[x] for r in sel if r["predicted"] != "stable"]
+                ax.scatter(bad, [j + off] * len(bad), s=150, facecolors="none", edgecolors="black", linewidths=1.2,
+                           zorder=3)
+                stable_pred = [r[x] for r in sel if r["predicted"] == "stable"]
+                edge = max(stable_pred) if stable_pred else min(xs) - (xs[1] - xs[0] if len(xs) > 1 else 0.05)
+                ax.plot([edge, edge], [j + off - 0.35 / max(1, len(others)), j + off + 0.35 / max(1, len(others))],
+                        color="black", lw=2.0, zorder=4)
+        ax.set_yticks(range(len(ys)), [str(v) for v in ys])
+        ax.set_ylim(-0.6, len(ys) - 0.4)
+        ax.set_xlabel({"delay_s": "one-way delay (s)", "hose_slave_m": "slave hose (m)"}.get(x, x))
+        ax.set_ylabel(y)
+        ax.set_title(f"{facet} {fv}")
+        ax.grid(True, alpha=0.3)
+    handles = [plt.Line2D([], [], marker="s", ls="", color=color["stable"], label="simulator: stable"),
+               plt.Line2D([], [], marker="s", ls="", color=color["unstable"], label="simulator: unstable"),
+               plt.Line2D([], [], marker="o", ls="", mfc="none", mec="black", label="linear model: unstable"),
+               plt.Line2D([], [], color="black", lw=2, label="linear model: last stable")]
+    axes[0][-1].legend(handles=handles, fontsize=8, loc="best")
+    if others and len(others) > 1:
+        fig.text(0.01, 0.01, "rows within a band: " + "; ".join(", ".join(f"{a}={v}" for a, v in o) for o in others),
+                 fontsize=7)
+    return _save(fig, path, title)
+
+
+_SWEEP_AXES = ("environment", "delay_s", "architecture", "gains", "grip", "hose_slave_m", "plant")

@@ -1,7 +1,8 @@
 """Stability maps at scale: a sweep of held-contact runs over the axes a researcher asks about, on Dask.
 
 ``python -m pneu_sim.sweep [--env soft,stiff] [--delay 0:0.5:0.05] [--arch 4ch,tdpa,tdpa-er] [--gains exp]
-[--grip eq17,fingertip] [--hose-slave 0,5,10] [--plant rig] --out DIR [--scheduler ADDR | --workers N] [--json]``
+[--grip eq17,fingertip] [--hose-slave 0,5,10] [--plant rig] --out DIR [--scheduler ADDR | --workers N]
+[--plot FILE.png [--x delay_s] [--y grip] [--facet architecture]] [--json]``
 
 Each axis is a comma list or ``start:stop:step`` (both ends included).  Each cell is a pure function of its
 axes (:func:`run_cell`): the slave pressed on the obstacle and held there (the in-process simulator,
@@ -11,9 +12,10 @@ point (:func:`pneu_sim.studies.stability.dominant_mode`; for ``tdpa``/``tdpa-er`
 to).  The hoses: the slave's ``--hose-slave`` m, the master's valves on its cylinder (0 m).
 
 The cells run on Dask (``distributed``): by default a local cluster, one single-threaded worker process per
-core; ``--scheduler tcp://HOST:8786`` (or ``--scheduler-file F``) uses a running cluster (``dask scheduler``,
-``dask worker``, a dask-jobqueue cluster).  A cell whose worker is lost is run again on another (the
-scheduler does it); a cell that raises is an error of the sweep, named.  Progress and an ETA on stderr.
+core, its BLAS on one thread; ``--scheduler tcp://HOST:8786`` (or ``--scheduler-file F``) uses a running
+cluster (``dask scheduler``, ``OPENBLAS_NUM_THREADS=1 dask worker --nthreads 1``, a dask-jobqueue
+cluster).  A cell whose worker is lost is run again on another (the scheduler does it); a cell that raises
+is an error of the sweep, named.  Progress and an ETA on stderr.
 
 Results: ``DIR/results.parquet``, one row per cell: one column per axis, ``cell``
 (the cell's id), ``observed``, ``verdict``, the dominant oscillation, ``predicted``,
@@ -252,6 +254,22 @@ def sweep(axes: dict[str, list[Any]], out: Path, *, params_dir: str | None = Non
             "verdicts": {v: sum(1 for r in rows if r["observed"] == v) for v in ("stable", "unstable", None)}}
 
 
+ONE_THREAD = {"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
+"""A worker's BLAS on one thread: two workers' eigenvalue problems with two BLAS threads each oversubscribed
+this machine's two cores (a plain process pool: 1.22x with 2 workers, 1.71x with these)."""
+
+
+def local_cluster(workers: int | None = None) -> Any:
+    """A ``distributed.LocalCluster`` of ``workers`` single-threaded worker processes (default: one per core),
+    each with :data:`ONE_THREAD`, no dashboard."""
+    from distributed import LocalCluster
+
+    for k, v in ONE_THREAD.items():  # inherited by the workers' processes
+        os.environ.setdefault(k, v)
+    return LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1, processes=True,
+                        dashboard_address=None)
+
+
 def _show_progress(done: int, total: int, eta_s: float) -> None:
     print(f"cells {done} of {total}, ETA {eta_s:.0f} s", file=sys.stderr, flush=True)
 
@@ -268,6 +286,11 @@ def command(argv: list[str] | None) -> int:
     parser.add_argument("--workers", default=None, metavar="N", help="local cluster: worker processes (default: "
                                                                      "one per core)")
     parser.add_argument("--params-dir", default=None, metavar="DIR", help="parameter directory")
+    parser.add_argument("--plot", type=Path, default=None, metavar="FILE.png",
+                        help="draw the map: the cells over --x and --y, a panel per --facet value")
+    parser.add_argument("--x", default="delay_s", choices=NUMERIC, help="the map's horizontal axis")
+    parser.add_argument("--y", default="grip", choices=AXES, help="the map's vertical axis (categories)")
+    parser.add_argument("--facet", default="architecture", choices=AXES, help="one panel per value of this axis")
     parser.add_argument("--json", action="store_true", help="print the summary as one JSON object")
     args = parser.parse_args(argv)
     axes = {a: parse_axis(FLAGS[a], getattr(args, FLAGS[a][2:].replace("-", "_")), a in NUMERIC) for a in AXES}
@@ -287,16 +310,21 @@ def command(argv: list[str] | None) -> int:
             raise ScenarioError("--workers", f"not an integer: {args.workers!r}") from None
         if not 1 <= workers <= 512:
             raise ScenarioError("--workers", f"must be in [1, 512], got {workers}")
+    if args.plot is not None:
+        from pneu_sim.base.cli import check_writable
+
+        check_writable("--plot", args.plot, ".png")
+        if len({args.x, args.y, args.facet}) != 3:
+            raise ScenarioError("--facet", "--x, --y and --facet must be three different axes")
     if args.scheduler_file and not Path(args.scheduler_file).is_file():
         raise ScenarioError("--scheduler-file", f"{args.scheduler_file}: no such file")
-    from distributed import Client, LocalCluster
+    from distributed import Client
 
     cluster = None
     if args.scheduler or args.scheduler_file:
         client = Client(args.scheduler, scheduler_file=args.scheduler_file, timeout="30s")
     else:
-        cluster = LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1, processes=True,
-                               dashboard_address=None)
+        cluster = local_cluster(workers)
         client = Client(cluster)
     try:
         n = len(cells(axes))
@@ -307,6 +335,14 @@ def command(argv: list[str] | None) -> int:
         client.close()
         if cluster is not None:
             cluster.close()
+    if args.plot is not None:
+        import pyarrow.parquet as pq
+
+        from pneu_sim.analysis.plots import plot_sweep_map
+
+        plot_sweep_map(pq.read_table(res["results"]).to_pylist(), args.plot, x=args.x, y=args.y, facet=args.facet,
+                       title=f"held contact: simulator (fill) and sampled-data model (rings, line), {res['cells']} cells")
+        res["plot"] = str(args.plot)
     if args.json:
         print(json.dumps({**res, "verdicts": {str(k): v for k, v in res["verdicts"].items()}}, sort_keys=True))
         return 0
@@ -315,6 +351,8 @@ def command(argv: list[str] | None) -> int:
           f"{res['elapsed_s']:.0f} s: {v['stable']} stable, {v['unstable']} unstable"
           + (f", {v[None]} too short to judge" if v[None] else ""))
     print(f"results {res['results']}")
+    if args.plot is not None:
+        print(f"plot {args.plot}")
     return 0
 
 
