@@ -6,7 +6,9 @@ this kernel).  Test infrastructure, run as root in the middle network namespace 
 The namespace does not forward IP itself (``net.ipv4.ip_forward=0``): each IPv4 packet that arrives on one
 interface for another host is read with an ``AF_PACKET`` socket, held for ``delay + U(-jitter, +jitter)``
 (in order: a packet never overtakes the one before it, as on a real link, so a delay is
-``max(its draw, the previous packet's departure)``), and sent on with a raw socket, addresses untouched.
+``max(its draw, the previous packet's departure)``; with ``--wave-ms`` the jitter is instead
+``jitter sin(2 pi t / wave)``, slow enough never to reorder, so the delays' distribution is known exactly),
+and sent on with a raw socket, addresses untouched.
 A UDP packet's checksum is cleared (0: none, allowed over IPv4): the sender's veth left it to an offload
 that the re-sent packet does not get.  Every ``--drop-every``-th packet of a direction is dropped (a known
 1 % at 100).  On SIGTERM it writes to ``--summary`` per direction: packets forwarded and dropped, and the
@@ -15,6 +17,8 @@ delays it applied (mean, std, min, max, ms).
 import argparse
 import heapq
 import json
+import math
+import os
 import random
 import select
 import signal
@@ -39,9 +43,11 @@ def local_addresses(iface: str) -> set[bytes]:
 
 
 class Direction:
-    def __init__(self, name: str, iface: str, delay_s: float, jitter_s: float, drop_every: int, rng, mine: set):
+    def __init__(self, name: str, iface: str, delay_s: float, jitter_s: float, drop_every: int, rng, mine: set,
+                 wave_s: float = 0.0):
         self.name, self.delay_s, self.jitter_s, self.drop_every, self.rng, self.mine = (
             name, delay_s, jitter_s, drop_every, rng, mine)
+        self.wave_s, self.t0 = wave_s, time.monotonic()
         self.rx = socket.socket(socket.AF_PACKET, socket.SOCK_DGRAM, socket.htons(ETH_P_IP))
         self.rx.bind((iface, ETH_P_IP))
         self.rx.setblocking(False)
@@ -86,7 +92,11 @@ class Direction:
                 at = 4 * (pkt[0] & 0x0F) + 6
                 pkt = pkt[:at] + b"\x00\x00" + pkt[at + 2:]
             t_in = time.monotonic()
-            due = max(t_in + self.delay_s + self.rng.uniform(-self.jitter_s, self.jitter_s), self.last_out)
+            if self.wave_s > 0:  # a delay that varies slowly (never reorders): delay + jitter sin(2 pi t / wave)
+                extra = self.jitter_s * math.sin(2 * math.pi * (t_in - self.t0) / self.wave_s)
+            else:
+                extra = self.rng.uniform(-self.jitter_s, self.jitter_s)
+            due = max(t_in + self.delay_s + extra, self.last_out)
             self.last_out = due
             heapq.heappush(self.queue, (due, self.count, pkt, socket.inet_ntoa(pkt[16:20]), t_in))
 
@@ -108,12 +118,19 @@ def main() -> None:
     p.add_argument("--jitter-ms", type=float, default=2.0)
     p.add_argument("--drop-every", type=int, default=100)
     p.add_argument("--seed", type=int, default=1)
+    p.add_argument("--wave-ms", type=float, default=0.0,
+                   help="the jitter as a sine of this period instead of uniform draws (0: uniform, in order)")
     p.add_argument("--summary", required=True)
     args = p.parse_args()
     mine = local_addresses(args.a) | local_addresses(args.b)
     rng = random.Random(args.seed)
     dirs = [Direction(f"{a}->{b}", a, args.delay_ms / 1e3, args.jitter_ms / 1e3, args.drop_every,
-                      random.Random(rng.random()), mine) for a, b in ((args.a, args.b), (args.b, args.a))]
+                      random.Random(rng.random()), mine, args.wave_ms / 1e3) for a, b in ((args.a, args.b),
+                                                                                             (args.b, args.a))]
+    try:  # a relay late because the machine is busy would add its own jitter to the link's
+        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(50))
+    except (PermissionError, OSError):
+        pass
     stop = threading.Event()
     signal.signal(signal.SIGTERM, lambda *_: stop.set())
     signal.signal(signal.SIGINT, lambda *_: stop.set())

@@ -112,6 +112,22 @@ def main() -> None:
         return {"/pneu_slave": {"ros__parameters": {n: getattr(v, field[v.type]) for n, v in
                                                     zip(names.result.names, got.values) if v.type in field}}}
 
+    def endpoints(name: str) -> dict | None:
+        """The node's topics and services, once two looks 0.5 s apart agree (the graph is discovered by then)."""
+        last = None
+        while time.monotonic() < end:
+            try:
+                now = {"publish": sorted(t for t, _ in node.get_publisher_names_and_types_by_node(name, "/")),
+                       "subscribe": sorted(t for t, _ in node.get_subscriber_names_and_types_by_node(name, "/")),
+                       "reply": sorted(t for t, _ in node.get_service_names_and_types_by_node(name, "/"))}
+            except Exception:  # noqa: BLE001 - not (fully) discovered yet
+                now = None
+            if now is not None and now == last:
+                return now
+            last = now
+            pause(0.5)
+        return last
+
     def fail(why: str) -> None:
         seen["failed"] = why
 
@@ -120,11 +136,6 @@ def main() -> None:
     else:
         seen["states"]["running"] = state()
         seen["dump"] = dump()
-        for name in NODES:  # what each node has in the graph, as ROS 2 sees it (for the SROS2 policy's check)
-            seen["endpoints"][name] = {
-                "publish": sorted(t for t, _ in node.get_publisher_names_and_types_by_node(name, "/")),
-                "subscribe": sorted(t for t, _ in node.get_subscriber_names_and_types_by_node(name, "/")),
-                "reply": sorted(t for t, _ in node.get_service_names_and_types_by_node(name, "/"))}
         if not spin_until(lambda: level() not in (None, 0)):
             fail("the slave's level never left OK")
         else:
@@ -141,6 +152,8 @@ def main() -> None:
             if not spin_until(lambda: level() == 0):
                 fail("the level did not come back to OK after the re-enable")
             else:
+                for name in NODES:  # what each node has in the graph, as ROS 2 sees it (the SROS2 policy's check)
+                    seen["endpoints"][name] = endpoints(name)
                 got = call(change, ChangeState.Request(transition=Transition(id=Transition.TRANSITION_DEACTIVATE)))
                 seen["calls"]["deactivate"] = None if got is None else got.success
                 seen["states"]["deactivated"] = state()

@@ -1,5 +1,6 @@
 """The pre-flight across a relayed link: a user-space relay (tests/pneu_graph/relay.py) in a middle network
-namespace adds 20 ms +- 2 ms (uniform, in order) and drops one packet in 100 each way; the pre-flight,
+namespace adds 20 ms +- 2 ms (a 2 Hz sine: in order, its distribution known) and drops one packet in 100 each
+way; the pre-flight,
 run with the documented commands (responder on one host, prober on the other), measures them within 10 %."""
 from __future__ import annotations
 
@@ -15,6 +16,18 @@ import pytest
 from netns import relayed_hosts  # noqa: F401 (the fixture)
 
 RELAY = Path(__file__).with_name("relay.py")
+
+
+def _wave_jitter_ms() -> float:
+    import numpy as np
+
+    v = 2.0 * np.sin(2 * np.pi * np.linspace(0.0, 1.0, 200_001))
+    lo, hi = np.percentile(v, [1, 99])
+    return float(np.std(v[(v >= lo) & (v <= hi)]))
+
+
+WAVE_JITTER_MS = _wave_jitter_ms()
+"""The std of 20 ms + 2 ms sin(.) within its p1-p99: 1.40 ms (2/sqrt(2) = 1.41 ms untrimmed)."""
 DOMAIN = "9"
 
 
@@ -27,7 +40,8 @@ def test_preflight_measures_a_relays_delay_jitter_and_loss(relayed_hosts, tmp_pa
     ns, veth, addr = relayed_hosts["ns"], relayed_hosts["veth"], relayed_hosts["addr"]
     summary = tmp_path / "relay.json"
     relay = _in(ns["r"], sys.executable, str(RELAY), "--a", veth["ra"], "--b", veth["rb"], "--delay-ms", "20",
-                "--jitter-ms", "2", "--drop-every", "100", "--summary", str(summary), stdout=subprocess.PIPE,
+                "--jitter-ms", "2", "--wave-ms", "500", "--drop-every", "100", "--summary", str(summary),
+                stdout=subprocess.PIPE,
                 stderr=subprocess.PIPE)
     responder = _in(ns["b"], sys.executable, "-m", "pneu_sim.preflight", "--serve", "--interface", addr["b"],
                     "--peers", f"{addr['a']},{addr['b']}", "--domain-id", DOMAIN, stdout=subprocess.PIPE,
@@ -76,8 +90,9 @@ def test_preflight_measures_a_relays_delay_jitter_and_loss(relayed_hosts, tmp_pa
         # the relay's 20 ms (what it applied: 20 ms and the in-order rule), within 10 %
         assert got["mean_ms"] == pytest.approx(20.0, rel=0.10), (way, got)
         assert got["mean_ms"] == pytest.approx(applied["delay_mean_ms"], rel=0.10), (way, got, applied)
-        # its jitter: U(-2, 2) ms has a std of 2/sqrt(3) = 1.15 ms; what it applied, within 10 %
-        assert got["jitter_ms"] == pytest.approx(applied["delay_std_ms"], rel=0.10), (way, got, applied)
+        # its jitter, within 10 %: the relay's delay law, 2 ms sin(2 pi t / 0.5 s), sampled as the probes are and
+        # cut to p1-p99 as the pre-flight does (an independent reference: the law, not the relay's own clock)
+        assert got["jitter_ms"] == pytest.approx(WAVE_JITTER_MS, rel=0.10), (way, got, applied)
         assert 17.5 < got["p50_ms"] < 22.5 and got["p99_ms"] < 25.0, (way, got)
         # one in 100 dropped: 1 % within 10 %
         assert fig[f"loss_{way}"] == pytest.approx(0.01, rel=0.10), (way, fig[f"loss_{way}"], applied)

@@ -14,8 +14,9 @@ delays are) give, as NTP does:
 * the round trip ``(t4 - t1) - (t3 - t2)``, and the clock offset of the responder's host
   ``((t2 - t1) + (t3 - t4)) / 2`` from the samples of least round trip (the least queueing, so the least
   asymmetry);
-* the one-way delay each way (each sample's, the offset removed): mean, p50, p99, max, and its jitter
-  (standard deviation);
+* the one-way delay each way (each sample's, the offset removed): mean, p50, p99, max, its standard
+  deviation, and its jitter: the standard deviation of the samples between p1 and p99 (the tails, a
+  host's hiccups, are in p99 and max; they do not swamp the link's own spread);
 * the loss each way (the responder counts what it received; the prober, what came back), and the longest
   run of consecutive losses.
 
@@ -214,8 +215,11 @@ def link_figures(sent_ns: np.ndarray, rows: list[tuple[int, int, float, float, i
         longest = max(longest, runs)
 
     def stats(v: np.ndarray) -> dict[str, float]:
+        lo, hi = np.percentile(v, [1, 99])
+        core = v[(v >= lo) & (v <= hi)]
         return {"mean_ms": float(np.mean(v)), "p50_ms": float(np.percentile(v, 50)),
-                "p99_ms": float(np.percentile(v, 99)), "max_ms": float(np.max(v)), "jitter_ms": float(np.std(v))}
+                "p99_ms": float(hi), "max_ms": float(np.max(v)), "std_ms": float(np.std(v)),
+                "jitter_ms": float(np.std(core))}
 
     return {"probes": n, "answers": len(rows), "received_by_peer": received_by_peer,
             "loss_to_peer": 1.0 - received_by_peer / n, "loss_from_peer": 1.0 - len(rows) / max(1, received_by_peer),
@@ -322,7 +326,7 @@ def report(r: dict[str, Any]) -> str:
         for way, label in (("to_peer", "one-way to peer  "), ("from_peer", "one-way from peer")):
             s = r[way]
             lines.append(f"{label}  mean {s['mean_ms']:.3f}  p50 {s['p50_ms']:.3f}  p99 {s['p99_ms']:.3f}  "
-                         f"max {s['max_ms']:.3f} ms, jitter {s['jitter_ms']:.3f} ms (std)")
+                         f"max {s['max_ms']:.3f} ms, jitter {s['jitter_ms']:.3f} ms (std within p1-p99)")
         lines.append(f"loss               to peer {100 * r['loss_to_peer']:.2f} %, from peer "
                      f"{100 * r['loss_from_peer']:.2f} %, longest run {r['longest_loss_run_periods']} periods")
         lines.append(f"clock offset       {r['clock_offset_ms']:+.3f} ms (the peer's clock minus this host's)")
