@@ -20,6 +20,8 @@ pneu_master:
     hose_m: -1.0            # this side's two hoses valve-chamber, m (-1: lines.yaml)
     supply_Pa: -1.0         # supply pressure, Pa absolute, the valve refitted at it (-1: plant.yaml's)
     seed: 0                 # the scenario's seed (the rig's sensor noise)
+    motion: cycle           # the hand's intended motion: cycle (hand.yaml) or press-hold (press on the obstacle, hold)
+    environment: stiff      # the obstacle a press-hold motion presses on (the slave's environment)
     position_gain_V_per_m: -1.0  # C_y, V/m (-1: the gain set's); live: ros2 param set, ramped in
     force_gain_V_per_N: -1.0     # C_f, V/N (-1: the gain set's); live, ramped in
     gain_ramp_s: 0.5        # a gain change is ramped in over this time, s
@@ -41,6 +43,7 @@ pneu_slave:
     hose_m: -1.0
     supply_Pa: -1.0
     seed: 0
+    motion: cycle
     position_gain_V_per_m: -1.0
     force_gain_V_per_N: -1.0
     gain_ramp_s: 0.5

@@ -33,9 +33,7 @@ def test_rig_with_tdpa_on_the_graph_agrees_with_in_process(tmp_path: Path) -> No
 
 
 def _fingertip_params(tmp_path: Path) -> Path:
-    """``params/`` with the fingertip grip (rig_study.FINGERTIP) pressing slowly and holding: the intended
-    motion ``y0 + A (1 - cos(2 pi f t))`` at f = 0.025 Hz peaks at 20 s (3 N) and recedes only a little by
-    25 s, so the slave reaches the soft obstacle at about 11 s and stays on it to the end."""
+    """``params/`` with the fingertip grip (rig_study.FINGERTIP: 200 N/m, 2 N s/m, 10 g) instead of Eq. (17)'s hand."""
     import shutil
 
     import yaml
@@ -46,43 +44,32 @@ def _fingertip_params(tmp_path: Path) -> Path:
     d = tmp_path / "params"
     shutil.copytree(params_dir(), d)
     doc = yaml.safe_load((d / "hand.yaml").read_text())
-    hand = doc["/**"]["ros__parameters"]["hand"]
-    hand.update(FINGERTIP, amplitude_m=0.0325, frequency_Hz=0.025, cycles=0.0)
+    doc["/**"]["ros__parameters"]["hand"].update(FINGERTIP)
     (d / "hand.yaml").write_text(yaml.safe_dump(doc))
     return d
 
 
-def test_fingertip_pressed_on_the_obstacle_tdpa_er_on_the_graph_as_in_process(tmp_path: Path) -> None:
-    """The fingertip grip, soft obstacle, 5 m hoses, 0.1 s (the case 4ch cannot hold when held on the obstacle
-    from the start: test_sim_tdpa), pressed slowly and held for 14 s, the only form the graph runs: tdpa-er's
-    contact holds on the graph as in process.  In this form 4ch holds too with the
-    hoses' frequency-dependent losses (its 2.5 Hz, 4.8 kPa oscillation appears at 0.2 s, where tdpa-er is only
-    marginally better on the graph: a 1.3 kPa pressure ring in one run), so the contrast is the held runs'."""
+def test_fingertip_held_on_the_obstacle_4ch_oscillates_and_tdpa_holds_on_the_graph_as_in_process(
+        tmp_path: Path) -> None:
+    """The fingertip grip, soft obstacle, 5 m hoses, 0.1 s, the hand pressing from rest 5 mm before the obstacle
+    and holding (``--motion press-hold``, the stability study's held-contact run, 9.2 s = 8 s + 12 T_d):
+    4ch ``oscillating`` in contact, tdpa and tdpa-er ``stable``, on the graph as in process."""
     params = _fingertip_params(tmp_path)
-    args = ["soft", "0.1", "--plant", "rig", "--hose", "5", "--gains", "exp", "--duration", "25",
-            "--params-dir", str(params)]
-
-    def simulate(arch: str) -> dict:
+    args = ["soft", "0.1", "--plant", "rig", "--hose", "5", "--gains", "exp", "--motion", "press-hold",
+            "--duration", "9.2", "--params-dir", str(params)]
+    want = {"4ch": "oscillating", "tdpa": "stable", "tdpa-er": "stable"}
+    for arch, verdict in want.items():
         r = subprocess.run([sys.executable, "-m", "pneu_sim.simulate", *args, "--arch", arch, "--no-bag", "--json"],
                            capture_output=True, text=True, check=True, timeout=240)
-        return json.loads(r.stdout)
-
-    def held(phase: dict) -> bool:
-        """No growing or sustained mode: stable, settling, or only an irregular motion under 0.1 mm (the
-        passivity controller's chatter as it dissipates: 64 um on the graph, 65 um with tdpa in process)."""
-        return phase["verdict"] in ("stable", "settling") or (
-            phase["kind"] == "irregular" and phase["signal"].endswith(".position") and phase["amplitude"] < 1e-4)
-
-    sims = {arch: simulate(arch) for arch in ("4ch", "tdpa-er")}
-    for arch in ("4ch", "tdpa-er"):
-        assert held(sims[arch]["stability"]["phases"]["contact"]), (arch, sims[arch]["stability"])
-    res = subprocess.run([sys.executable, "-m", "pneu_sim.orchestrate", *args, "--arch", "tdpa-er",
-                          "--out", str(tmp_path / "bag"), "--json"], capture_output=True, text=True, timeout=300)
-    assert res.returncode == 0, res.stderr[-2000:]
-    g = json.loads(res.stdout)
-    assert g["first_contact_s"] is not None and g["contact_fraction"] > 0.4
-    assert held(g["stability"]["phases"]["contact"]), g["stability"]
-    # The other phases are not compared here: the free approach rings at 2 Hz with every architecture (a mode
-    # no port books, docs/model-and-control.md) and the short end after the slow press carries a 1.8 Hz ripple
-    # of up to 0.07 mm in some graph runs only: with these slow modes the graph's timing decides the verdict.
-    assert all(c["published"] == c["recorded"] for c in g["counts"].values())
+        s = json.loads(r.stdout)["stability"]
+        assert s["phases"]["contact"]["verdict"] == verdict, (arch, "in process", s)
+        res = subprocess.run([sys.executable, "-m", "pneu_sim.orchestrate", *args, "--arch", arch,
+                              "--out", str(tmp_path / f"bag_{arch}"), "--json"], capture_output=True, text=True,
+                             timeout=300)
+        assert res.returncode == 0, res.stderr[-2000:]
+        g = json.loads(res.stdout)
+        print(arch, "graph", json.dumps(g["stability"]["phases"]["contact"]), "in process",
+              json.dumps(s["phases"]["contact"]))
+        assert g["stability"]["phases"]["contact"]["verdict"] == verdict, (arch, "on the graph", g["stability"])
+        assert g["first_contact_s"] is not None and g["contact_fraction"] > 0.8, g
+        assert all(c["published"] == c["recorded"] for c in g["counts"].values())

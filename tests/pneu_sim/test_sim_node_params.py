@@ -139,10 +139,10 @@ orchestrator shuts it down; a launched one ends two seconds after the sides)."""
     ({"environment": "soft", "delay_s": "0.2", "jitter_s": "0.01", "loss": "0.05", "seed": "7", "gains": "exp",
       "arch": "tdpa-er", "plant": "rig", "hose_slave_m": "5.0", "hose_master_m": "0.0", "supply_Pa": "3e5",
       "duration_s": "12.0", "session": "0123456789", "outage_start_s": "2.0", "outage_length_s": "0.5",
-      "order": "latest"},
+      "order": "latest", "motion": "press-hold"},
      Scenario("soft", 0.2, jitter_s=0.01, loss=0.05, seed=7, gains="exp", architecture="tdpa-er", plant="rig",
               hose_master_m=0.0, hose_slave_m=5.0, supply_Pa=3e5, duration_s=12.0, outage=(2.0, 0.5),
-              order="latest")),
+              order="latest", motion="press-hold")),
 ])
 def test_launch_file_and_orchestrator_give_the_same_parameters(monkeypatch, tmp_path, overrides, scenario) -> None:
     session = overrides.get("session", "")
@@ -168,9 +168,9 @@ def test_launch_file_and_orchestrator_give_the_same_parameters(monkeypatch, tmp_
 EXPECTED_KEYS = {
     "pneu_channel": {"delay_s", "jitter_s", "loss", "order", "seed", "start", "duration_s", "rt_priority"},
     "pneu_slave": {"params_dir", "gains", "arch", "duration_s", "expected_delay_s", "session", "start", "plant",
-                   "seed", "supply_Pa", "hose_m", "environment", "rt_priority", "driver"},
+                   "seed", "supply_Pa", "hose_m", "environment", "rt_priority", "driver", "motion"},
     "pneu_master": {"params_dir", "gains", "arch", "duration_s", "expected_delay_s", "session", "start", "plant",
-                    "seed", "supply_Pa", "hose_m", "rt_priority", "driver"},
+                    "seed", "supply_Pa", "hose_m", "rt_priority", "driver", "motion", "environment"},
 }
 """What the launch file gives each node: the scenario's parameters (the channel's outage only with one)."""
 

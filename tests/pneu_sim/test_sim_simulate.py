@@ -153,6 +153,8 @@ def test_cli_json_and_bag(tmp_path: Path) -> None:
     (["stiff", "0.1", "--outage=-1:2"], "argument --outage: START must be >= 0"),
     (["stiff", "0.1", "--enable-at", "99"], "argument --enable-at"),
     (["stiff", "0.1", "--enable-at", "a"], "argument --enable-at: not a number"),
+    (["stiff", "0.1", "--motion", "wave"], "argument --motion: unknown motion 'wave'"),
+    (["free", "0.1", "--motion", "press-hold"], "argument --motion: press-hold needs an obstacle"),
 ])
 def test_cli_bad_arguments(tmp_path: Path, args: list[str], needle: str) -> None:
     res = _cli(*args, cwd=tmp_path)
@@ -276,3 +278,32 @@ def test_a_driver_fault_in_process_takes_the_nodes_path(model, tmp_path: Path) -
     other = runs[1][2]
     np.testing.assert_array_equal(other.slave.position_m, data.slave.position_m)
     np.testing.assert_array_equal(other.master.valve_V, data.master.valve_V)
+
+
+def test_press_hold_motion_is_the_held_contact_run(model) -> None:
+    """``--motion press-hold`` is the stability study's persistent-contact run (the same Simulation, bit for
+    bit): both sides start at rest 5 mm before the obstacle, the hand presses and holds; the slave stays in
+    contact to the end and, stable, holds the press force through the hand's spring (3 N, within the
+    hand's damping and the 4-channel law's force error: 10 %)."""
+    from pneu_sim.control.scenario import APPROACH_M, PRESS_FORCE_N, hand_motion, press_points
+    from pneu_sim.studies.simulate import Simulation
+    from pneu_sim.studies.stability import contact_run
+
+    held, _sim = contact_run(model, "soft", "exp", 0.05, duration_s=6.0)
+    scenario = Scenario("soft", 0.05, gains="exp", duration_s=6.0, motion="press-hold")
+    run = simulate(scenario, model, None)
+    data = Simulation(scenario, model).run()
+    for a, b in ((data.slave.position_m, held.slave.position_m), (data.master.position_m, held.master.position_m),
+                 (data.slave.force_N, held.slave.force_N)):
+        np.testing.assert_array_equal(a, b)
+    y0, target, _c = press_points(model, "soft")
+    env = model.environments["soft"]
+    assert y0 == pytest.approx(env.contact_position_m - APPROACH_M, abs=1e-15)
+    start, reference = hand_motion(model, "soft", "press-hold")
+    assert start == y0 and reference(0.0) == (y0, 0.0) and reference(10.0) == (target, 0.0)
+    assert data.master.position_m[0] == pytest.approx(y0, abs=1e-6)
+    assert data.slave.position_m[0] == pytest.approx(y0, abs=1e-6)
+    assert data.contact[data.contact_ns >= data.contact_ns[-1] - 4_000_000_000].all()
+    last = data.slave.stamp_ns >= data.slave.stamp_ns[-1] - 1_000_000_000
+    assert np.mean(data.slave.force_N[last]) == pytest.approx(PRESS_FORCE_N, rel=0.10)
+    assert run["stability"]["verdict"] in ("stable", "settling"), run["stability"]

@@ -16,7 +16,7 @@ import pytest
 from pneu_sim.studies import sweep as S
 
 AXES = {"environment": ["stiff"], "delay_s": [0.0, 0.1], "architecture": ["4ch", "tdpa"], "gains": ["exp"],
-        "grip": ["eq17"], "hose_slave_m": [0.0], "plant": ["rig"]}
+        "grip": ["eq17"], "hose_slave_m": [0.0], "plant": ["rig"], "force_gain_V_per_N": [-1.0], "hose_master_m": [0.0]}
 """4 cells, about a second each here."""
 
 
@@ -35,7 +35,7 @@ def _same(a: dict, b: dict) -> bool:
 def test_axes_parse_and_bad_ones_are_refused_in_one_line(capsys) -> None:
     assert S.parse_axis("--delay", "0:0.5:0.1", True) == [0.0, 0.1, 0.2, 0.3, 0.4, 0.5]
     assert S.parse_axis("--arch", "4ch, tdpa", False) == ["4ch", "tdpa"]
-    assert S.cell_id({**{a: v[0] for a, v in AXES.items()}, "delay_s": 0.1}) == "stiff|0.1|4ch|exp|eq17|0|rig"
+    assert S.cell_id({**{a: v[0] for a, v in AXES.items()}, "delay_s": 0.1}) == "stiff|0.1|4ch|exp|eq17|0|rig|-1|0"
     assert len(S.cells(AXES)) == 4
     for argv, flag in ((["--delay", "0:1:0"], "--delay"), (["--delay", "0.003"], "--delay"),
                        (["--arch", "5ch"], "--arch"), (["--env", "free"], "--env"), (["--hose-slave", "99"],

@@ -12,8 +12,9 @@ the wiring shared with the slave in :mod:`pneu_sim.nodes.side_node`.
 
 Parameters (:data:`pneu_sim.nodes.side_node.SIDE_PARAMETERS`, all read-only):
 ``params_dir``, ``gains``, ``arch``, ``duration_s`` (0: until stopped),
-``start`` (``auto``/``stdin``), ``rt_priority``, ``expected_delay_s``,
-``session``, ``driver``, ``driver_timeout_s``.  Without fresh slave samples
+``start`` (``auto``/``stdin``/``lifecycle``), ``rt_priority``, ``expected_delay_s``,
+``session``, ``driver``, ``driver_timeout_s``, the simulated plant's and hand's (``plant``, ``hose_m``,
+``motion``, ``environment``: the obstacle a press-hold motion presses on, ...) and the live gains.  Without fresh slave samples
 the force feedback fades out (mode ``remote_lost`` on ``/master/status``) and
 back in when they return (:mod:`pneu_sim.control.safety`).
 """

@@ -36,7 +36,8 @@ from pneu_msgs_py.topics import TOPICS
 from pneu_sim.control.node_params import NODES, launch_parameters
 
 SCENARIO_ARGS = ("environment", "delay_s", "jitter_s", "loss", "order", "seed", "gains", "arch", "plant", "hose_m",
-                 "hose_master_m", "hose_slave_m", "supply_Pa", "duration_s", "outage_start_s", "outage_length_s")
+                 "hose_master_m", "hose_slave_m", "supply_Pa", "duration_s", "outage_start_s", "outage_length_s",
+                 "motion")
 """The launch arguments :func:`pneu_sim.control.node_params.launch_parameters` reads."""
 
 
@@ -97,6 +98,8 @@ def generate_launch_description() -> LaunchDescription:
         arg("supply_Pa", "-1.0", "supply pressure of the simulated plants, Pa absolute (-1: plant.yaml's; "
             "the paper's rig: 3e5)"),
         arg("duration_s", "10.0", "run length, s (0: until stopped)"),
+        arg("motion", "cycle", "the operator's intended motion: cycle (hand.yaml's) or press-hold (press on the "
+            "obstacle and hold)", choices=["cycle", "press-hold"]),
         arg("session", "", "the run's id in header.frame_id, a string ('' = a new random one): master and slave "
             "accept only each other's"),
         arg("rt_priority", "20", "SCHED_FIFO priority of the sides' loops (the channel two above; 0: none)"),

@@ -10,8 +10,8 @@ actually applied and ``/slave/contact``, and computes that input from its
 sensors and the latest accepted master sample.  Physics and control live in
 :mod:`pneu_sim`; the wiring shared with the master in :mod:`pneu_sim.nodes.side_node`.
 
-Parameters: those of :data:`pneu_sim.nodes.side_node.SIDE_PARAMETERS` and
-``environment`` (``free``/``soft``/``stiff``), all read-only.
+Parameters: those of :data:`pneu_sim.nodes.side_node.SIDE_PARAMETERS` (``environment``:
+``free``/``soft``/``stiff``, the slave's), all read-only but the gains.
 ``expected_delay_s`` is the channel's one-way delay (the stale limit),
 ``session`` the run's id (samples whose ``header.frame_id`` differs are
 rejected, see :mod:`pneu_sim.control.safety`).
@@ -33,10 +33,8 @@ import time
 
 from pneu_msgs_py import cdr
 from pneu_msgs_py import topics as T
-from pneu_msgs_py.middleware import ParamSpec
 from pneu_msgs_py.node_runtime import Parameters, log, node_main
 from pneu_sim.base.errors import PneuError
-from pneu_sim.model.environment import ENVIRONMENTS
 from pneu_sim.nodes.side_node import SideNode
 
 
@@ -44,9 +42,6 @@ class SlaveNode(SideNode):
     """The slave process: a side node with an environment, ``/slave/contact`` and ``/slave/enable``."""
 
     role = "slave"
-    PARAMETERS = SideNode.PARAMETERS + (
-        ParamSpec("environment", "stiff", "environment of the simulated slave (environment.yaml)",
-                  choices=tuple(ENVIRONMENTS)),)
 
     def _setup_extra(self, p: Parameters) -> None:
         p.str("environment")

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import os
 from collections.abc import Callable
-from concurrent.futures import Future, ProcessPoolExecutor
+from concurrent.futures import Future
 from typing import Any
 
 from pneu_sim.base.errors import ScenarioError
@@ -59,8 +59,50 @@ def default_jobs() -> int:
         return max(1, os.cpu_count() or 1)
 
 
-def executor(jobs: int | None = None) -> Serial | ProcessPoolExecutor:
-    """A pool of ``jobs`` worker processes (default :func:`default_jobs`), or :class:`Serial` for 1.
+def one_blas_thread() -> None:
+    """Set :data:`BLAS_THREAD_VARIABLES` to 1 (unless set) for the worker processes started after: the workers
+    are the parallelism (OpenBLAS's own threads beside them made the report's CPU time 2.3x, and slower than
+    one process; two sweep workers with two BLAS threads each gave 1.52x instead of 1.86x on two cores)."""
+    for var in BLAS_THREAD_VARIABLES:
+        os.environ.setdefault(var, "1")
+
+
+def local_cluster(workers: int | None = None) -> Any:
+    """A ``distributed.LocalCluster`` of ``workers`` single-threaded worker processes (default
+    :func:`default_jobs`), each with one BLAS thread (:func:`one_blas_thread`), no dashboard."""
+    from distributed import LocalCluster
+
+    one_blas_thread()
+    return LocalCluster(n_workers=workers or default_jobs(), threads_per_worker=1, processes=True,
+                        dashboard_address=None)
+
+
+class DaskPool:
+    """``submit(fn, *args) -> future`` on Dask: a :func:`local_cluster` of ``jobs`` workers, or the running
+    cluster of ``scheduler`` (``tcp://HOST:8786``).  A context manager: leaving it closes the client and the
+    local cluster.  Each call is a task of its own (``pure=False``: never merged with an equal call)."""
+
+    def __init__(self, jobs: int | None = None, scheduler: str | None = None) -> None:
+        from distributed import Client
+
+        self.cluster = None if scheduler else local_cluster(jobs)
+        self.client = Client(scheduler, timeout="30s") if scheduler else Client(self.cluster)
+
+    def submit(self, fn: Callable[..., Any], /, *args: Any, **kwargs: Any) -> Any:
+        return self.client.submit(fn, *args, pure=False, **kwargs)
+
+    def __enter__(self) -> DaskPool:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.client.close()
+        if self.cluster is not None:
+            self.cluster.close()
+
+
+def executor(jobs: int | None = None) -> Serial | DaskPool:
+    """A :class:`DaskPool` of ``jobs`` local worker processes (default :func:`default_jobs`), or :class:`Serial`
+    for 1.
 
     Raises
     ------
@@ -72,13 +114,7 @@ def executor(jobs: int | None = None) -> Serial | ProcessPoolExecutor:
         raise ValueError(f"jobs must be >= 1, got {jobs}")
     if jobs == 1:
         return Serial()
-    import multiprocessing
-
-    # one BLAS thread per worker: the workers are the parallelism (OpenBLAS's own threads beside them made
-    # the report's CPU time 2.3x, and slower than one process); fresh interpreters read it at their import
-    for var in BLAS_THREAD_VARIABLES:
-        os.environ.setdefault(var, "1")
-    return ProcessPoolExecutor(max_workers=jobs, mp_context=multiprocessing.get_context("spawn"))
+    return DaskPool(jobs)
 
 
 BLAS_THREAD_VARIABLES = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")

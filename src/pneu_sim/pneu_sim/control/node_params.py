@@ -56,7 +56,8 @@ def node_parameters(scenario: Scenario, *, params_dir: str, session: str = "", s
         "params_dir": str(params_dir), "gains": scenario.gains, "arch": scenario.architecture,
         "duration_s": float(scenario.duration_s), "expected_delay_s": scenario.expected_delay_ns / 1e9,
         "session": str(session), "start": start, "plant": scenario.plant, "seed": int(scenario.seed),
-        "supply_Pa": UNSET if scenario.supply_Pa is None else float(scenario.supply_Pa)}
+        "supply_Pa": UNSET if scenario.supply_Pa is None else float(scenario.supply_Pa),
+        "motion": scenario.motion, "environment": scenario.environment}
     if driver_timeout_s is not None:
         common["driver_timeout_s"] = float(driver_timeout_s)
     if rt_priority is not None:
@@ -71,7 +72,7 @@ def node_parameters(scenario: Scenario, *, params_dir: str, session: str = "", s
     if scenario.outage is not None:
         channel.update(outage_start_s=float(scenario.outage[0]), outage_length_s=float(scenario.outage[1]))
     return {"pneu_channel": channel,
-            "pneu_slave": {**common, "hose_m": hose("slave"), "environment": scenario.environment, **driver("slave")},
+            "pneu_slave": {**common, "hose_m": hose("slave"), **driver("slave")},
             "pneu_master": {**common, "hose_m": hose("master"), **driver("master")}}
 
 
@@ -111,7 +112,8 @@ def scenario_from_launch(args: Mapping[str, str]) -> Scenario:
                     seed=_number(args, "seed", int),
                     order=str(args["order"]), plant=str(args["plant"]),
                     outage=(_number(args, "outage_start_s"), outage_len) if outage_len > 0 else None,
-                    hose_master_m=master, hose_slave_m=slave, supply_Pa=None if supply < 0 else supply)
+                    hose_master_m=master, hose_slave_m=slave, supply_Pa=None if supply < 0 else supply,
+                    motion=str(args.get("motion", "cycle")))
 
 
 CHANNEL_OVERRUN_S = 2.0

@@ -25,7 +25,7 @@ from pneu_sim.control.safety import SafetyParams
 from pneu_sim.control.tdpa import PassivityParams
 from pneu_sim.model.environment import ENVIRONMENTS, EnvironmentParams
 from pneu_sim.model.equilibrium import static_force_gain
-from pneu_sim.model.hand import HandParams
+from pneu_sim.model.hand import HandParams, IntendedMotion, PressAndHold
 from pneu_sim.model.lines import Lines, load_lines, loss_rate_problem
 from pneu_sim.model.params import build_section, load, params_dir, read_parameter_file, section
 from pneu_sim.model.plant import CylinderParams
@@ -47,6 +47,17 @@ from pneu_sim.model.substeps import MAX_SUBSTEPS, required_substeps
 from pneu_sim.model.valve import ValvePolynomial
 
 NS_PER_S = 1_000_000_000
+
+MOTIONS = ("cycle", "press-hold")
+"""The operator's intended motions: ``cycle`` (``hand.yaml``'s cosine push to the obstacle and back,
+Eq. 17) or ``press-hold`` (both sides start at rest ``APPROACH_M`` before the obstacle; the hand presses
+until ``PRESS_FORCE_N`` would be held and stays there: the slave stays in contact to the end)."""
+APPROACH_M = 0.005
+"""A press-hold run starts this far before the obstacle, m."""
+PRESS_FORCE_N = 3.0
+"""The force a press-hold run's hand holds on the obstacle (through its spring in series with it), N."""
+RISE_S = 1.0
+"""The press-hold hand's half-cosine rise to its target, s."""
 
 
 @dataclass(frozen=True)
@@ -93,6 +104,9 @@ class Scenario:
         Supply pressure of both sides, Pa absolute, with the valve refitted
         at it (:meth:`Model.plant_parts`; the paper's rig: 3e5);
         None: ``plant.yaml``'s.
+    motion : str
+        The operator's intended motion, one of :data:`MOTIONS` (``press-hold``
+        needs the soft or stiff environment).
     """
 
     environment: str
@@ -111,6 +125,7 @@ class Scenario:
     hose_master_m: float | None = None
     hose_slave_m: float | None = None
     supply_Pa: float | None = None
+    motion: str = "cycle"
 
     def __post_init__(self) -> None:
         if self.environment not in ENVIRONMENTS:
@@ -147,6 +162,10 @@ class Scenario:
         problem = check_supply(self.supply_Pa)
         if problem:
             raise ScenarioError("--supply", problem)
+        if self.motion not in MOTIONS:
+            raise ScenarioError("--motion", f"unknown motion {self.motion!r}; choose one of {', '.join(MOTIONS)}")
+        if self.motion == "press-hold" and self.environment == "free":
+            raise ScenarioError("--motion", "press-hold needs an obstacle: soft or stiff")
 
     @property
     def hoses(self) -> float | HoseLengths | None:
@@ -176,7 +195,8 @@ class Scenario:
                 + ("" if self.outage is None else f", outage {self.outage[0]:g}+{self.outage[1]:g} s")
                 + ("" if not self.enable_at else f", enable at {','.join(f'{t:g}' for t in self.enable_at)} s")
                 + f", plant {self.plant}" + self._describe_hoses()
-                + ("" if self.supply_Pa is None else f", supply {self.supply_Pa:g} Pa"))
+                + ("" if self.supply_Pa is None else f", supply {self.supply_Pa:g} Pa")
+                + ("" if self.motion == "cycle" else f", motion {self.motion}"))
 
     @property
     def delay_ns(self) -> int:
@@ -193,6 +213,46 @@ class Scenario:
         start, length = self.outage if self.outage is not None else (0.0, 0.0)
         return ChannelParams(self.delay_ns, int(round(self.jitter_s * NS_PER_S)), float(self.loss),
                              self.order, int(round(start * NS_PER_S)), int(round(length * NS_PER_S)))
+
+
+def press_points(model: Model, environment: str) -> tuple[float, float, float]:
+    """Where a press-hold run starts and where the hand presses to: ``(y0, target, compliance)``.
+
+    ``y0`` is :data:`APPROACH_M` before ``y_c`` (m); ``target`` is where the hand's spring (Eq. 17) in series
+    with the environment's holds :data:`PRESS_FORCE_N` (m); ``compliance`` is that series compliance, m/N.
+
+    Raises
+    ------
+    ScenarioError
+        ``environment`` is free (naming ``--env``).
+    """
+    env = model.environments[environment]
+    if env.is_free:
+        raise ScenarioError("--env", "the contact analysis needs soft or stiff")
+    compliance = 1.0 / env.stiffness_N_per_m + 1.0 / model.hand.stiffness_N_per_m
+    return env.contact_position_m - APPROACH_M, env.contact_position_m + PRESS_FORCE_N * compliance, compliance
+
+
+def hand_motion(model: Model, environment: str | None, motion: str = "cycle"):
+    """The sides' common start position (m) and the hand's intended motion ``t -> (m, m/s)`` of ``motion``.
+
+    ``cycle``: ``hand.yaml``'s start and :class:`~pneu_sim.model.hand.IntendedMotion` (``environment`` unused);
+    ``press-hold``: :func:`press_points`'s start and a :class:`~pneu_sim.model.hand.PressAndHold` to its target
+    in :data:`RISE_S`.
+
+    Raises
+    ------
+    ScenarioError
+        An unknown motion, or press-hold without an obstacle (naming ``--motion``).
+    """
+    if motion == "cycle":
+        return model.hand.start_m, IntendedMotion(model.hand)
+    if motion != "press-hold":
+        raise ScenarioError("--motion", f"unknown motion {motion!r}; choose one of {', '.join(MOTIONS)}")
+    if environment is None or model.environments[environment].is_free:
+        raise ScenarioError("--motion", "press-hold needs an obstacle: soft or stiff")
+    y0, target, _compliance = press_points(model, environment)
+    return y0, PressAndHold(y0, target, RISE_S)
 
 
 def _nonneg(name: str, value: float) -> None:
@@ -410,6 +470,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--supply", default=None, metavar="P_PA",
                         help="supply pressure of both sides, Pa absolute, the valve refitted at it "
                              "(default: params/plant.yaml's; the paper's rig: 3e5)")
+    parser.add_argument("--motion", default="cycle",
+                        help=f"the operator's intended motion: {', '.join(MOTIONS)} (press-hold: from rest "
+                             f"{APPROACH_M * 1e3:g} mm before the obstacle, press with {PRESS_FORCE_N:g} N and hold)")
     parser.add_argument("--params-dir", default=None, metavar="DIR",
                         help="parameter directory (default: the project's params/)")
 
@@ -437,7 +500,8 @@ def scenario_from_args(ns: argparse.Namespace) -> Scenario:
                     hose_m=None if ns.hose is None else _number("--hose", ns.hose),
                     hose_master_m=None if ns.hose_master is None else _number("--hose-master", ns.hose_master),
                     hose_slave_m=None if ns.hose_slave is None else _number("--hose-slave", ns.hose_slave),
-                    supply_Pa=None if ns.supply is None else _number("--supply", ns.supply))
+                    supply_Pa=None if ns.supply is None else _number("--supply", ns.supply),
+                    motion=ns.motion)
 
 
 def parse_outage(text: str | None) -> tuple[float, float] | None:

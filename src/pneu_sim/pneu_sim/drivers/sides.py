@@ -16,10 +16,9 @@ from dataclasses import dataclass
 from pneu_msgs_py import cdr
 from pneu_msgs_py.msg import JointState
 from pneu_sim.control.safety import RemoteSample, Supervisor, remote_from_joint_state, supervisor_for
-from pneu_sim.control.scenario import Model
+from pneu_sim.control.scenario import Model, hand_motion
 from pneu_sim.drivers.driver import DriverFault, Sensors
 from pneu_sim.drivers.sim_plant import SimulatedCylinder, simulated_cylinder
-from pneu_sim.model.hand import IntendedMotion
 from pneu_sim.model.rig import (
     PLANTS,
     ROLES,
@@ -268,20 +267,24 @@ class ControlSide:
 
 
 def master_driver(model: Model, *, plant: str = "paper", hose_m: float | HoseLengths | None = None,
-                  seed: int = 0, supply_Pa: float | None = None) -> SimulatedCylinder:
+                  seed: int = 0, supply_Pa: float | None = None, motion: str = "cycle",
+                  environment: str | None = None) -> SimulatedCylinder:
     """Simulated master cylinder with the operator's hand on its rod.
 
-    ``plant``, ``hose_m``, ``seed`` and ``supply_Pa`` as in :func:`build_side`.
+    ``plant``, ``hose_m``, ``seed``, ``supply_Pa``, ``motion`` and ``environment`` (the obstacle a
+    ``press-hold`` motion presses on) as in :func:`build_side`.
     """
-    return simulated_cylinder(model, "master", model.hand.start_m, plant=plant, hose_m=hose_m, seed=seed,
-                              supply_Pa=supply_Pa, hand=model.hand, reference=IntendedMotion(model.hand))
+    start, reference = hand_motion(model, environment, motion)
+    return simulated_cylinder(model, "master", start, plant=plant, hose_m=hose_m, seed=seed,
+                              supply_Pa=supply_Pa, hand=model.hand, reference=reference)
 
 
 def slave_driver(model: Model, environment: str, *, plant: str = "paper",
                  hose_m: float | HoseLengths | None = None,
-                 seed: int = 0, supply_Pa: float | None = None) -> SimulatedCylinder:
+                 seed: int = 0, supply_Pa: float | None = None, motion: str = "cycle") -> SimulatedCylinder:
     """Simulated slave cylinder in front of the named environment (``plant``, ... as in :func:`build_side`)."""
-    return simulated_cylinder(model, "slave", model.hand.start_m, plant=plant, hose_m=hose_m, seed=seed,
+    start, _reference = hand_motion(model, environment, motion)
+    return simulated_cylinder(model, "slave", start, plant=plant, hose_m=hose_m, seed=seed,
                               supply_Pa=supply_Pa, environment=model.environments[environment])
 
 
@@ -323,12 +326,12 @@ def build_side(model: Model, role: str, gains: str, architecture: str,
                environment: str | None = None, *, driver: SimulatedCylinder | None = None,
                rest_position_m: float | None = None, expected_delay_ns: int = 0,
                plant: str = "paper", hose_m: float | HoseLengths | None = None,
-               seed: int = 0, supply_Pa: float | None = None,
+               seed: int = 0, supply_Pa: float | None = None, motion: str = "cycle",
                attempt_clock_ns: Callable[[], int] = time.monotonic_ns) -> tuple[SimulatedCylinder, ControlSide]:
     """The simulated driver and the controller side of ``role``, as a node or the simulator runs them.
 
     ``driver`` replaces the scenario's simulated cylinder (a test rig's, with
-    its own load); ``rest_position_m`` (default: the hand's start) is where the
+    its own load); ``rest_position_m`` (default: the start of ``motion``) is where the
     controller takes the other side before its first sample; ``expected_delay_ns`` the one-way delay
     the channel is set to (the supervisor's stale limit and start-up grace).
 
@@ -338,7 +341,10 @@ def build_side(model: Model, role: str, gains: str, architecture: str,
     the rig's sensor noise of ``role`` is drawn from a stream derived from
     it) and ``supply_Pa`` (Pa absolute, the valve refitted at it,
     :meth:`pneu_sim.control.scenario.Model.plant_parts`; None: ``plant.yaml``'s) choose the
-    simulated cylinder; they are ignored when ``driver`` is given.
+    simulated cylinder; they are ignored when ``driver`` is given.  ``motion``
+    (:data:`pneu_sim.control.scenario.MOTIONS`) is the operator's: both sides start where it starts
+    (:func:`pneu_sim.control.scenario.hand_motion`; ``press-hold`` presses on ``environment``, which the
+    master then needs too).
 ``attempt_clock_ns`` as in :class:`ControlSide`.
 
     Raises
@@ -373,13 +379,16 @@ def build_side(model: Model, role: str, gains: str, architecture: str,
         raise ScenarioError("seed", f"must be an integer >= 0, got {seed!r}")
     g = FourChannelGains.preset(architecture, model.gain_sets[gains], model.valve.rated_input_V,
                                 model.force_gain_N_per_V)
+    start, _reference = hand_motion(model, environment, motion)
     if driver is None and role == "master":
-        driver = master_driver(model, plant=plant, hose_m=hose_m, seed=seed, supply_Pa=supply_Pa)
+        driver = master_driver(model, plant=plant, hose_m=hose_m, seed=seed, supply_Pa=supply_Pa, motion=motion,
+                               environment=environment)
     elif driver is None:
         if environment is None:
             raise ValueError("the slave needs an environment")
-        driver = slave_driver(model, environment, plant=plant, hose_m=hose_m, seed=seed, supply_Pa=supply_Pa)
-    rest = model.hand.start_m if rest_position_m is None else rest_position_m
+        driver = slave_driver(model, environment, plant=plant, hose_m=hose_m, seed=seed, supply_Pa=supply_Pa,
+                              motion=motion)
+    rest = start if rest_position_m is None else rest_position_m
     period_s = model.period_ns / 1e9
     sup = supervisor_for(role, g, model.safety, model.cylinder.stroke_m, model.force_gain_N_per_V, expected_delay_ns,
                      passivity=model.passivity, period_s=period_s,

@@ -35,8 +35,9 @@ from pneu_msgs_py.node_runtime import (
 )
 from pneu_sim.control.four_channel import ARCHITECTURES
 from pneu_sim.control.safety import DEACTIVATED
-from pneu_sim.control.scenario import load_model
+from pneu_sim.control.scenario import MOTIONS, load_model
 from pneu_sim.drivers.sides import build_side, open_driver
+from pneu_sim.model.environment import ENVIRONMENTS
 from pneu_sim.model.rig import MAX_HOSE_M, MAX_SUPPLY_PA, MIN_SUPPLY_PA, PLANTS
 
 _STAMP = struct.Struct("<iI")
@@ -67,6 +68,11 @@ SIDE_PARAMETERS: tuple[ParamSpec, ...] = (
     ParamSpec("supply_Pa", -1.0, f"supply pressure of the simulated plant, Pa absolute, in [{MIN_SUPPLY_PA:g}, "
               f"{MAX_SUPPLY_PA:g}], the valve refitted at it (-1: plant.yaml's)", low=-1.0, high=MAX_SUPPLY_PA),
     ParamSpec("seed", 0, "the scenario's seed (the rig's sensor noise of this side is drawn from it)", low=0),
+    ParamSpec("motion", "cycle", "the operator's intended motion (simulated plant): cycle (hand.yaml's push to the "
+              "obstacle and back) or press-hold (both sides start at rest 5 mm before the environment's obstacle, the "
+              "hand presses with 3 N and holds)", choices=MOTIONS),
+    ParamSpec("environment", "stiff", "environment (environment.yaml): the slave's, and the obstacle a press-hold "
+              "motion presses on", choices=tuple(ENVIRONMENTS)),
     ParamSpec("position_gain_V_per_m", -1.0, f"C_y, V/m, > 0 and at most {MAX_POSITION_GAIN:g} (-1: the gain set's); "
               "changes while running, ramped in over gain_ramp_s; set it on both sides", read_only=False,
               low=-1.0, high=MAX_POSITION_GAIN),
@@ -102,7 +108,7 @@ class SideNode(NodeProcess):
         self.period_ns = model.period_ns
         self.session = p.str("session")
         self.start_mode = p.str("start")
-        environment = p.str("environment") if "environment" in p.values else None
+        environment = p.str("environment")
         hose = p.float("hose_m")
         if -1.0 < hose < 0.0:
             raise NodeArgumentError(f"{self.name}: parameter hose_m: -1 (lines.yaml) or a length in "
@@ -116,7 +122,7 @@ class SideNode(NodeProcess):
             expected_delay_ns=int(round(p.float("expected_delay_s") * 1e9)),
             driver=open_driver(p.str("driver"), p.float("driver_timeout_s"), model.valve.rated_input_V),
             plant=p.str("plant"), hose_m=None if hose < 0 else hose, seed=p.int("seed"),
-            supply_Pa=None if supply == -1.0 else supply)
+            supply_Pa=None if supply == -1.0 else supply, motion=p.str("motion"))
         self._model, self._arch = model, p.str("arch")
         gain_set = model.gain_sets[p.str("gains")]
         self._gain_ramp_ns = int(round(p.float("gain_ramp_s") * 1e9))

@@ -380,6 +380,23 @@ def with_grip(model: Model, grip: dict = FINGERTIP):
     return dataclasses.replace(model, hand=dataclasses.replace(model.hand, **grip))
 
 
+GRIP_KEYS = ("mass_kg", "damping_Ns_per_m", "stiffness_N_per_m")
+
+
+def grip_between(hand, firmness: float) -> dict:
+    """A grip between :data:`FINGERTIP` (``firmness`` 0) and ``hand`` (1: Eq. 17's), each of mass, damping
+    and stiffness interpolated geometrically (``fingertip^(1-s) hand^s``: the three span one to two decades).
+
+    Raises
+    ------
+    ValueError
+        ``firmness`` outside [0, 1].
+    """
+    if not 0.0 <= firmness <= 1.0:
+        raise ValueError(f"firmness must be in [0, 1], got {firmness!r}")
+    return {k: float(FINGERTIP[k] ** (1.0 - firmness) * getattr(hand, k) ** firmness) for k in GRIP_KEYS}
+
+
 def grip_check(model: Model, environments=("soft", "stiff"), hoses=GRIP_HOSES_M, delays=GRIP_DELAYS_S,
                progress: Progress = _quiet) -> list[dict]:
     """The rig model touched with a fingertip grip: persistent contact, 4ch and tdpa, and the linear model."""

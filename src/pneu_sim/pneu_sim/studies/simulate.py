@@ -141,7 +141,7 @@ class Simulation:
         Master and slave cylinders of a test rig (their own loads and start),
         instead of the scenario's hand and environment.
     rest_position_m : float, optional
-        Common start position of the rig's cylinders (default: the hand's start).
+        Common start position of the rig's cylinders (default: where the scenario's motion starts).
     """
 
     def __init__(self, scenario: Scenario, model: Model, *,
@@ -152,9 +152,9 @@ class Simulation:
         dm, ds = drivers if drivers is not None else (None, None)
         expected = scenario.expected_delay_ns
         plant = {"plant": scenario.plant, "hose_m": scenario.hoses, "seed": scenario.seed, "supply_Pa": scenario.supply_Pa,
-                 "attempt_clock_ns": _no_time}
+                 "motion": scenario.motion, "attempt_clock_ns": _no_time}
         self.master, self.master_side = build_side(model, "master", scenario.gains, scenario.architecture,
-                                                   driver=dm, rest_position_m=rest_position_m,
+                                                   scenario.environment, driver=dm, rest_position_m=rest_position_m,
                                                    expected_delay_ns=expected, **plant)
         self.slave, self.slave_side = build_side(model, "slave", scenario.gains, scenario.architecture,
                                                  scenario.environment, driver=ds,

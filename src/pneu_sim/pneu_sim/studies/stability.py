@@ -45,11 +45,6 @@ runs in one vectorized kernel would not pay).
 """
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
-
-if TYPE_CHECKING:
-    from pneu_sim.control.scenario import Model
-
 import argparse
 import json
 import math
@@ -60,6 +55,14 @@ import numpy as np
 from pneu_sim.base.cli import parse_delays, run_command
 from pneu_sim.base.errors import ScenarioError
 from pneu_sim.control.four_channel import PASSIVITY_ARCHITECTURES, law_of
+from pneu_sim.control.scenario import (  # noqa: F401  (the press-hold motion's points, named here too)
+    APPROACH_M,
+    PRESS_FORCE_N,
+    RISE_S,
+    Model,
+    Scenario,
+    press_points,
+)
 
 
 def _side(model: Model, y_m: float, load: tuple[float, float, float], sensor: str):
@@ -120,7 +123,6 @@ def closed_loop(model: Model, environment: str, gains: str, architecture: str, d
     each valve receives the previous period's command (two more states).
     """
     from pneu_sim.analysis.linearize import discretize
-    from pneu_sim.control.scenario import Scenario
 
     if delay_samples < 0:
         raise ValueError("delay_samples must be >= 0")
@@ -373,24 +375,9 @@ def largest_stable_delay_continuous(model: Model, environment: str, gains: str, 
 
 # --- the prediction checked on the simulator ----------------------------------------------------
 
-#: Persistent-contact runs: start this far before the obstacle, then press on it with this force.
-APPROACH_M = 0.005
-PRESS_FORCE_N = 3.0
-RISE_S = 1.0
+# Persistent-contact runs (the press-hold motion of pneu_sim.control.scenario): start APPROACH_M before the
+# obstacle, then press on it with PRESS_FORCE_N.
 LAST_S = 1.0  # s: the end of a held-contact run over which the contact fraction is given
-
-
-def press_points(model: Model, environment: str) -> tuple[float, float, float]:
-    """Where a persistent-contact run starts and where the hand presses to: ``(y0, target, compliance)``.
-
-    ``y0`` is ``APPROACH_M`` before ``y_c`` (m); ``target`` is where the hand's spring (Eq. 17) in series with
-    the environment's holds ``PRESS_FORCE_N`` (m); ``compliance`` is that series compliance, m/N.
-    """
-    env = model.environments[environment]
-    if env.is_free:
-        raise ScenarioError("--env", "the contact analysis needs soft or stiff")
-    compliance = 1.0 / env.stiffness_N_per_m + 1.0 / model.hand.stiffness_N_per_m
-    return env.contact_position_m - APPROACH_M, env.contact_position_m + PRESS_FORCE_N * compliance, compliance
 
 
 def contact_run(model: Model, environment: str, gains: str, delay_s: float, *, architecture: str = "4ch",
@@ -407,21 +394,21 @@ def contact_run(model: Model, environment: str, gains: str, delay_s: float, *, a
     :class:`pneu_sim.control.scenario.Scenario`.  ``reference``: another intended motion of the hand
     (``t -> (m, m/s)``) instead of that press and hold.
     """
-    from pneu_sim.control.scenario import Scenario
     from pneu_sim.drivers.sim_plant import simulated_cylinder
-    from pneu_sim.model.hand import PressAndHold
     from pneu_sim.studies.simulate import Simulation
 
-    y0, target, _compliance = press_points(model, environment)
-    env = model.environments[environment]
+    y0, _target, _compliance = press_points(model, environment)
     duration = 8.0 + 12.0 * delay_s if duration_s is None else duration_s
     scenario = Scenario(environment, delay_s, gains=gains, architecture=architecture, duration_s=duration,
-                        plant=plant, hose_m=hose_m, seed=seed, jitter_s=jitter_s, loss=loss)
-    hand = reference if reference is not None else PressAndHold(y0, target, RISE_S)
-    drivers = (simulated_cylinder(model, "master", y0, plant=plant, hose_m=hose_m, seed=seed, hand=model.hand,
-                                  reference=hand),
-               simulated_cylinder(model, "slave", y0, plant=plant, hose_m=hose_m, seed=seed, environment=env))
-    sim = Simulation(scenario, model, drivers=drivers, rest_position_m=y0)
+                        plant=plant, hose_m=hose_m, seed=seed, jitter_s=jitter_s, loss=loss, motion="press-hold")
+    if reference is None:  # the scenario's own press and hold, as a node graph runs it
+        sim = Simulation(scenario, model)
+    else:
+        drivers = (simulated_cylinder(model, "master", y0, plant=plant, hose_m=hose_m, seed=seed, hand=model.hand,
+                                      reference=reference),
+                   simulated_cylinder(model, "slave", y0, plant=plant, hose_m=hose_m, seed=seed,
+                                      environment=model.environments[environment]))
+        sim = Simulation(scenario, model, drivers=drivers, rest_position_m=y0)
     return sim.run(), sim
 
 
@@ -453,7 +440,7 @@ def _first_unstable(verdicts: list[str]) -> int | None:
     return next((i for i, v in enumerate(verdicts) if v == "unstable"), None)
 
 
-def _predicted_and_observed(model: Model, environment: str, gains: str, architecture: str, delay_s: float,
+def predicted_and_observed(model: Model, environment: str, gains: str, architecture: str, delay_s: float,
                             plant: str = "paper", hose_m: float | None = None) -> dict:
     """One sweep point: :func:`dominant_mode` (the prediction) and :func:`observe` (the simulator).
 
@@ -488,17 +475,37 @@ def delay_sweep(model: Model, environment: str, gains: str, delays: list[float],
     over the whole sweep).  They agree when their indices differ by at most
     one sweep step (both None, or both at the first step, included);
     ``mismatches`` lists, besides, every delay whose two verdicts differ.
+    The points one after another here; :func:`delay_sweep_result` assembles points computed elsewhere
+    (the report's, as cells of :mod:`pneu_sim.studies.sweep` on Dask).
     """
     rows = []
     for i, d in enumerate(delays):
-        rows.append(_predicted_and_observed(model, environment, gains, architecture, d, plant, hose_m))
+        rows.append(predicted_and_observed(model, environment, gains, architecture, d, plant, hose_m))
         if progress is not None:
             progress((i + 1) / len(delays))
+    return delay_sweep_result(environment, gains, delays, rows, architecture=architecture, plant=plant, hose_m=hose_m)
+
+
+def delay_sweep_result(environment: str, gains: str, delays: list[float], rows: list[dict], *,
+                       architecture: str = "4ch", plant: str = "paper", hose_m: float | None = None) -> dict:
+    """:func:`delay_sweep`'s result from its points (:func:`predicted_and_observed` at each of ``delays``)."""
     b = _boundaries(rows, list(delays))
     return {"environment": environment, "gains": gains, "architecture": architecture, "plant": plant,
             "hose_m": hose_m, "delays_s": list(delays), "rows": rows,
             "predicted_boundary_s": b["predicted"], "observed_boundary_s": b["observed"],
             "agree_within_one_step": b["agree_within_one_step"], "mismatches": b["mismatches"]}
+
+
+def with_force_gain(model: Model, position_gain_V_per_m: float, force_gain_V_per_N: float) -> tuple[Model, str]:
+    """``model`` with a gain set ``C_f=<value>`` of these two gains, and its name."""
+    import dataclasses
+
+    from pneu_sim.control.four_channel import GainSet
+
+    name = f"C_f={force_gain_V_per_N:g}"
+    gs = dict(model.gain_sets)
+    gs[name] = GainSet(position_gain_V_per_m, force_gain_V_per_N)
+    return dataclasses.replace(model, gain_sets=gs), name
 
 
 def force_gain_sweep(model: Model, environment: str, delay_s: float, position_gain_V_per_m: float,
@@ -508,26 +515,25 @@ def force_gain_sweep(model: Model, environment: str, delay_s: float, position_ga
     Returns the grid's verdicts, the predicted critical C_f (radius = 1,
     located to 1e-3 V/N between the grid points that bracket it), the first
     grid values predicted and observed unstable, and whether those two are at
-    most one grid step apart.
+    most one grid step apart.  :func:`force_gain_sweep_result` assembles points computed elsewhere.
     """
-    import dataclasses
-
-    from pneu_sim.control.four_channel import GainSet
-
-    def with_cf(cf: float):
-        name = f"C_f={cf:g}"
-        gs = dict(model.gain_sets)
-        gs[name] = GainSet(position_gain_V_per_m, cf)
-        return dataclasses.replace(model, gain_sets=gs), name
-
-    def radius(cf: float) -> float:
-        m, name = with_cf(cf)
-        return dominant_mode(m, environment, name, architecture, delay_s)["spectral_radius"]
-
     rows = []
     for cf in force_gains:
-        m, name = with_cf(cf)
-        rows.append({"force_gain_V_per_N": cf, **_predicted_and_observed(m, environment, name, architecture, delay_s)})
+        m, name = with_force_gain(model, position_gain_V_per_m, cf)
+        rows.append(predicted_and_observed(m, environment, name, architecture, delay_s))
+    return force_gain_sweep_result(model, environment, delay_s, position_gain_V_per_m, force_gains, rows,
+                                   architecture=architecture)
+
+
+def force_gain_sweep_result(model: Model, environment: str, delay_s: float, position_gain_V_per_m: float,
+                            force_gains: list[float], rows: list[dict], *, architecture: str = "4ch") -> dict:
+    """:func:`force_gain_sweep`'s result from its points (:func:`predicted_and_observed` at each C_f of
+    ``force_gains``), the critical C_f bisected on the linear model here."""
+    def radius(cf: float) -> float:
+        m, name = with_force_gain(model, position_gain_V_per_m, cf)
+        return dominant_mode(m, environment, name, law_of(architecture), delay_s)["spectral_radius"]
+
+    rows = [{"force_gain_V_per_N": cf, **r} for cf, r in zip(force_gains, rows)]
     b = _boundaries(rows, list(force_gains))
     ip = b["predicted_index"]
     critical = None
@@ -593,7 +599,7 @@ def contact_stability(model: Model, environment: str, gains: str, delays: list[f
 def command(argv: list[str] | None) -> int:
     from pneu_sim.analysis.metrics import oscillation_text
     from pneu_sim.base.cli import check_writable, json_safe
-    from pneu_sim.control.scenario import Scenario, load_model
+    from pneu_sim.control.scenario import load_model
 
     parser = argparse.ArgumentParser(prog="python -m pneu_sim.stability", description=__doc__.split("\n\n")[0])
     parser.add_argument("--env", default="stiff", help="soft or stiff")

@@ -1,15 +1,19 @@
 """Stability maps at scale: a sweep of held-contact runs over the axes a researcher asks about, on Dask.
 
-``python -m pneu_sim.sweep [--env soft,stiff] [--delay 0:0.5:0.05] [--arch 4ch,tdpa,tdpa-er] [--gains exp]
-[--grip eq17,fingertip] [--hose-slave 0,5,10] [--plant rig] --out DIR [--scheduler ADDR | --workers N]
-[--plot FILE.png [--x delay_s] [--y grip] [--facet architecture]] [--json]``
+``python -m pneu_sim.sweep [SPEC.yaml] [--env soft,stiff] [--delay 0:0.5:0.05] [--arch 4ch,tdpa,tdpa-er]
+[--gains exp] [--force-gain -1] [--grip eq17,fingertip,0.5] [--hose-slave 0,5,10] [--hose-master 0] [--plant rig]
+--out DIR [--scheduler ADDR | --workers N] [--plot FILE.png [--x delay_s] [--y grip] [--facet architecture]] [--json]``
 
-Each axis is a comma list or ``start:stop:step`` (both ends included).  Each cell is a pure function of its
+Each axis is a comma list or ``start:stop:step`` (both ends included), on the command line or in a
+specification file (:func:`read_spec`; a flag given overrides the file's axis).  ``--grip`` takes
+``eq17``, ``fingertip`` or a firmness between them in [0, 1]; ``--force-gain`` a C_f (V/N) in place of the
+gain set's (-1: the set's).  Each cell is a pure function of its
 axes (:func:`run_cell`): the slave pressed on the obstacle and held there (the in-process simulator,
 :func:`pneu_sim.studies.stability.contact_run`), its verdict by the one classifier
 (:func:`pneu_sim.analysis.metrics.observation`), and the sampled-data linear model's prediction at the same
 point (:func:`pneu_sim.studies.stability.dominant_mode`; for ``tdpa``/``tdpa-er`` the 4-channel law it adds
-to).  The hoses: the slave's ``--hose-slave`` m, the master's valves on its cylinder (0 m).
+to).  The hoses: the slave's ``--hose-slave`` m and the master's ``--hose-master`` m (default 0: its valves
+on its cylinder, as beside an MRI room).
 
 The cells run on Dask (``distributed``): by default a local cluster, one single-threaded worker process per
 core, its BLAS on one thread; ``--scheduler tcp://HOST:8786`` (or ``--scheduler-file F``) uses a running
@@ -42,16 +46,24 @@ from typing import Any
 from pneu_sim.base.cli import run_command
 from pneu_sim.base.errors import ScenarioError
 
-AXES = ("environment", "delay_s", "architecture", "gains", "grip", "hose_slave_m", "plant")
+AXES = ("environment", "delay_s", "architecture", "gains", "grip", "hose_slave_m", "plant", "force_gain_V_per_N",
+        "hose_master_m")
 """The sweep's axes, in the order of a cell's id and of the parquet file's columns."""
 FLAGS = {"environment": "--env", "delay_s": "--delay", "architecture": "--arch", "gains": "--gains",
-         "grip": "--grip", "hose_slave_m": "--hose-slave", "plant": "--plant"}
-NUMERIC = ("delay_s", "hose_slave_m")
+         "grip": "--grip", "hose_slave_m": "--hose-slave", "plant": "--plant", "force_gain_V_per_N": "--force-gain",
+         "hose_master_m": "--hose-master"}
+NUMERIC = ("delay_s", "hose_slave_m", "force_gain_V_per_N", "hose_master_m")
 DEFAULTS = {"environment": "stiff", "delay_s": "0,0.1", "architecture": "4ch", "gains": "exp", "grip": "eq17",
-            "hose_slave_m": "0", "plant": "rig"}
+            "hose_slave_m": "0", "plant": "rig", "force_gain_V_per_N": "-1", "hose_master_m": "0"}
 GRIPS = ("eq17", "fingertip")
-"""The operator's hand: Eq. (17)'s (``hand.yaml``), or :data:`pneu_sim.studies.rig_study.FINGERTIP`."""
+"""The operator's hand: Eq. (17)'s (``hand.yaml``), :data:`pneu_sim.studies.rig_study.FINGERTIP`, or a
+firmness in [0, 1] between them (:func:`pneu_sim.studies.rig_study.grip_between`: 0 the fingertip, 1 Eq. 17's)."""
+SET_GAIN = -1.0
+"""``--force-gain``'s value for "the gain set's C_f"."""
+MAX_FORCE_GAIN_V_PER_N = 100.0
 MAX_CELLS = 100_000
+SPEC_KEYS = ("axes", "params_dir")
+"""The keys of a sweep's specification file (``SPEC.yaml``)."""
 
 
 def parse_axis(flag: str, text: str, numeric: bool) -> list[Any]:
@@ -87,7 +99,7 @@ def parse_axis(flag: str, text: str, numeric: bool) -> list[Any]:
 
 
 def cell_id(cell: dict[str, Any]) -> str:
-    """A cell's id: its axes' values, in :data:`AXES` order (``stiff|0.1|4ch|exp|eq17|5|rig``)."""
+    """A cell's id: its axes' values, in :data:`AXES` order (``stiff|0.1|4ch|exp|eq17|5|rig|-1|0``)."""
     return "|".join(f"{cell[a]:g}" if a in NUMERIC else str(cell[a]) for a in AXES)
 
 
@@ -103,22 +115,61 @@ def check_axes(axes: dict[str, list[Any]], model: Any) -> None:
     from pneu_sim.model.rig import MAX_HOSE_M, PLANTS
 
     choices = {"environment": [e for e in ENVIRONMENTS if e != "free"], "architecture": list(ARCHITECTURES),
-               "gains": sorted(model.gain_sets), "grip": list(GRIPS), "plant": list(PLANTS)}
+               "gains": sorted(model.gain_sets), "plant": list(PLANTS)}
     for axis, allowed in choices.items():
         for v in axes[axis]:
             if v not in allowed:
                 raise ScenarioError(FLAGS[axis], f"{v!r}: choose from {', '.join(allowed)}")
+    for v in axes["grip"]:
+        if v not in GRIPS and grip_firmness(v) is None:
+            raise ScenarioError("--grip", f"{v!r}: {', '.join(GRIPS)} or a firmness in [0, 1] (0: fingertip, 1: eq17)")
+    for v in axes["force_gain_V_per_N"]:
+        if v != SET_GAIN and not 0.0 < v <= MAX_FORCE_GAIN_V_PER_N:
+            raise ScenarioError("--force-gain", f"{v:g}: -1 (the gain set's) or a C_f in (0, "
+                                f"{MAX_FORCE_GAIN_V_PER_N:g}] V/N")
     for v in axes["delay_s"]:
         if not 0.0 <= v <= 10.0:
             raise ScenarioError("--delay", f"{v:g}: a delay in [0, 10] s")
         if abs(v * 1e9 / model.period_ns - round(v * 1e9 / model.period_ns)) > 1e-6:
             raise ScenarioError("--delay", f"{v:g}: not a whole number of {model.period_ns / 1e6:g} ms periods")
-    for v in axes["hose_slave_m"]:
-        if not 0.0 <= v <= MAX_HOSE_M:
-            raise ScenarioError("--hose-slave", f"{v:g}: a length in [0, {MAX_HOSE_M:g}] m")
+    for axis in ("hose_slave_m", "hose_master_m"):
+        for v in axes[axis]:
+            if not 0.0 <= v <= MAX_HOSE_M:
+                raise ScenarioError(FLAGS[axis], f"{v:g}: a length in [0, {MAX_HOSE_M:g}] m")
     n = math.prod(len(axes[a]) for a in AXES)
     if n > MAX_CELLS:
         raise ScenarioError("--delay", f"{n} cells: at most {MAX_CELLS}")
+
+
+def grip_firmness(text: str) -> float | None:
+    """A ``--grip`` value as a firmness in [0, 1] (None: not a number in [0, 1])."""
+    try:
+        v = float(text)
+    except ValueError:
+        return None
+    return v if 0.0 <= v <= 1.0 else None
+
+
+def cell_model(model: Any, cell: dict[str, Any]) -> tuple[Any, str]:
+    """The model of ``cell`` (its grip, its C_f) and the name of its gain set in it."""
+    import dataclasses
+
+    from pneu_sim.control.four_channel import GainSet
+    from pneu_sim.studies.rig_study import FINGERTIP, grip_between, with_grip
+
+    grip = cell["grip"]
+    if grip == "fingertip":
+        model = with_grip(model, FINGERTIP)
+    elif grip != "eq17":
+        model = with_grip(model, grip_between(model.hand, float(grip)))
+    gains = cell["gains"]
+    cf = float(cell["force_gain_V_per_N"])
+    if cf != SET_GAIN:
+        name = f"{gains}:C_f={cf:g}"
+        gs = dict(model.gain_sets)
+        gs[name] = GainSet(model.gain_sets[gains].position_gain_V_per_m, cf)
+        model, gains = dataclasses.replace(model, gain_sets=gs), name
+    return model, gains
 
 
 _MODELS: dict[str | None, Any] = {}
@@ -133,29 +184,31 @@ def _model(params_dir: str | None) -> Any:
     return _MODELS[params_dir]
 
 
+def cell_point(params_dir: str | None, cell: dict[str, Any]) -> dict[str, Any]:
+    """One cell's point: :func:`pneu_sim.studies.stability.predicted_and_observed` on its model (its grip and
+    C_f) with its hoses (``hose_slave_m``, ``hose_master_m``: exactly no line at 0).  The report's
+    stability sweeps are these points."""
+    from pneu_sim.model.rig import HoseLengths
+    from pneu_sim.studies.stability import predicted_and_observed
+
+    model, gains = cell_model(_model(params_dir), cell)
+    hose: Any = HoseLengths(master_m=float(cell["hose_master_m"]), slave_m=float(cell["hose_slave_m"]))
+    return predicted_and_observed(model, cell["environment"], gains, cell["architecture"], float(cell["delay_s"]),
+                                  cell["plant"], hose)
+
+
+ROW_FIELDS = ("observed", "verdict", "phase", "signal", "frequency_Hz", "amplitude", "growth_per_s",
+              "contact_fraction_last_s", "predicted", "spectral_radius", "mode_Hz")
+"""A cell's results in its row (:func:`run_cell`), beside its axes."""
+
+
 def run_cell(params_dir: str | None, cell: dict[str, Any]) -> dict[str, Any]:
     """One cell: the held-contact run's verdict and the linear model's prediction (a flat row, no NaN)."""
-    from pneu_sim.analysis import metrics as M
-    from pneu_sim.control.four_channel import law_of
-    from pneu_sim.model.rig import HoseLengths
-    from pneu_sim.studies.rig_study import FINGERTIP, with_grip
-    from pneu_sim.studies.stability import contact_run, dominant_mode
-
     t = time.perf_counter()
-    model = _model(params_dir)
-    if cell["grip"] == "fingertip":
-        model = with_grip(model, FINGERTIP)
-    hose: Any = HoseLengths(master_m=0.0, slave_m=float(cell["hose_slave_m"]))  # per side, as hose_m takes
-    run, _sim = contact_run(model, cell["environment"], cell["gains"], float(cell["delay_s"]),
-                            architecture=cell["architecture"], plant=cell["plant"], hose_m=hose)
-    obs = M.observation(M.compute(run)["stability"])
-    pred = dominant_mode(model, cell["environment"], cell["gains"], law_of(cell["architecture"]),
-                         float(cell["delay_s"]), plant=cell["plant"], hose_m=hose)
-    row = {**cell, "cell": cell_id(cell), "observed": obs["observed"], "verdict": obs["verdict"],
-           "phase": obs["phase"], "signal": obs["signal"], "frequency_Hz": obs["frequency_Hz"],
-           "amplitude": obs["amplitude"], "growth_per_s": obs["growth_per_s"],
-           "predicted": pred["predicted"], "spectral_radius": float(pred["spectral_radius"]),
-           "mode_Hz": float(pred["mode_Hz"]), "elapsed_s": time.perf_counter() - t}
+    point = cell_point(params_dir, cell)
+    row = {**cell, "cell": cell_id(cell), **{k: point[k] for k in ROW_FIELDS}, "elapsed_s": time.perf_counter() - t}
+    for k in ("spectral_radius", "mode_Hz", "contact_fraction_last_s"):
+        row[k] = float(row[k])
     for k, v in row.items():
         if isinstance(v, float) and not math.isfinite(v):
             raise ValueError(f"cell {row['cell']}: {k} is {v}")
@@ -255,19 +308,75 @@ def sweep(axes: dict[str, list[Any]], out: Path, *, params_dir: str | None = Non
 
 
 ONE_THREAD = {"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
-"""A worker's BLAS on one thread: two workers' eigenvalue problems with two BLAS threads each oversubscribed
-this machine's two cores (a plain process pool: 1.22x with 2 workers, 1.71x with these)."""
+"""A worker's BLAS on one thread (for workers started by hand: ``dask worker`` with these in its environment);
+a local cluster sets them itself (:func:`pneu_sim.base.parallel.one_blas_thread`)."""
 
 
 def local_cluster(workers: int | None = None) -> Any:
-    """A ``distributed.LocalCluster`` of ``workers`` single-threaded worker processes (default: one per core),
-    each with :data:`ONE_THREAD`, no dashboard."""
-    from distributed import LocalCluster
+    """The sweep's local cluster: :func:`pneu_sim.base.parallel.local_cluster` (one worker per core)."""
+    from pneu_sim.base.parallel import local_cluster as cluster
 
-    for k, v in ONE_THREAD.items():  # inherited by the workers' processes
-        os.environ.setdefault(k, v)
-    return LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1, processes=True,
-                        dashboard_address=None)
+    return cluster(workers)
+
+
+def read_spec(path: Path) -> tuple[dict[str, str], str | None]:
+    """The axes (as the command line's texts) and the parameter directory of a specification file.
+
+    ``SPEC.yaml`` holds ``axes:`` (a mapping from axis names, :data:`AXES`, to a list of values, one value,
+    or a text as the flags take it: ``0:0.5:0.05``, ``soft,stiff``) and optionally ``params_dir:`` (relative
+    to the file's directory).  Axes it does not give take the command line's or the defaults.
+
+    Raises
+    ------
+    ParameterError
+        The file cannot be read or is not such a mapping (naming the file and the key).
+    """
+    import yaml
+
+    from pneu_sim.base.errors import ParameterError
+
+    try:
+        doc = yaml.safe_load(path.read_text())
+    except OSError as exc:
+        raise ParameterError(str(path), "", f"cannot be read ({exc.strerror or exc})") from None
+    except yaml.YAMLError as exc:
+        raise ParameterError(str(path), "", f"not YAML: {str(exc).splitlines()[0]}") from None
+    if not isinstance(doc, dict) or not isinstance(doc.get("axes"), dict):
+        raise ParameterError(str(path), "axes", "a mapping from axis names to values is needed")
+    for key in doc:
+        if key not in SPEC_KEYS:
+            raise ParameterError(str(path), str(key), f"unknown key; the keys are {', '.join(SPEC_KEYS)}")
+    texts: dict[str, str] = {}
+    for axis, value in doc["axes"].items():
+        if axis not in AXES:
+            raise ParameterError(str(path), f"axes.{axis}", f"unknown axis; the axes are {', '.join(AXES)}")
+        items = value if isinstance(value, list) else [value]
+        if not items or not all(isinstance(v, (str, int, float)) and not isinstance(v, bool) for v in items):
+            raise ParameterError(str(path), f"axes.{axis}", "a value, a list of values or a text like 0:0.5:0.05")
+        texts[axis] = ",".join(str(v) for v in items)
+    params = doc.get("params_dir")
+    if params is not None and not isinstance(params, str):
+        raise ParameterError(str(path), "params_dir", "a directory name")
+    return texts, None if params is None else str((path.parent / params).resolve())
+
+
+def parse_axes(texts: dict[str, str], source: str | None = None) -> dict[str, list[Any]]:
+    """Every axis's values from its text (:func:`parse_axis`); an error names the flag, or ``source``'s key."""
+    from pneu_sim.base.errors import ParameterError
+
+    axes: dict[str, list[Any]] = {}
+    for a in AXES:
+        try:
+            axes[a] = parse_axis(FLAGS[a], texts[a], a in NUMERIC)
+        except ScenarioError as exc:
+            if source is None:
+                raise
+            raise ParameterError(source, f"axes.{a}", exc.reason) from None
+        if a == "grip":  # a firmness in its shortest form: 0.50 and 0.5 are one grip
+            axes[a] = [v if v in GRIPS or grip_firmness(v) is None else f"{float(v):g}" for v in axes[a]]
+            if len(set(axes[a])) != len(axes[a]):
+                raise ScenarioError(FLAGS[a], f"{texts[a]!r}: a grip twice")
+    return axes
 
 
 def _show_progress(done: int, total: int, eta_s: float) -> None:
@@ -276,8 +385,10 @@ def _show_progress(done: int, total: int, eta_s: float) -> None:
 
 def command(argv: list[str] | None) -> int:
     parser = argparse.ArgumentParser(prog="python -m pneu_sim.sweep", description=__doc__.split("\n\n")[0])
+    parser.add_argument("spec", nargs="?", type=Path, default=None, metavar="SPEC.yaml",
+                        help="a specification file: axes: {axis: values}, params_dir:; a flag given overrides its axis")
     for axis in AXES:
-        parser.add_argument(FLAGS[axis], default=DEFAULTS[axis], metavar="LIST",
+        parser.add_argument(FLAGS[axis], default=None, metavar="LIST",
                             help=f"{axis}: a comma list" + (" or START:STOP:STEP" if axis in NUMERIC else "")
                                  + f" (default {DEFAULTS[axis]})")
     parser.add_argument("--out", type=Path, required=True, help="the sweep's directory (results.parquet; resumable)")
@@ -293,10 +404,27 @@ def command(argv: list[str] | None) -> int:
     parser.add_argument("--facet", default="architecture", choices=AXES, help="one panel per value of this axis")
     parser.add_argument("--json", action="store_true", help="print the summary as one JSON object")
     args = parser.parse_args(argv)
-    axes = {a: parse_axis(FLAGS[a], getattr(args, FLAGS[a][2:].replace("-", "_")), a in NUMERIC) for a in AXES}
+    given = {a: getattr(args, FLAGS[a][2:].replace("-", "_")) for a in AXES}
+    spec_texts: dict[str, str] = {}
+    spec_axes = None
+    if args.spec is not None:
+        spec_texts, spec_params = read_spec(args.spec)
+        if args.params_dir is None and spec_params is not None:
+            args.params_dir = spec_params
+        # the file's axes first, checked as its keys; then the flags given, checked as flags
+        spec_axes = parse_axes({a: spec_texts.get(a, DEFAULTS[a]) for a in AXES}, str(args.spec))
+    axes = parse_axes({a: given[a] if given[a] is not None else spec_texts.get(a, DEFAULTS[a]) for a in AXES})
     from pneu_sim.control.scenario import load_model
 
     model = load_model(args.params_dir)
+    if spec_axes is not None:
+        from pneu_sim.base.errors import ParameterError
+
+        try:
+            check_axes(spec_axes, model)
+        except ScenarioError as exc:
+            bad = next((a for a, f in FLAGS.items() if f == exc.argument), None)
+            raise ParameterError(str(args.spec), "axes" if bad is None else f"axes.{bad}", exc.reason) from None
     check_axes(axes, model)
     if args.out.exists() and not args.out.is_dir():
         raise ScenarioError("--out", f"{args.out} is not a directory")

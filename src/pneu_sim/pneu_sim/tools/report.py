@@ -111,30 +111,70 @@ def _transparency(model: Model, out: Path) -> list:
     return cmps
 
 
-def _stability(model: Model, out: Path) -> dict:
+STABILITY_CELL = {"architecture": "4ch", "grip": "eq17", "hose_slave_m": 0.0, "hose_master_m": 0.0, "plant": "paper"}
+"""The axes the report's stability sweeps hold fixed (:mod:`pneu_sim.studies.sweep`): the paper's plant, no
+hose, Eq. (17)'s hand, the 4-channel law."""
+
+
+def _stability_point(params_dir: str | None, cell: dict) -> tuple[dict, float]:
+    """One point of the report's stability sweeps: the sweep's cell (:func:`pneu_sim.studies.sweep.cell_point`)
+    and its compute time, s."""
+    from pneu_sim.studies.sweep import cell_point
+
+    t = time.perf_counter()
+    return cell_point(params_dir, cell), time.perf_counter() - t
+
+
+def _stability_continuous(model: Model, env: str, gains: str) -> dict:
+    """The continuous Eq. (14)/(16) of one environment and gain set: largest stable delay, roots, margins."""
+    from pneu_sim.studies import stability as S
+
+    return {"environment": env, "gains": gains,
+            "largest_stable_delay_s": S.largest_stable_delay_continuous(model, env, gains),
+            "largest_stable_delay_pade6_s": S.largest_stable_delay_continuous(model, env, gains, pade_order=6),
+            "rhp_roots": {f"{d:g}": S.continuous_rhp_roots(model, env, gains, d) for d in (0.0, 0.01, 0.1)},
+            "in_band_roots_0.1": [{"Hz": r.imag / (2 * math.pi), "growth_per_s": r.real}
+                                  for r in S.rhp_roots_in_band(model, env, gains, 0.1)],
+            "margins": [S.margins(model, env, gains, d) for d in (0.0, 0.01, 0.1)]}
+
+
+DELAY_SWEEPS = [(env, gains) for env in ("stiff", "soft") for gains in ("sim", "exp")]
+"""The report's four delay sweeps (environment, gain set), over :data:`SWEEP_DELAYS`."""
+
+
+def _submit_stability(model: Model, params_dir: str | None, pool) -> dict:
+    """The stability sweeps' points as cells of the sweep on the pool (one task each: 4 x 7 delays and
+    2 x 17 C_f), and the continuous analyses; :func:`_stability` gathers them."""
+    from pneu_sim.studies.sweep import SET_GAIN
+
+    def cell(env: str, gains: str, delay: float, cf: float = SET_GAIN) -> dict:
+        return {**STABILITY_CELL, "environment": env, "gains": gains, "delay_s": delay, "force_gain_V_per_N": cf}
+
+    return {"delay": [(k, [pool.submit(_stability_point, params_dir, cell(*k, d)) for d in SWEEP_DELAYS])
+                      for k in DELAY_SWEEPS],
+            "cf": [(env, [pool.submit(_stability_point, params_dir, cell(env, "sim", CF_SWEEP_DELAY_S, cf))
+                          for cf in CF_GRID]) for env in ("stiff", "soft")],
+            "continuous": [pool.submit(_stability_continuous, model, *k) for k in DELAY_SWEEPS]}
+
+
+def _stability(model: Model, submitted: dict, out: Path) -> dict:
+    """The stability sweeps and the continuous analyses gathered (:func:`_submit_stability`), and their figures."""
     from pneu_sim.analysis.plots import plot_nyquist, plot_stability
     from pneu_sim.studies import stability as S
 
-    res: dict = {"delay_sweeps": [], "cf_sweeps": [], "continuous": [], "sweep_wall_s": 0.0}
-    for env in ("stiff", "soft"):
-        for gains in ("sim", "exp"):
-            t = time.perf_counter()
-            res["delay_sweeps"].append(S.delay_sweep(model, env, gains, SWEEP_DELAYS))
-            res["sweep_wall_s"] += time.perf_counter() - t
-            _progress(f"delay sweep {env}, {gains} gains")
-            res["continuous"].append({
-                "environment": env, "gains": gains,
-                "largest_stable_delay_s": S.largest_stable_delay_continuous(model, env, gains),
-                "largest_stable_delay_pade6_s": S.largest_stable_delay_continuous(model, env, gains, pade_order=6),
-                "rhp_roots": {f"{d:g}": S.continuous_rhp_roots(model, env, gains, d) for d in (0.0, 0.01, 0.1)},
-                "in_band_roots_0.1": [{"Hz": r.imag / (2 * math.pi), "growth_per_s": r.real}
-                                      for r in S.rhp_roots_in_band(model, env, gains, 0.1)],
-                "margins": [S.margins(model, env, gains, d) for d in (0.0, 0.01, 0.1)]})
+    res: dict = {"delay_sweeps": [], "cf_sweeps": [], "continuous": [], "sweep_cpu_s": 0.0}
+    for ((env, gains), futs), cont in zip(submitted["delay"], submitted["continuous"]):
+        points = [f.result() for f in futs]
+        res["sweep_cpu_s"] += sum(t for _p, t in points)
+        res["delay_sweeps"].append(S.delay_sweep_result(env, gains, SWEEP_DELAYS, [p for p, _t in points]))
+        res["continuous"].append(cont.result())
+        _progress(f"delay sweep {env}, {gains} gains")
     cy = model.gain_sets["sim"].position_gain_V_per_m
-    for env in ("stiff", "soft"):
-        t = time.perf_counter()
-        res["cf_sweeps"].append(S.force_gain_sweep(model, env, CF_SWEEP_DELAY_S, cy, CF_GRID))
-        res["sweep_wall_s"] += time.perf_counter() - t
+    for env, futs in submitted["cf"]:
+        points = [f.result() for f in futs]
+        res["sweep_cpu_s"] += sum(t for _p, t in points)
+        res["cf_sweeps"].append(S.force_gain_sweep_result(model, env, CF_SWEEP_DELAY_S, cy, CF_GRID,
+                                                          [p for p, _t in points]))
         _progress(f"C_f sweep {env}")
     curves = []
     for env in ("stiff", "soft"):
@@ -728,8 +768,8 @@ def _markdown(rows, cmps, stab, claims, model: Model, elapsed_s: float) -> str:
                  f"({envs['stiff'].mass_kg:g} kg) is not pulled along, and there the prediction holds.\n")
     L.append("![stability.png](stability.png)\n")
     n_runs = sum(len(sw["rows"]) for sw in stab["delay_sweeps"] + stab["cf_sweeps"])
-    L.append(f"The {n_runs} persistent-contact runs took {stab['sweep_wall_s']:.0f} s in all; they run one after the "
-             "other, since batching runs in one vectorized kernel would not pay at this size.\n")
+    L.append(f"The {n_runs} persistent-contact runs took {stab['sweep_cpu_s']:.0f} s of computing in all, each a "
+             "cell of the sweep (`pneu_sim.studies.sweep.cell_point`) on the report's Dask workers.\n")
     return "\n".join(L)
 
 
@@ -778,12 +818,12 @@ def make_report(out: Path, params_dir: str | None = None, jobs: int | None = Non
         with executor(jobs) as pool:  # independent pieces, the longest first; the same results on any count
             study = R.submit_study(model, _progress, pool, quick=quick)
             shown = _submit_displayed(model, pool, quick)
-            stab_f = pool.submit(_stability, model, tmp)
+            stab_cells = _submit_stability(model, params_dir, pool)
             rows_f = pool.submit(_scenarios, model, tmp)
             cmps_f = pool.submit(_transparency, model, tmp)
             hybrid_f = pool.submit(R.hybrid, model, progress=_progress)
             figures_f = pool.submit(_beyond_figures, model, tmp)
-            rows, cmps, stab = rows_f.result(), cmps_f.result(), stab_f.result()
+            rows, cmps, stab = rows_f.result(), cmps_f.result(), _stability(model, stab_cells, tmp)
             beyond = _beyond(R.gather_study(study), hybrid_f.result(), figures_f.result(), tmp)
             displayed = _gather_displayed(shown, tmp)
         claims = _claims(rows, cmps, stab, model, beyond)
