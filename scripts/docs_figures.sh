@@ -8,7 +8,8 @@
 #   docs/figures/stability.png         python -m pneu_sim.report (its stability.png)
 #   docs/figures/tdpa_vs_4ch.png       python -m pneu_sim.report (its beyond_controllers.png)
 #   docs/figures/displayed.png         python -m pneu_sim.report (its displayed.png; also python -m pneu_sim.displayed --plot)
-#   docs/figures/sweep_map.png         python -m pneu_sim.sweep ... --plot (66 held-contact cells on Dask)
+#   docs/figures/sweep_map.png         python -m pneu_sim.sweep docs/sweeps/map_stiff_5m.yaml --plot (66 cells on Dask)
+#   docs/figures/margins_map.png       python -m pneu_sim.sweep docs/sweeps/margins_fingertip_soft_5m.yaml --margins --plot
 #
 # The report takes about 4 minutes on 2 cores; everything runs in the venv of scripts/dev.sh.
 set -euo pipefail
@@ -24,9 +25,10 @@ dev -m pneu_sim.report --out "$tmp/report" >/dev/null
 cp "$tmp/report/stability.png" "$tmp/stability.png"
 cp "$tmp/report/beyond_controllers.png" "$tmp/tdpa_vs_4ch.png"
 cp "$tmp/report/displayed.png" "$tmp/displayed.png"
-dev -m pneu_sim.sweep --env stiff --delay 0:0.5:0.05 --arch 4ch,tdpa,tdpa-er --grip eq17,fingertip --hose-slave 5 \
-    --out "$tmp/sweep" --plot "$tmp/sweep_map.png" >/dev/null
-for f in run_stiff_0.1 hybrid_matrix stability tdpa_vs_4ch displayed sweep_map; do
+dev -m pneu_sim.sweep "$root/docs/sweeps/map_stiff_5m.yaml" --out "$tmp/sweep" --plot "$tmp/sweep_map.png" >/dev/null
+dev -m pneu_sim.sweep "$root/docs/sweeps/margins_fingertip_soft_5m.yaml" --margins --out "$tmp/margins" \
+    --plot "$tmp/margins_map.png" --x delay_s --y grip --facet architecture >/dev/null
+for f in run_stiff_0.1 hybrid_matrix stability tdpa_vs_4ch displayed sweep_map margins_map; do
   mv "$tmp/$f.png" "$out/$f.png"
   echo "wrote docs/figures/$f.png"
 done

@@ -134,3 +134,85 @@ def test_a_worker_killed_mid_sweep_and_another_joining_loses_no_cell_and_repeats
     assert sorted(cells) == sorted(S.cell_id(c) for c in S.cells(axes)) and len(set(cells)) == 6
     lines = [json.loads(x)["cell"] for x in journal.read_text().splitlines() if x.strip()]
     assert len(lines) == len(set(lines)) == 6  # journaled once each: none lost, none repeated
+
+
+def test_a_specification_file_gives_the_axes_and_flags_override_them(tmp_path: Path, capsys) -> None:
+    spec = tmp_path / "map.yaml"
+    spec.write_text("axes:\n  environment: [soft, stiff]\n  delay_s: 0:0.1:0.05\n  grip: [eq17, 0.50]\n"
+                    "  hose_slave_m: 5\nparams_dir: null\n")
+    texts, params = S.read_spec(spec)
+    assert params is None
+    axes = S.parse_axes({a: texts.get(a, S.DEFAULTS[a]) for a in S.AXES}, str(spec))
+    assert axes["environment"] == ["soft", "stiff"] and axes["delay_s"] == [0.0, 0.05, 0.1]
+    assert axes["grip"] == ["eq17", "0.5"] and axes["hose_slave_m"] == [5.0] and axes["plant"] == ["rig"]
+    for text, key in (("axes:\n  delay: [0]\n", "axes.delay: unknown axis"),
+                      ("axes:\n  delay_s: [0.003]\n", "axes.delay_s: 0.003: not a whole number"),
+                      ("axes:\n  delay_s: [a]\n", "axes.delay_s:"),
+                      ("axes: [1]\n", "axes: a mapping"), ("axes: {}\nout: x\n", "out: unknown key"),
+                      ("axes:\n  grip: [{a: 1}]\n", "axes.grip: a value"), ("axes: [\n", "not YAML")):
+        spec.write_text(text)
+        with pytest.raises(SystemExit) as e:
+            S.main([str(spec), "--out", str(tmp_path / "never")])
+        err = capsys.readouterr().err.strip().splitlines()
+        assert e.value.code == 2 and len(err) == 1 and str(spec) in err[0] and key in err[0], (text, err)
+    # a flag given replaces the file's axis, checked as the flag
+    spec.write_text("axes:\n  delay_s: [0.003]\n")
+    with pytest.raises(SystemExit) as e:
+        S.main([str(spec), "--out", str(tmp_path / "never")])
+    capsys.readouterr()
+    spec.write_text("axes:\n  delay_s: [0.1]\n")
+    with pytest.raises(SystemExit) as e:
+        S.main([str(spec), "--delay", "0.003", "--out", str(tmp_path / "never")])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert e.value.code == 2 and err == ["error: argument --delay: 0.003: not a whole number of 2 ms periods"], err
+    with pytest.raises(SystemExit) as e:
+        S.main([str(tmp_path / "missing.yaml"), "--out", str(tmp_path / "never")])
+    assert e.value.code == 2 and "cannot be read" in capsys.readouterr().err
+    assert not (tmp_path / "never").exists()
+
+
+def test_a_cells_grip_and_force_gain_make_its_model(model) -> None:
+    """Firmness 0 and 1 are exactly the fingertip grip and Eq. 17's hand; --force-gain replaces the set's C_f
+    (keeping its C_y); -1 keeps the set."""
+    from pneu_sim.studies.rig_study import FINGERTIP
+
+    base = {a: v[0] for a, v in AXES.items()}
+    m0, g0 = S.cell_model(model, {**base, "grip": "0"})
+    mf, _ = S.cell_model(model, {**base, "grip": "fingertip"})
+    assert m0.hand == mf.hand and {k: getattr(mf.hand, k) for k in FINGERTIP} == FINGERTIP
+    m1, _ = S.cell_model(model, {**base, "grip": "1"})
+    assert m1.hand == model.hand and g0 == "exp"
+    mc, gc = S.cell_model(model, {**base, "force_gain_V_per_N": 2.5})
+    assert mc.gain_sets[gc].force_gain_V_per_N == 2.5
+    assert mc.gain_sets[gc].position_gain_V_per_m == model.gain_sets["exp"].position_gain_V_per_m
+
+
+def test_margins_of_a_sweep_are_located_and_checked_against_its_cells(tmp_path: Path) -> None:
+    """The fingertip grip's failure (soft obstacle, 5 m hoses on both sides): along the delay the linear
+    margin lies in (0, 0.1] s and the simulator's first unstable cell is 0.1 s (agree); along the grip at 0.1 s
+    the critical firmness lies in (0, 1) and the simulator fails with the fingertip (agree); at 0 s neither
+    finds one.  Each located margin is the one the bisection finds run here."""
+    from distributed import Client
+
+    from pneu_sim.studies import margins as G
+
+    axes = {**AXES, "environment": ["soft"], "architecture": ["4ch"], "grip": ["eq17", "fingertip"],
+            "hose_slave_m": [5.0], "hose_master_m": [5.0]}
+    out = tmp_path / "margins"
+    with S.local_cluster(2) as cluster, Client(cluster) as client:
+        S.sweep(axes, out, client=client)
+        entries = S.margins(_rows(out), out, client=client)
+    saved = json.loads((out / "margins.json").read_text())
+    assert saved == json.loads(json.dumps(entries))
+    got = {(e["along"], e["series"].get("grip", e["series"].get("delay_s"))): e for e in entries}
+    tip = got[("delay_s", "fingertip")]
+    assert tip["simulator"] == 0.1 and tip["bracket"] == [0.0, 0.1] and tip["agree"], tip
+    assert 0.0 < tip["linear"] <= 0.1
+    m, gains = S.cell_model(S._model(None), {**{a: v[0] for a, v in axes.items()}, "grip": "fingertip"})
+    assert tip["linear"] == G.locate(m, gains, tip)
+    hand = got[("delay_s", "eq17")]
+    assert hand["linear"] is None and hand["simulator"] is None and hand["agree"], hand
+    at = got[("grip", 0.1)]
+    assert at["grid"] == [1.0, 0.0] and at["simulator"] == 0.0 and at["agree"] and 0.0 < at["linear"] < 1.0, at
+    assert got[("grip", 0.0)]["linear"] is None and got[("grip", 0.0)]["simulator"] is None
+    assert any("delay margin [soft" in line and "agree" in line for line in S.margins_text(entries))

@@ -69,27 +69,75 @@ def one_blas_thread() -> None:
 
 def local_cluster(workers: int | None = None) -> Any:
     """A ``distributed.LocalCluster`` of ``workers`` single-threaded worker processes (default
-    :func:`default_jobs`), each with one BLAS thread (:func:`one_blas_thread`), no dashboard."""
+    :func:`default_jobs`), each with one BLAS thread (:func:`one_blas_thread`), everything on loopback (its
+    dashboard on a free port)."""
+    import dask
     from distributed import LocalCluster
 
     one_blas_thread()
-    return LocalCluster(n_workers=workers or default_jobs(), threads_per_worker=1, processes=True,
-                        dashboard_address=None)
+    with dask.config.set(LOCAL_WORKER_CONFIG):
+        return LocalCluster(n_workers=workers or default_jobs(), threads_per_worker=1, processes=True,
+                            host="127.0.0.1", dashboard_address="127.0.0.1:0")
+
+
+LOCAL_WORKER_CONFIG = {"distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None,
+                       "distributed.worker.profile.enabled": False}
+"""Dask settings of a local cluster's workers: glibc's own threshold for giving freed memory back (Dask sets
+64 KiB, which made the numerical pieces' system time 9x: 18 s against 2 s for ``report --quick``), and no
+statistical profiler (a thread sampling each task's stack every 10 ms)."""
 
 
 class DaskPool:
     """``submit(fn, *args) -> future`` on Dask: a :func:`local_cluster` of ``jobs`` workers, or the running
     cluster of ``scheduler`` (``tcp://HOST:8786``).  A context manager: leaving it closes the client and the
-    local cluster.  Each call is a task of its own (``pure=False``: never merged with an equal call)."""
+    local cluster.
+
+    Pieces go to the scheduler in the order they were submitted, only as many at a time as the cluster has
+    threads (its workers' ``nthreads``, asked again each time one ends, so workers that join are used): the
+    order of a process pool, the longest first when submitted so.  Handed all at once, the scheduler spreads
+    pieces of unknown and very different durations blindly; the report took 440 s that way against 367 s
+    with a process pool on this machine.  Each call is a task of its own (``pure=False``); a task lost with its
+    worker is run again by the scheduler.  The futures are :class:`concurrent.futures.Future`.
+    """
 
     def __init__(self, jobs: int | None = None, scheduler: str | None = None) -> None:
+        import threading
+        from collections import deque
+
         from distributed import Client
 
         self.cluster = None if scheduler else local_cluster(jobs)
         self.client = Client(scheduler, timeout="30s") if scheduler else Client(self.cluster)
+        self._lock = threading.Lock()
+        self._pending: deque = deque()
+        self._running = 0
 
-    def submit(self, fn: Callable[..., Any], /, *args: Any, **kwargs: Any) -> Any:
-        return self.client.submit(fn, *args, pure=False, **kwargs)
+    def submit(self, fn: Callable[..., Any], /, *args: Any, **kwargs: Any) -> Future:
+        f: Future = Future()
+        with self._lock:
+            self._pending.append((f, fn, args, kwargs))
+            self._pump()
+        return f
+
+    def _slots(self) -> int:
+        return max(1, sum(self.client.nthreads().values()))
+
+    def _pump(self) -> None:  # with the lock held
+        slots = self._slots() if self._pending else 0
+        while self._pending and self._running < slots:
+            f, fn, args, kwargs = self._pending.popleft()
+            self._running += 1
+            task = self.client.submit(fn, *args, pure=False, **kwargs)
+            task.add_done_callback(lambda t, f=f: self._done(t, f))
+
+    def _done(self, task: Any, f: Future) -> None:
+        try:
+            f.set_result(task.result())
+        except BaseException as exc:  # noqa: BLE001 - re-raised by the future's result(), as a pool would
+            f.set_exception(exc)
+        with self._lock:
+            self._running -= 1
+            self._pump()
 
     def __enter__(self) -> DaskPool:
         return self

@@ -307,6 +307,49 @@ def sweep(axes: dict[str, list[Any]], out: Path, *, params_dir: str | None = Non
             "verdicts": {v: sum(1 for r in rows if r["observed"] == v) for v in ("stable", "unstable", None)}}
 
 
+def margin_task(params_dir: str | None, entry: dict) -> float:
+    """One margin of :func:`pneu_sim.studies.margins.margin_series` located on its series' model (a task)."""
+    from pneu_sim.studies.margins import locate
+
+    cell = {**entry["series"], entry["along"]: "eq17" if entry["along"] == "grip" else entry["bracket"][1]}
+    model, gains = cell_model(_model(params_dir), cell)  # along the grip: Eq. 17's hand, the series' C_f
+    return locate(model, gains, entry)
+
+
+def margins(rows: list[dict[str, Any]], out: Path, *, params_dir: str | None = None, client: Any = None) -> list[dict]:
+    """The linear model's margins along the sweep's delay and grip axes beside the simulator's verdicts
+    (:func:`pneu_sim.studies.margins.margin_series`), each bracketed margin located on ``client``; written to
+    ``out/margins.json``."""
+    from pneu_sim.studies.margins import margin_series
+
+    entries = margin_series(rows, AXES)
+    futures = [(e, client.submit(margin_task, params_dir, e, pure=False)) for e in entries if e["bracket"]]
+    for e, fut in futures:
+        e["linear"] = float(fut.result())
+    tmp = out / "margins.json.tmp"
+    tmp.write_text(json.dumps(entries, indent=1))
+    os.replace(tmp, out / "margins.json")
+    return entries
+
+
+def margins_text(entries: list[dict]) -> list[str]:
+    """One line per margin: the series, the linear margin, the simulator's first unstable grid value."""
+    lines = []
+    for e in entries:
+        delay = e["along"] == "delay_s"
+
+        def show(v: float | None, fmt: str, delay: bool = delay) -> str:
+            if v is None:
+                return "none on the grid"
+            return f"{v:{fmt}} s" if delay else f"firmness {v:{fmt}}"
+
+        key = " ".join(f"{v:g}" if isinstance(v, float) else str(v) for v in e["series"].values())
+        lines.append(f"{'delay margin' if delay else 'critical grip'} [{key}]: linear {show(e['linear'], '.3f')}, "
+                     f"simulator first unstable {show(e['simulator'], 'g')}: "
+                     + ("agree" if e["agree"] else "DISAGREE") + " (within one grid step)")
+    return lines
+
+
 ONE_THREAD = {"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
 """A worker's BLAS on one thread (for workers started by hand: ``dask worker`` with these in its environment);
 a local cluster sets them itself (:func:`pneu_sim.base.parallel.one_blas_thread`)."""
@@ -366,14 +409,14 @@ def parse_axes(texts: dict[str, str], source: str | None = None) -> dict[str, li
 
     axes: dict[str, list[Any]] = {}
     for a in AXES:
-        try:
-            axes[a] = parse_axis(FLAGS[a], texts[a], a in NUMERIC)
+        try:  # a grip's firmness range too: 0:1:0.25
+            axes[a] = parse_axis(FLAGS[a], texts[a], a in NUMERIC or (a == "grip" and ":" in texts[a]))
         except ScenarioError as exc:
             if source is None:
                 raise
             raise ParameterError(source, f"axes.{a}", exc.reason) from None
         if a == "grip":  # a firmness in its shortest form: 0.50 and 0.5 are one grip
-            axes[a] = [v if v in GRIPS or grip_firmness(v) is None else f"{float(v):g}" for v in axes[a]]
+            axes[a] = [v if v in GRIPS or grip_firmness(str(v)) is None else f"{float(v):g}" for v in axes[a]]
             if len(set(axes[a])) != len(axes[a]):
                 raise ScenarioError(FLAGS[a], f"{texts[a]!r}: a grip twice")
     return axes
@@ -402,6 +445,9 @@ def command(argv: list[str] | None) -> int:
     parser.add_argument("--x", default="delay_s", choices=NUMERIC, help="the map's horizontal axis")
     parser.add_argument("--y", default="grip", choices=AXES, help="the map's vertical axis (categories)")
     parser.add_argument("--facet", default="architecture", choices=AXES, help="one panel per value of this axis")
+    parser.add_argument("--margins", action="store_true",
+                        help="also the linear model's delay margins and critical grips along the delay and grip "
+                             "axes, located by bisection, beside the simulator's verdicts (DIR/margins.json)")
     parser.add_argument("--json", action="store_true", help="print the summary as one JSON object")
     args = parser.parse_args(argv)
     given = {a: getattr(args, FLAGS[a][2:].replace("-", "_")) for a in AXES}
@@ -459,6 +505,12 @@ def command(argv: list[str] | None) -> int:
         print(f"sweep of {n} cells on {len(client.scheduler_info()['workers'])} workers ({client.scheduler.address})",
               file=sys.stderr, flush=True)
         res = sweep(axes, args.out, params_dir=args.params_dir, client=client, progress=_show_progress)
+        if args.margins:
+            import pyarrow.parquet as pq
+
+            print("margins: locating the linear model's boundaries", file=sys.stderr, flush=True)
+            res["margins"] = margins(pq.read_table(res["results"]).to_pylist(), args.out,
+                                     params_dir=args.params_dir, client=client)
     finally:
         client.close()
         if cluster is not None:
@@ -469,7 +521,7 @@ def command(argv: list[str] | None) -> int:
         from pneu_sim.analysis.plots import plot_sweep_map
 
         plot_sweep_map(pq.read_table(res["results"]).to_pylist(), args.plot, x=args.x, y=args.y, facet=args.facet,
-                       title=f"held contact: simulator (fill) and sampled-data model (rings, line), {res['cells']} cells")
+                       title=f"held contact, {res['cells']} cells:\nsimulator (fill), sampled-data model (rings, line)")
         res["plot"] = str(args.plot)
     if args.json:
         print(json.dumps({**res, "verdicts": {str(k): v for k, v in res["verdicts"].items()}}, sort_keys=True))
@@ -479,6 +531,9 @@ def command(argv: list[str] | None) -> int:
           f"{res['elapsed_s']:.0f} s: {v['stable']} stable, {v['unstable']} unstable"
           + (f", {v[None]} too short to judge" if v[None] else ""))
     print(f"results {res['results']}")
+    if args.margins:
+        print("\n".join(margins_text(res["margins"])))
+        print(f"margins {args.out / 'margins.json'}")
     if args.plot is not None:
         print(f"plot {args.plot}")
     return 0
