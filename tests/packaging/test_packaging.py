@@ -24,7 +24,8 @@ ROSDEP_KEYS = {"numpy": "python3-numpy", "scipy": "python3-scipy", "yaml": "pyth
                "rosbags": "python3-rosbags-pip", "mcap": "python3-mcap-pip", "foxglove": "python3-foxglove-sdk-pip",
                "rclpy": "rclpy", "rcl_interfaces": "rcl_interfaces", "lifecycle_msgs": "lifecycle_msgs",
                "launch": "launch", "launch_ros": "launch_ros", "ament_index_python": "ament_index_python",
-               "distributed": "python3-dask-distributed-pip", "pyarrow": "python3-pyarrow-pip"}
+               "distributed": "python3-dask-distributed-pip", "dask": "python3-dask-distributed-pip",
+               "pyarrow": "python3-pyarrow-pip"}
 """The rosdep key of each third-party module the packages import (the ``-pip`` ones: deploy/rosdep.yaml)."""
 
 

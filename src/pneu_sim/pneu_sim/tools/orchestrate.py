@@ -83,6 +83,10 @@ def parse_live(text: str) -> tuple[str, int]:
     return host, int(port)
 
 
+INTERRUPTED = threading.Event()
+"""Set by the command's SIGINT/SIGTERM handler: a KeyboardInterrupt raised inside a middleware call (a service
+wait of the lifecycle coordination) can be swallowed there, so the run's checks raise it again."""
+
 class RunError(PneuError):
     """A node failed during an orchestrated run (exit code 1)."""
 
@@ -338,6 +342,8 @@ class Orchestrator:
         self.children: list[Child] = []
 
     def _check(self) -> None:
+        if INTERRUPTED.is_set():  # a Ctrl-C swallowed inside a middleware call (a service wait): raise it again
+            raise KeyboardInterrupt
         for c in self.children:
             code = c.exited()
             if code is not None and not c.done.is_set():
@@ -606,10 +612,12 @@ def command(argv: list[str] | None) -> int:
         check_writable("--plot", args.plot, ".png")
     if bag.parent.exists():
         check_writable("--out", bag)
-    def on_sigterm(_signum, _frame):  # like Ctrl-C: the finally blocks stop the children
+    def on_interrupt(_signum, _frame):  # SIGTERM like Ctrl-C: the finally blocks stop the children
+        INTERRUPTED.set()
         raise KeyboardInterrupt
 
-    signal.signal(signal.SIGTERM, on_sigterm)
+    signal.signal(signal.SIGTERM, on_interrupt)
+    signal.signal(signal.SIGINT, on_interrupt)
     if repeat > 1:
         return _repeated(args, scenario, model, bag, domain if args.domain_id is not None else None, repeat,
                          rt_priority, allow, drivers, driver_timeout)
