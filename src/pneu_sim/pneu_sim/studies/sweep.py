@@ -152,10 +152,8 @@ def grip_firmness(text: str) -> float | None:
 
 def cell_model(model: Any, cell: dict[str, Any]) -> tuple[Any, str]:
     """The model of ``cell`` (its grip, its C_f) and the name of its gain set in it."""
-    import dataclasses
-
-    from pneu_sim.control.four_channel import GainSet
     from pneu_sim.studies.rig_study import FINGERTIP, grip_between, with_grip
+    from pneu_sim.studies.stability import with_force_gain
 
     grip = cell["grip"]
     if grip == "fingertip":
@@ -164,11 +162,8 @@ def cell_model(model: Any, cell: dict[str, Any]) -> tuple[Any, str]:
         model = with_grip(model, grip_between(model.hand, float(grip)))
     gains = cell["gains"]
     cf = float(cell["force_gain_V_per_N"])
-    if cf != SET_GAIN:
-        name = f"{gains}:C_f={cf:g}"
-        gs = dict(model.gain_sets)
-        gs[name] = GainSet(model.gain_sets[gains].position_gain_V_per_m, cf)
-        model, gains = dataclasses.replace(model, gain_sets=gs), name
+    if cf != SET_GAIN:  # the set's C_y with this C_f
+        model, gains = with_force_gain(model, model.gain_sets[gains].position_gain_V_per_m, cf)
     return model, gains
 
 
