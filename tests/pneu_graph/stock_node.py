@@ -5,7 +5,8 @@
 Joins the ROS graph on ROS_DOMAIN_ID (the caller sets ROS_AUTOMATIC_DISCOVERY_RANGE), and reports as one
 JSON line: the node names it saw, the /master/state messages it received as sensor_msgs/msg/JointState,
 the result of a SetParameters call on /pneu_channel/set_parameters, and the delay experienced on
-/slave/master_state (receive time - header.stamp) before and after that call.
+/slave/master_state (receive time - header.stamp) before and after that call, beside the same
+latency on /master/state, which no channel delays: the transport's floor in the same run.
 """
 import argparse
 import json
@@ -30,18 +31,23 @@ def main() -> None:
     ex = SingleThreadedExecutor()
     ex.add_node(node)
     out = {"nodes": [], "master_state": 0, "master_names": [], "set": None, "delay_before_ms": None,
-           "delay_after_ms": None}
+           "delay_after_ms": None, "floor_before_ms": None, "floor_after_ms": None}
     state = {"n": 0, "names": set()}
-    delays = []  # (receive wall time, delay ms)
+    delays = []  # (receive wall time, delay ms) on /slave/master_state
+    direct = []  # the same on /master/state
+
+    def latency(msg: JointState) -> tuple:
+        now = time.time_ns()
+        stamp = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+        return now, (now - stamp) / 1e6
 
     def on_master(msg: JointState) -> None:
         state["n"] += 1
         state["names"].update(msg.name)
+        direct.append(latency(msg))
 
     def on_relayed(msg: JointState) -> None:
-        now = time.time_ns()
-        stamp = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
-        delays.append((now, (now - stamp) / 1e6))
+        delays.append(latency(msg))
 
     node.create_subscription(JointState, "/master/state", on_master, qos_profile_sensor_data)
     node.create_subscription(JointState, "/slave/master_state", on_relayed, qos_profile_sensor_data)
@@ -56,6 +62,8 @@ def main() -> None:
     if cli.wait_for_service(timeout_sec=10.0):
         before = [d for _, d in delays[-500:]]
         out["delay_before_ms"] = statistics.median(before) if before else None
+        floor = [d for _, d in direct[-500:]]
+        out["floor_before_ms"] = statistics.median(floor) if floor else None
         req = SetParameters.Request(parameters=[Parameter(name="delay_s", value=ParameterValue(
             type=ParameterType.PARAMETER_DOUBLE, double_value=args.set_delay))])
         fut = cli.call_async(req)
@@ -68,6 +76,8 @@ def main() -> None:
             ex.spin_once(timeout_sec=0.1)
         after = [d for t, d in delays if t > t_set + 500_000_000]
         out["delay_after_ms"] = statistics.median(after) if after else None
+        floor = [d for t, d in direct if t > t_set + 500_000_000]
+        out["floor_after_ms"] = statistics.median(floor) if floor else None
     out["master_state"] = state["n"]
     out["master_names"] = sorted(state["names"])
     print(json.dumps(out), flush=True)

@@ -7,8 +7,6 @@ import subprocess
 import sys
 from pathlib import Path
 
-import pytest
-
 STOCK = Path(__file__).with_name("stock_node.py")
 
 
@@ -37,8 +35,14 @@ def test_stock_node_sees_the_graph_and_changes_the_delay(tmp_path: Path) -> None
     assert {"pneu_master", "pneu_slave", "pneu_channel"} <= set(seen["nodes"])
     assert seen["master_state"] > 100 and seen["master_names"] == ["master"]
     assert seen["set"] == {"successful": True, "reason": ""}
-    assert seen["delay_before_ms"] == pytest.approx(100.0, abs=5.0)
-    assert seen["delay_after_ms"] == pytest.approx(50.0, abs=5.0)
+    # the delay seen on the relayed topic is the channel's plus the transport's: at least the set delay
+    # (less 5 ms, the channel's 2 ms period and the clocks' read), and at most 5 ms more than the set
+    # delay plus two transport hops (master -> channel -> watcher), each taken as the latency measured in
+    # the same run on /master/state, one hop that no channel delays (a loaded or pinned machine adds its
+    # scheduling wait to every hop alike)
+    for key, set_ms in (("before", 100.0), ("after", 50.0)):
+        delay_ms, floor_ms = seen[f"delay_{key}_ms"], seen[f"floor_{key}_ms"]
+        assert set_ms - 5.0 <= delay_ms <= set_ms + 5.0 + 2.0 * floor_ms, (key, delay_ms, floor_ms)
     # the run went on undisturbed: every message the nodes published is in the bag
     result = json.loads(run.stdout)
     assert all(c["published"] == c["recorded"] for c in result["counts"].values())
