@@ -32,7 +32,7 @@ BEGIN, END = markers("bench_simulate")
 
 
 RIG = {"gains": "exp", "plant": "rig", "hose_m": 10.0}
-"""The rig model with 10 m hoses: friction, leakage, the valve's lag, sensors, 58 segments per hose."""
+"""The rig model with 10 m hoses: friction, leakage, the valve's lag, sensors, 50 segments per hose."""
 
 
 def _timed_runs(repeat: int, with_bag: bool, **scenario_kwargs) -> list[float]:
@@ -210,10 +210,10 @@ def main() -> int:
         f"| rig model, 10 m hoses, `--arch tdpa`, no bag | {statistics.median(rig_tdpa):.3f} s | "
         f"{duration / statistics.median(rig_tdpa):.1f}x | " + ", ".join(f"{t:.3f}" for t in rig_tdpa) + " |",
         "",
-        "The rig rows integrate 2 x 58 hose segments per cylinder (the largest number the 0.5 ms RK4 substep "
-        "keeps stable, `lines.auto_segments`), each with the frequency-dependent losses' wall-friction and "
-        "heat-exchange states (4 states a segment), LuGre friction, leakage, the valve's spool lag and the "
-        "sensor chain.",
+        "The rig rows integrate 2 x 50 hose segments per cylinder (the largest number the 0.5 ms RK4 substep "
+        "keeps stable with the capacitance correction, `lines.auto_segments`), each with its mass, flow, two "
+        "wall-friction and one heat-exchange state (5 states a segment), LuGre friction, leakage, the valve's "
+        "spool lag and the sensor chain.",
         "",
         f"Loading the model (`scenario.load_model()` and K_F, fresh process, after the imports): "
         f"{statistics.median(load_now) * 1e3:.0f} ms (" + ", ".join(f"{t * 1e3:.0f}" for t in load_now)

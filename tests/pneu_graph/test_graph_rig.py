@@ -51,12 +51,16 @@ def _fingertip_params(tmp_path: Path) -> Path:
 
 def test_fingertip_held_on_the_obstacle_4ch_oscillates_and_tdpa_holds_on_the_graph_as_in_process(
         tmp_path: Path) -> None:
-    """The fingertip grip, soft obstacle, 5 m hoses, 0.1 s, the hand pressing from rest 5 mm before the obstacle
-    and holding (``--motion press-hold``, the stability study's held-contact run, 9.2 s = 8 s + 12 T_d):
-    4ch ``oscillating`` in contact, tdpa and tdpa-er ``stable``, on the graph as in process."""
+    """The fingertip grip, soft obstacle, 5 m hoses, 0.14 s (past the grip's margin,
+    ``rig_study.FINGERTIP_FAILURE_DELAY_S``), the hand pressing from rest 5 mm before the obstacle and holding
+    (``--motion press-hold``, the stability study's held-contact run, 9.68 s = 8 s + 12 T_d): 4ch ``oscillating``
+    in contact, tdpa and tdpa-er ``stable``, on the graph as in process."""
+    from pneu_sim.studies.rig_study import FINGERTIP_FAILURE_DELAY_S
+
     params = _fingertip_params(tmp_path)
-    args = ["soft", "0.1", "--plant", "rig", "--hose", "5", "--gains", "exp", "--motion", "press-hold",
-            "--duration", "9.2", "--params-dir", str(params)]
+    d = FINGERTIP_FAILURE_DELAY_S
+    args = ["soft", f"{d:g}", "--plant", "rig", "--hose", "5", "--gains", "exp", "--motion", "press-hold",
+            "--duration", f"{8.0 + 12 * d:g}", "--params-dir", str(params)]
     want = {"4ch": "oscillating", "tdpa": "stable", "tdpa-er": "stable"}
     for arch, verdict in want.items():
         r = subprocess.run([sys.executable, "-m", "pneu_sim.simulate", *args, "--arch", arch, "--no-bag", "--json"],

@@ -9,11 +9,14 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
+import scipy.linalg
 
 from pneu_sim.model.lines import (
     BLASIUS_COEFFICIENT,
     BLASIUS_EXPONENT,
     L_ADDED_VOLUME,
+    L_AREA,
+    L_C2,
     L_SEGMENTS,
     LAMINAR_FRICTION_CONSTANT,
     LAMINAR_RESISTANCE_CONSTANT,
@@ -275,55 +278,83 @@ def linearized_line(packed: np.ndarray, cylinder: CylinderParams, end_volume_m3:
     States ``[line states (:func:`line_initial_state`'s order), P]``; central
     differences of :func:`line_rhs` (the kernel's equations, laminar at rest).
     """
+    return _linearized(packed, cylinder, end_volume_m3, pressure_Pa)[0]
+
+
+def _linearized(packed: np.ndarray, cylinder: CylinderParams, end_volume_m3: float,
+                pressure_Pa: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(A, b, c)``: the Jacobian (:func:`linearized_line`), the derivatives' response to the valve's flow
+    (per kg/s) and the port pressure's row (:func:`port_pressure`, per state), by central differences."""
     n = int(packed[L_SEGMENTS])
     if n == 0:
-        return np.zeros((1, 1))
+        return np.zeros((1, 1)), np.zeros(1), np.ones(1)
     ns = line_state_size(packed)
     size = ns + 1
     flows = flow_states(packed)
     x0 = np.concatenate([line_initial_state(packed, pressure_Pa), [pressure_Pa]])
     krt_v = cylinder.krT / (end_volume_m3 + packed[L_ADDED_VOLUME])
 
-    def f(x: np.ndarray) -> np.ndarray:
+    def f(x: np.ndarray, q_valve: float = 0.0) -> np.ndarray:
         out = np.zeros(size)
-        _, qc = line_rhs(packed, x, 0, 0.0, x[ns], out)
+        _, qc = line_rhs(packed, x, 0, q_valve, x[ns], out)
         out[ns] = krt_v * qc
         return out
 
     jac = np.empty((size, size))
+    port = np.empty(size)
     for j in range(size):
         dxj = 1e-9 if j < ns and flows[j] else 1e-3
         e = np.zeros(size)
         e[j] = dxj
         jac[:, j] = (f(x0 + e) - f(x0 - e)) / (2.0 * dxj)
-    return jac
+        port[j] = (port_pressure(packed, x0 + e, 0, x0[ns] + e[ns])
+                   - port_pressure(packed, x0 - e, 0, x0[ns] - e[ns])) / (2.0 * dxj)
+    b = (f(x0, 1e-9) - f(x0, -1e-9)) / 2e-9
+    return jac, b, port
 
 
 def linearized_line_poles(packed: np.ndarray, cylinder: CylinderParams, end_volume_m3: float,
                           pressure_Pa: float, *, pressure_inlet: bool = True) -> np.ndarray:
     """Eigenvalues of the lumped line + chamber linearized at rest at ``pressure_Pa``, 1/s.
 
-    :func:`linearized_line`; ``pressure_inlet``: node 0 held (ideal pressure
-    source), else the valve end is closed.  Sorted by frequency.
+    :func:`linearized_line`; ``pressure_inlet``: the port's pressure held (ideal pressure source: the
+    transmission zeros from the valve's flow to the port pressure, the poles under infinite source
+    admittance), else the valve end is closed.  Sorted by frequency.
     """
     if int(packed[L_SEGMENTS]) == 0:
         return np.zeros(0, dtype=complex)
-    jac = linearized_line(packed, cylinder, end_volume_m3, pressure_Pa)
+    jac, b, port = _linearized(packed, cylinder, end_volume_m3, pressure_Pa)
     if pressure_inlet:
-        keep = list(range(1, jac.shape[0]))
-        jac = jac[np.ix_(keep, keep)]
-    ev = np.linalg.eigvals(jac)
+        size = jac.shape[0]
+        # [[A - s I, b], [c, 0]] singular: the generalized eigenproblem of the Rosenbrock pencil, in states
+        # scaled to one size (a flow by a wave's flow per pascal, A / c) and b and c normalized: unscaled
+        # (b ~ 1e11) the QZ eigenvalues are off by 25 % in decay rate
+        scale = np.where(np.concatenate([flow_states(packed), [False]]),
+                         packed[L_AREA] / math.sqrt(packed[L_C2]), 1.0)
+        pencil = np.zeros((size + 1, size + 1))
+        pencil[:size, :size] = jac * scale[None, :] / scale[:, None]
+        pencil[:size, size] = b / scale / np.linalg.norm(b / scale)
+        pencil[size, :size] = port * scale / np.linalg.norm(port * scale)
+        lhs = np.eye(size + 1)
+        lhs[size, size] = 0.0
+        ev = scipy.linalg.eigvals(pencil, lhs)
+        ev = ev[np.isfinite(ev)]
+    else:
+        ev = np.linalg.eigvals(jac)
     return ev[np.argsort(np.abs(ev.imag))]
 
 
 def line_frequency_response(packed: np.ndarray, cylinder: CylinderParams, end_volume_m3: float,
                             pressure_Pa: float, frequency_Hz: np.ndarray) -> np.ndarray:
-    """``P / p_0``: the chamber's pressure over the valve port's, driven in pressure at the port (the lumped
-    line linearized at ``pressure_Pa``), complex, at each of ``frequency_Hz``."""
-    jac = linearized_line(packed, cylinder, end_volume_m3, pressure_Pa)
-    a = jac[1:, 1:]
-    b = jac[1:, 0]
+    """``P / p_0``: the chamber's pressure over the valve port's (the lumped line linearized at
+    ``pressure_Pa``), complex, at each of ``frequency_Hz``.
+
+    Driven in flow at the port; the ratio of two responses to one input at the port is the same for any
+    source there, so it is also the ratio under an imposed port pressure, which the exact line gives.
+    """
+    jac, b, port = _linearized(packed, cylinder, end_volume_m3, pressure_Pa)
     out = np.empty(len(frequency_Hz), dtype=complex)
     for k, f in enumerate(np.asarray(frequency_Hz, dtype=float)):
-        out[k] = np.linalg.solve(2j * math.pi * f * np.eye(a.shape[0]) - a, b)[-1]
+        x = np.linalg.solve(2j * math.pi * f * np.eye(jac.shape[0]) - jac, b)
+        out[k] = x[-1] / (port @ x)
     return out

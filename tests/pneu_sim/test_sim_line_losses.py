@@ -6,13 +6,8 @@ kernel integrates: ``lines.pack_line`` with ``params/lines.yaml`` (losses: frequ
 the 0.5 ms RK4 substep, linearized at rest by central differences of ``lines.line_rhs``.
 
 Targets: the first three modes' natural frequency within 2 % and decay rate within 15 %, blocked and open far
-end, 2 / 5 / 10 m x 4 mm, 1-5 bar (met: at most 1.96 % and 14.0 %); the pressure frequency response within
-10 % up to 200 Hz (not met: at most 20.4 %; the segmented ladder at the ~6 segments per metre RK4 allows is 11-24 %
-off near 170-200 Hz from its spatial dispersion alone, with the exact impedance in every segment, and a
-resonance damped at 3-10 % turns 1 % of frequency into 10-30 % of amplitude; the quasi-steady model is off by
-up to 1100 % there).  More segments do not close the gap: at 2x and 4x (substeps 0.25 and 0.125 ms) the model
-is off by up to 34 % and 41 % (5 bar): its one relaxation state per link and node, fitted at ~6 segments per
-metre, offsets part of the ladder's dispersion and cannot follow the exact wall shear's growth with frequency.
+end, 2 / 5 / 10 m x 4 mm, 1-5 bar (measured: at most 1.26 % and 5.3 %); the pressure frequency response within
+10 % up to 200 Hz (measured: at most 4.0 %, 10 m at 5 bar; the quasi-steady model is off by up to 1100 % there).
 """
 from __future__ import annotations
 
@@ -103,43 +98,65 @@ def test_modes_as_rk4_realizes_them(model, gas, length_m: float, end: str) -> No
 @pytest.mark.parametrize("bar", PRESSURES_BAR)
 @pytest.mark.parametrize("length_m", LENGTHS_M)
 def test_frequency_response_against_the_exact_line(model, gas, length_m: float, bar: float) -> None:
-    """Blocked line driven in pressure, |p_L / p_0| from 1 to 200 Hz: within 21 % (measured at most 20.4 %,
-    module docstring: the 10 % target is not met), and within 10 % below the first mode's frequency."""
+    """Blocked line driven in pressure, |p_L / p_0| from 1 to 200 Hz: within 10 % (measured at most 4.0 %)."""
     line = _line(model, length_m)
     packed = L.pack_line(line, gas, model.cylinder, SUBSTEP_S)
     f = np.linspace(1.0, 200.0, 400)
     exact = np.abs(E.frequency_response(f, E.TubeAir.from_params(line, gas, model.cylinder, bar * 1e5), "blocked"))
     lumped = np.abs(LR.line_frequency_response(packed, model.cylinder, 0.0, bar * 1e5, f))
-    np.testing.assert_allclose(lumped, exact, rtol=0.21)
-    below = f < E.modes(E.TubeAir.from_params(line, gas, model.cylinder, bar * 1e5), "blocked", 1)[0] \
-        .natural_frequency_Hz * 0.8
-    np.testing.assert_allclose(lumped[below], exact[below], rtol=0.10)
+    np.testing.assert_allclose(lumped, exact, rtol=0.10)
+
+
+@pytest.mark.parametrize("diameter_m", [2.5e-3, 3e-3, 5e-3])
+def test_other_bores_against_the_exact_line(model, gas, diameter_m: float) -> None:
+    """Bores the fit did not see (a narrower one with its rates scaled, a wider one with the fit's own): the same
+    blocked response within 10 % (measured at most 6.2 / 5.7 / 9.7 % over 2-10 m and 1-5 bar; 6 mm is 16.6 %
+    off, the module docstring says so)."""
+    f = np.linspace(1.0, 200.0, 200)
+    for length_m in LENGTHS_M:
+        line = dataclasses.replace(model.lines.p, length_m=length_m, inner_diameter_m=diameter_m)
+        packed = L.pack_line(line, gas, model.cylinder, SUBSTEP_S)
+        for bar in (1.0, 3.0, 5.0):
+            tube = E.TubeAir.from_params(line, gas, model.cylinder, bar * 1e5)
+            exact = np.abs(E.frequency_response(f, tube, "blocked"))
+            lumped = np.abs(LR.line_frequency_response(packed, model.cylinder, 0.0, bar * 1e5, f))
+            np.testing.assert_allclose(lumped, exact, rtol=0.10)
 
 
 def test_each_node_conserves_mass_exactly(model, gas) -> None:
-    """Heat exchange moves no mass: d/dt of A dx (p + (gamma - 1) theta) / (gamma r T) summed over the nodes is
-    the valve's flow less the chamber's, to rounding, in any state (here a random one)."""
+    """The node states are masses (``sigma_j = r T m_j / (A dx)``): heat exchange and the capacitance correction
+    move none, so d/dt of their sum is the valve's flow less the chamber's, to rounding, in any state (here a
+    random one)."""
     line = _line(model, 5.0)
     packed = L.pack_line(line, gas, model.cylinder, SUBSTEP_S)
     n = int(packed[L.L_SEGMENTS])
     rng = np.random.default_rng(7)
     x = L.line_initial_state(packed, 3e5)
     x[:n] += rng.normal(0.0, 2e4, n)
-    x[n:3 * n] = rng.normal(0.0, 2e-4, 2 * n)
-    x[3 * n:] += rng.normal(0.0, 2e4, n)
+    x[n:4 * n] = rng.normal(0.0, 2e-4, 3 * n)
+    x[4 * n:] += rng.normal(0.0, 2e4, n)
     out = np.zeros(x.size)
     q_valve = 3e-4
     _p0, q_chamber = L.line_rhs(packed, x, 0, q_valve, 2.9e5, out)
-    gamma = 1.0 + packed[L.L_GAMMA_MINUS_1]
     rt = model.cylinder.gas_constant_J_per_kgK * model.cylinder.temperature_K
     cell = np.full(n, line.area_m2 * packed[L.L_DX])
     cell[0] *= 0.5  # node 0 is a half cell (the other half of the last one is the chamber's)
-    dm = np.sum(cell * (out[:n] + (gamma - 1.0) * out[3 * n:]) / (gamma * rt))
+    dm = np.sum(cell * out[:n] / rt)
     assert dm == pytest.approx(q_valve - q_chamber, rel=1e-12, abs=1e-18)
 
 
+def test_the_loss_weights_are_dissipative(model, gas) -> None:
+    """Each wall-friction term ``g_k s / (s + lambda_k)`` is positive real when ``g_k >= 0``, and the inertance
+    increment is >= 0: the weights at 0.9 bar to 10 bar, for the fitted bore and for narrower and wider ones."""
+    for d in (2.5e-3, 4e-3, 8e-3):
+        packed = L.pack_line(L.LineParams(5.0, d, 1), gas, model.cylinder, None)
+        for p in np.geomspace(0.9e5, 1e6, 12):
+            assert min(L.loss_weights(packed, float(p))) > 0.0
+
+
 def test_a_hose_too_narrow_for_the_substep_is_refused(model, gas, tmp_path) -> None:
-    """The loss states relax at 619 mu r T / (p R^2): a 1 mm hose at 0.9 bar would need |lambda| h = 21.  A run
+    """A link's loss states relax at up to 1070 1/s in a 4 mm hose at 0.9 bar, 16x that in a 1 mm one (the fit's
+    rates scaled to the bore): |lambda| h = 8.6 at the 0.5 ms substep.  A run
     with such a hose is refused with one line (exit 2); with the file's length 0 the file itself loads (no hose,
     no loss states)."""
     import shutil

@@ -35,7 +35,7 @@ def test_report_files_and_figures(report):
         assert data[:8] == PNG and len(data) > 20_000, name
         assert f"({name})" in md  # every figure is linked from the report
     assert len(summary["scenarios"]) == 8 and summary["elapsed_s"] > 0  # its time is a benchmark (bench_report)
-    assert {"beyond_boundary.png", "beyond_grip_soft_0.1.png", "beyond_controllers.png", "beyond_tdpa_energy.png",
+    assert {"beyond_boundary.png", "beyond_grip_soft.png", "beyond_controllers.png", "beyond_tdpa_energy.png",
             "beyond_tdpa_stiff_0.1.png"} <= set(figures)
     assert "## Beyond the paper" in md and len(summary["beyond"]["controllers"]) == 24  # quick: hoses 0 and 5 m
     assert summary["quick"] and "Quick grid" in md
@@ -44,7 +44,7 @@ def test_report_files_and_figures(report):
     assert len(shown) == 6 and {r["architecture"] for r in shown} == {"4ch", "tdpa", "tdpa-er"}
     assert all(r["stiffness_ratio"] is not None and (r["in_contact"] or r["observed"] == "unstable") for r in shown)
     tip = {r["architecture"]: r["observed"] for r in shown if r["grip"] == "fingertip"}
-    assert tip == {"4ch": "unstable", "tdpa": "stable", "tdpa-er": "stable"}  # soft, 5 m hoses, 0.1 s
+    assert tip == {"4ch": "unstable", "tdpa": "stable", "tdpa-er": "stable"}  # soft, 5 m hoses, 0.14 s
     assert (out / ".pneu_report").is_file()
     assert "Infinity" not in (out / "report.json").read_text() and "NaN" not in (out / "report.json").read_text()
 

@@ -169,7 +169,7 @@ def test_the_kernels_hose_is_the_validated_line_model(model, length_m: float) ->
     held = FrictionParams(1e6, 1e6, 5e-3, 2.0, 0.0, 1.0)  # breakaway far above any gas force: the rod never moves
     cyl = SimulatedCylinder(model.cylinder, model.valve, 0.05, substeps=model.substeps, friction=held, **opts)
     x0 = cyl.state
-    assert x0.size == kernel.STATE_SIZE + (4 if opts["lines"].gas.frequency_dependent else 2) * sum(cyl.line_segments)
+    assert x0.size == kernel.STATE_SIZE + (5 if opts["lines"].gas.frequency_dependent else 2) * sum(cyl.line_segments)
     h = model.period_ns / 1e9 / model.substeps
     assert cyl.line_segments[0] == lines.auto_segments(opts["lines"].p, opts["lines"].gas, model.cylinder, h)
     travel = LR.travel_time_s(opts["lines"].p, opts["lines"].gas, model.cylinder)

@@ -14,6 +14,7 @@ from pathlib import Path
 import pytest
 
 from pneu_sim.studies import sweep as S
+from pneu_sim.studies.rig_study import FINGERTIP_FAILURE_DELAY_S
 
 AXES = {"environment": ["stiff"], "delay_s": [0.0, 0.1], "architecture": ["4ch", "tdpa"], "gains": ["exp"],
         "grip": ["eq17"], "hose_slave_m": [0.0], "plant": ["rig"], "force_gain_V_per_N": [-1.0], "hose_master_m": [0.0]}
@@ -189,7 +190,7 @@ def test_a_cells_grip_and_force_gain_make_its_model(model) -> None:
 
 def test_margins_of_a_sweep_are_located_and_checked_against_its_cells(tmp_path: Path) -> None:
     """The fingertip grip's failure (soft obstacle, 5 m hoses on both sides): along the delay the linear
-    margin lies in (0, 0.1] s and the simulator's first unstable cell is 0.1 s (agree); along the grip at 0.1 s
+    margin lies in (0, 0.14] s and the simulator's first unstable cell is 0.14 s (agree); along the grip at 0.14 s
     the critical firmness lies in (0, 1) and the simulator fails with the fingertip (agree); at 0 s neither
     finds one.  Each located margin is the one the bisection finds run here."""
     from distributed import Client
@@ -197,7 +198,7 @@ def test_margins_of_a_sweep_are_located_and_checked_against_its_cells(tmp_path: 
     from pneu_sim.studies import margins as G
 
     axes = {**AXES, "environment": ["soft"], "architecture": ["4ch"], "grip": ["eq17", "fingertip"],
-            "hose_slave_m": [5.0], "hose_master_m": [5.0]}
+            "hose_slave_m": [5.0], "hose_master_m": [5.0], "delay_s": [0.0, FINGERTIP_FAILURE_DELAY_S]}
     out = tmp_path / "margins"
     with S.local_cluster(2) as cluster, Client(cluster) as client:
         S.sweep(axes, out, client=client)
@@ -206,13 +207,14 @@ def test_margins_of_a_sweep_are_located_and_checked_against_its_cells(tmp_path: 
     assert saved == json.loads(json.dumps(entries))
     got = {(e["along"], e["series"].get("grip", e["series"].get("delay_s"))): e for e in entries}
     tip = got[("delay_s", "fingertip")]
-    assert tip["simulator"] == 0.1 and tip["bracket"] == [0.0, 0.1] and tip["agree"], tip
-    assert 0.0 < tip["linear"] <= 0.1
+    d = FINGERTIP_FAILURE_DELAY_S
+    assert tip["simulator"] == d and tip["bracket"] == [0.0, d] and tip["agree"], tip
+    assert 0.0 < tip["linear"] <= d
     m, gains = S.cell_model(S._model(None), {**{a: v[0] for a, v in axes.items()}, "grip": "fingertip"})
     assert tip["linear"] == G.locate(m, gains, tip)
     hand = got[("delay_s", "eq17")]
     assert hand["linear"] is None and hand["simulator"] is None and hand["agree"], hand
-    at = got[("grip", 0.1)]
+    at = got[("grip", d)]
     assert at["grid"] == [1.0, 0.0] and at["simulator"] == 0.0 and at["agree"] and 0.0 < at["linear"] < 1.0, at
     assert got[("grip", 0.0)]["linear"] is None and got[("grip", 0.0)]["simulator"] is None
     assert any("delay margin [soft" in line and "agree" in line for line in S.margins_text(entries))

@@ -24,7 +24,7 @@ from pneu_sim.control.safety import remote_from_joint_state, supervisor_for
 from pneu_sim.control.scenario import Scenario
 from pneu_sim.control.tdpa import PassivityParams, PassivityPort
 from pneu_sim.drivers.sides import ControlSide, Remote
-from pneu_sim.studies.rig_study import FAILURE_HOSE_M, contact, scenario_run, with_grip
+from pneu_sim.studies.rig_study import FAILURE_HOSE_M, FINGERTIP_FAILURE_DELAY_S, contact, scenario_run, with_grip
 from pneu_sim.studies.simulate import simulate
 
 T_S = 0.002
@@ -204,14 +204,15 @@ def test_tdpa_is_stable_and_does_the_task(model, env: str, delay: float, hose: f
 
 
 def test_tdpa_holds_what_4ch_cannot(model) -> None:
-    """The rig touched with a fingertip grip, soft obstacle, 5 m hoses: 4ch oscillates at 0.1 s (stable at 0 s);
-    tdpa and tdpa-er hold it."""
+    """The rig touched with a fingertip grip, soft obstacle, 5 m hoses: 4ch oscillates at 0.14 s, past its margin
+    (stable at 0 s); tdpa and tdpa-er hold it."""
     grip = with_grip(model)
+    d = FINGERTIP_FAILURE_DELAY_S
     assert contact(grip, "soft", "exp", 0.0, hose_m=FAILURE_HOSE_M)["observed"] == "stable"
-    held = contact(grip, "soft", "exp", 0.1, hose_m=FAILURE_HOSE_M)
+    held = contact(grip, "soft", "exp", d, hose_m=FAILURE_HOSE_M)
     assert held["observed"] == "unstable" and held["verdict"] == "oscillating"
     for arch in ("tdpa", "tdpa-er"):
-        assert contact(grip, "soft", "exp", 0.1, architecture=arch, hose_m=FAILURE_HOSE_M)["observed"] == "stable"
+        assert contact(grip, "soft", "exp", d, architecture=arch, hose_m=FAILURE_HOSE_M)["observed"] == "stable"
 
 
 def _side(model, role: str, architecture: str) -> ControlSide:

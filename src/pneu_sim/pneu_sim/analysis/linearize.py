@@ -235,7 +235,6 @@ def linearize_kernel(cyl: SimulatedCylinder, y_m: float, *, contact: bool = Fals
     keep = [kernel.PP, kernel.PN, kernel.V, kernel.Y] + list(range(kernel.STATE_SIZE, n_lines))
     pressures = [kernel.PP, kernel.PN] + list(range(kernel.STATE_SIZE, n_lines))
     out = np.zeros(n_full)
-    scratch = np.zeros(n_full)
 
     def deriv(x: np.ndarray, u: float) -> np.ndarray:
         kernel.rhs(x, u, y_m, 0.0, cyl._cyl, cyl._poly, cyl._load, env, rig, out)
@@ -264,7 +263,7 @@ def linearize_kernel(cyl: SimulatedCylinder, y_m: float, *, contact: bool = Fals
     force = np.zeros(len(keep))
 
     def sensed(x: np.ndarray) -> float:
-        f_load, f_env = kernel.sensed_force(x, 0.0, y_m, 0.0, cyl._cyl, cyl._poly, cyl._load, env, rig, scratch)
+        f_load, f_env = kernel.sensed_force(x, y_m, 0.0, cyl._cyl, cyl._load, env, rig)
         return f_env if sensor == "env" else f_load
 
     for j, idx in enumerate(keep):

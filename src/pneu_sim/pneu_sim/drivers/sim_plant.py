@@ -180,8 +180,7 @@ class SimulatedCylinder:
         control period does not pay the JIT's start-up.
         """
         x = self._x.copy()
-        kernel.sensed_force(x, 0.0, 0.0, 0.0, self._cyl, self._poly, self._load, self._env, self._rig,
-                            self._work[0])
+        kernel.sensed_force(x, 0.0, 0.0, self._cyl, self._load, self._env, self._rig)
         kernel.advance_rig(x, 0.0, 1e-4, 1, np.zeros(4), self._cyl, self._poly, self._load, self._env,
                            self._rig, kernel.new_work(x.size))
 
@@ -227,8 +226,7 @@ class SimulatedCylinder:
         if self._sensors is not None and last is not None and last.stamp_ns == t_ns:
             return last
         r, dr = self._reference(t_ns / NS_PER_S)
-        f_load, f_env = kernel.sensed_force(self._x, self._u, r, dr, self._cyl, self._poly,
-                                            self._load, self._env, self._rig, self._work[0])
+        f_load, f_env = kernel.sensed_force(self._x, r, dr, self._cyl, self._load, self._env, self._rig)
         x = self._x
         force = self._load_sign * f_load if self._has_hand else f_env
         if self._sensors is None:

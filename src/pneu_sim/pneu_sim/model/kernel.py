@@ -25,8 +25,8 @@ of Eq. (1)-(2) with
   (:func:`no_rig`):
 
   - a hose between each valve port and its chamber (:mod:`pneu_sim.model.lines`):
-    its states ``[p_0 .. p_{N-1}, q_0 .. q_{N-1}]`` (and, with
-    frequency-dependent losses, ``[w_0 .. w_{N-1}, theta_0 .. theta_{N-1}]``)
+    its states ``[p_0 .. p_{N-1}, q_0 .. q_{N-1}]`` (with
+    frequency-dependent losses ``[sigma, q, w1, w2, theta]``, N of each)
     follow the contact flag, hose P first; the valve's flow is evaluated at the port pressure,
     the chamber receives the hose's last link and its volume gains the
     line's added volume;
@@ -66,7 +66,7 @@ Packed parameter arrays (see :func:`pack_cylinder` and friends):
 * ``env  = [enabled, M_e, B_e, K_e, y_rest]``
 * ``ref  = [r0, dr0, r1, dr1]``  (m, m/s) at the start and end of the period.
 * ``rig  = [friction on, F_C, F_S, v_S, delta, sigma_2, dv, model, sigma_0, sigma_1, leakage on, g_piston,
-  g_P, g_N, P_a, line P (13), line N (13), spool on, tau_open, tau_close, spool index]`` (:func:`pack_rig`; the
+  g_P, g_N, P_a, line P (19), line N (19), spool on, tau_open, tau_close, spool index]`` (:func:`pack_rig`; the
   friction and leakage blocks are :meth:`pneu_sim.model.friction.FrictionParams.packed` and
   :func:`pneu_sim.model.leakage.pack_leakage`, the lines :func:`pneu_sim.model.lines.pack_line`, the spool
   :meth:`pneu_sim.model.spool.ValveDynamics.packed`).
@@ -156,6 +156,25 @@ def _applied_force(x, r, dr, cyl, load, env):
 
 
 @_jit
+def acceleration(x, r, dr, cyl, load, env, rig):
+    """The piston's acceleration at state ``x``, m/s^2: every force (:func:`_applied_force`) less the cylinder's
+    friction, over the moving mass (with the environment body's in contact).  It needs no hose: the event
+    functions and the force sensors call it alone, without the lines' derivatives."""
+    force = _applied_force(x, r, dr, cyl, load, env)
+    if rig[R_FRICTION] > 0.5:
+        fr = rig[R_FRICTION_PARAMS:R_FRICTION_PARAMS + FRICTION_PACK_SIZE]
+        v = x[2]
+        if fr[6] == LUGRE:
+            fo = friction_offset(rig)
+            force = force - lugre_force(fr, bristle_deflection(fr, x[fo], x[3] - x[fo + 1], v), v)
+        else:
+            force = force - friction_force(fr, v, force)
+    if x[6] > 0.5:
+        return force / (cyl[6] + load[0] + env[1])
+    return force / (cyl[6] + load[0])
+
+
+@_jit
 def rhs(x, u, r, dr, cyl, poly, load, env, rig, out):
     """Time derivative of ``x`` into ``out``; returns the piston acceleration, m/s^2."""
     krt = cyl[0]
@@ -163,7 +182,6 @@ def rhs(x, u, r, dr, cyl, poly, load, env, rig, out):
     s = cyl[2]
     v0 = cyl[3]
     stroke = cyl[4]
-    mass = cyl[6]
     p_p = x[0]
     p_n = x[1]
     v = x[2]
@@ -184,24 +202,17 @@ def rhs(x, u, r, dr, cyl, poly, load, env, rig, out):
         q_n += l_n
     out[0] = (krt * q_p - k * s * p_p * v) / vol_p
     out[1] = (krt * q_n + k * s * p_n * v) / vol_n
-    force = _applied_force(x, r, dr, cyl, load, env)
-    if rig[R_FRICTION] > 0.5:
-        fr = rig[R_FRICTION_PARAMS:R_FRICTION_PARAMS + FRICTION_PACK_SIZE]
-        if fr[6] == LUGRE:
-            fo = off_n + line_states(line_n)
-            force = force - lugre_force(fr, bristle_deflection(fr, x[fo], y - x[fo + 1], v), v)
-            out[fo] = 0.0  # the bristle state moves only between substeps (bristle_update)
-            out[fo + 1] = 0.0
-        else:
-            force = force - friction_force(fr, v, force)
+    a = acceleration(x, r, dr, cyl, load, env, rig)
+    if rig[R_FRICTION] > 0.5 and rig[R_FRICTION_PARAMS + 6] == LUGRE:
+        fo = off_n + line_states(line_n)
+        out[fo] = 0.0  # the bristle state moves only between substeps (bristle_update)
+        out[fo + 1] = 0.0
     if rig[R_SPOOL] > 0.5:
         out[spool_offset(rig)] = 0.0  # the spool's opening moves only between periods (advance_rig)
     if x[6] > 0.5:
-        a = force / (mass + load[0] + env[1])
         out[4] = v
         out[5] = a
     else:
-        a = force / (mass + load[0])
         out[4] = x[5]
         if env[0] > 0.5 and env[1] > 0.0:
             out[5] = (-env[2] * x[5] - env[3] * (x[4] - env[4])) / env[1]
@@ -269,10 +280,10 @@ def contact_force(x, a, env):
 
 
 @_jit
-def _env_force(x, u, tau, period, ref, cyl, poly, load, env, rig, out):
+def _env_force(x, tau, period, ref, cyl, load, env, rig):
     """Contact force (N) the piston applies to the body at state ``x`` and normalized time ``tau``."""
     r, dr = _hermite(ref, tau, period)
-    a = _stop_reaction(x, rhs(x, u, r, dr, cyl, poly, load, env, rig, out), cyl[4])
+    a = _stop_reaction(x, acceleration(x, r, dr, cyl, load, env, rig), cyl[4])
     return contact_force(x, a, env)
 
 
@@ -294,7 +305,7 @@ def _locate(x, x0, u, tau0, frac, period, ref, cyl, poly, load, env, rig, k1, k2
             e = x[4] - x[3]
             tol = GAP_TOLERANCE_M
         else:
-            e = _env_force(x, u, tau0 + theta * frac, period, ref, cyl, poly, load, env, rig, k1)
+            e = _env_force(x, tau0 + theta * frac, period, ref, cyl, load, env, rig)
             tol = FORCE_TOLERANCE_N
         if abs(e) <= tol:
             break
@@ -378,9 +389,9 @@ def advance_rig(x, u, period, n_sub, ref, cyl, poly, load, env, rig, work):
                     remaining -= theta * remaining
                     continue
             else:
-                f0 = _env_force(x0, u, tau, period, ref, cyl, poly, load, env, rig, k1)
+                f0 = _env_force(x0, tau, period, ref, cyl, load, env, rig)
                 _rk4(x, u, tau, remaining, period, ref, cyl, poly, load, env, rig, k1, k2, k3, k4, tmp)
-                f1 = _env_force(x, u, tau + remaining, period, ref, cyl, poly, load, env, rig, k1)
+                f1 = _env_force(x, tau + remaining, period, ref, cyl, load, env, rig)
                 if watch and f1 < 0.0:
                     theta = 0.0
                     if f0 > 0.0:
@@ -431,14 +442,14 @@ def _stop_reaction(x, a, stroke):
 
 
 @_jit
-def sensed_force(x, u, r, dr, cyl, poly, load, env, rig, scratch):
-    """Force sensor readings at the current state.
+def sensed_force(x, r, dr, cyl, load, env, rig):
+    """Force sensor readings at the current state, with the load's reference at ``r`` (m), ``dr`` (m/s).
 
     Returns ``(f_load, f_env)``: the force the load applies to the rod along
     +y (the operator's hand force ``f_h`` on the master), and the force the rod
     applies to the environment body along +y (``f_e`` on the slave), N.
     """
-    a = _stop_reaction(x, rhs(x, u, r, dr, cyl, poly, load, env, rig, scratch), cyl[4])
+    a = _stop_reaction(x, acceleration(x, r, dr, cyl, load, env, rig), cyl[4])
     f_load = load[2] * (r - x[3]) + load[1] * (dr - x[2]) - load[0] * a
     return f_load, contact_force(x, a, env)
 
@@ -474,7 +485,7 @@ def pack_rig(friction: np.ndarray | None, leakage: np.ndarray | None, line_p: np
         :meth:`pneu_sim.model.friction.FrictionParams.packed`.
     leakage : float64[4], optional
         :func:`pneu_sim.model.leakage.pack_leakage`.
-    line_p, line_n : float64[13], optional
+    line_p, line_n : float64[19], optional
         :func:`pneu_sim.model.lines.pack_line` of the hoses of chambers P and N.
     spool : float64[3], optional
         :meth:`pneu_sim.model.spool.ValveDynamics.packed` (None or its zeros: a static valve).

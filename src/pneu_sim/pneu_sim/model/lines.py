@@ -35,45 +35,50 @@ the boundary layers do at the line's resonances (Womersley number ~ 10 at
 30 Hz in a 4 mm hose): against the exact laminar line
 (:mod:`pneu_sim.model.line_exact`) the first mode of a 5 m hose is 9-18 % too
 high and 1.8-3.4x too little damped, and heat exchange with the wall (about
-30 % of the damping) makes slow filling isothermal.  Two states per segment
-are added, with ``a_v = mu r T / (p R^2)`` (``nu / R^2`` at the local
-pressure, ``R = d / 2``)::
+30 % of the damping) makes slow filling isothermal.  The line then has five
+states per segment.  The node states are masses, ``sigma_j = r T m_j / (A dx)``
+(the isothermal-equivalent pressure), so every node conserves mass exactly;
+each node has one heat-exchange state ``theta_j`` and each link two
+wall-friction states ``w1_i``, ``w2_i``; with ``a_v = mu r T / (p R^2)``
+(``nu / R^2`` at the link's mean pressure) and ``x = sqrt(a_v)``::
 
-    dq_i/dt = (A / dx)(p_i - p_{i+1}) - a_v [8 phi q_i + 4 (m q_i - w_i)]     link i (unsteady wall shear)
-    dw_i/dt = n a_v (m q_i - w_i)
-    dp_j/dt = gamma r T / (A dx) (q_{j-1} - q_j) - (gamma - 1) a (a_v / Pr) (p_j - theta_j)    node j
-    dtheta_j/dt = a (a_v / Pr) (p_j - theta_j)                                   (heat exchange)
+    dsigma_j/dt = r T / (A dx) (q_{j-1} - q_j)                      node j (twice at node 0)
+    dtheta_j/dt = mu (sigma_j - theta_j)
+    pi_j = gamma sigma_j - (gamma - 1) theta_j                      (adiabatic fast, isothermal slow)
+    p_j = 7/6 pi_j - 1/12 (pi_{j-1} + pi_{j+1})                    (p_0 = 7/6 pi_0 - 1/6 pi_1; pi_N = P)
+    (1 + kappa) dq_i/dt = (A / dx)(p_i - p_{i+1}) - 8 a_v phi q_i - g_1 (q_i - w1_i) - g_2 (q_i - w2_i)
+    dw_k,i/dt = lambda_k (q_i - w_k,i),   g_k = x (u_k + v_k x),   kappa = x (u_3 + v_3 x)
 
-(``gamma = k_L``, node 0 with twice the flow term: the half cell).  At
-steady state ``w = m q`` (Poiseuille) and ``theta = p`` (isothermal
-compliance ``A dx / (r T)``); at high frequency the lossless adiabatic line.
-Each node's mass ``A dx (p + (gamma - 1) theta) / (gamma r T)`` is conserved
-exactly.  ``m``, ``n``, ``a`` (:data:`UNSTEADY_FRICTION_M`,
-:data:`UNSTEADY_FRICTION_N`, :data:`THERMAL_RATE_A`) are dimensionless in
-``omega R^2 / nu``, so they hold at any pressure; they were fitted to the
-exact line's first three modes (2-10 m, 1-5 bar, blocked and open), which
-the model meets within 1.96 % in frequency and 14 % in decay rate; its
-pressure response is within 20.4 % up to 200 Hz (the segmented ladder's own
-dispersion is 11-24 % near 200 Hz).  More segments do not help: at 2x and 4x
-(substeps of 0.25 and 0.125 ms) the response is off by up to 34 % and 41 %,
-worst at 5 bar.  The single relaxation state per link and per node, fitted
-at ~6 segments per metre, partly offsets that ladder's dispersion, and it
-cannot follow the wall shear's growth with frequency (~ sqrt(omega) in the
-exact line).  What the 10 % would take was measured in the frequency domain
-(the ladder's transfer function with given per-metre impedance and
-admittance): the ladder's dispersion falls to 1-2.5 % with the exact
-impedances when each node's capacitance is the mean of the lumped and the
-consistent (finite-element) one, a tridiagonal solve per evaluation, 22 %
-fewer segments for the same RK4 limit; the losses then need relaxation rates
-fixed in 1/s (up to the RK4 limit) with weights that change with the local
-pressure, and the heat exchange written on the node's mass so that mass is
-still conserved: 3 friction and 4 heat-exchange states per segment reach
-8.8 %, 3 + 3 reach 14.9 %.  That is 9 states per segment instead of 4 (1.8x
-the line states after the 22 %, and the lines dominate a hosed run): the
-10 m rig's 16x real time would fall to about 9x, below the 10x it must keep,
-so it was not built.  The loss states relax at up to
-``619 a_v`` (2.6e3 1/s at 0.9 bar in 4 mm): :func:`pack_line` refuses a hose
-so narrow that RK4 could not integrate them.
+(``gamma = k_L``).  At steady state ``w = q`` (Poiseuille) and ``theta = sigma``
+(isothermal compliance ``A dx / (r T)``); at high frequency the adiabatic line
+with the boundary layer's added inertance ``kappa`` and resistance ``g_1 + g_2``.
+Each ``g_k s / (s + lambda_k)`` is positive real (``g_k > 0`` at every
+pressure), so the losses only dissipate.  The rates ``lambda_1``, ``lambda_2``
+and ``mu`` are fixed in 1/s and the weights change with the local pressure
+(:data:`FRICTION_RATES_PER_S`, :data:`FRICTION_WEIGHTS`,
+:data:`INERTANCE_WEIGHT`, :data:`HEAT_RATE_PER_S`): fitted by
+``scripts/fit_line_losses.py`` to the exact line's blocked response, 2-10 m x
+4 mm, 1-5 bar, 1-200 Hz.  The kernel's model meets it within 4.0 % in
+amplitude, and the first three modes (blocked and open) within 1.3 % in
+frequency and 5.3 % in decay rate (tests/pneu_sim/test_sim_line_losses.py).
+A narrower bore gets the rates times ``(4 mm / d)^2`` with the weights scaled
+to keep its response in ``s R^2 / nu`` (2.5 and 3 mm: within 6.2 and 5.7 %); a
+wider one keeps the fitted rates (5 mm: 9.7 %; 6 mm: 16.6 %, 8 mm: 28 %, not
+fitted for).
+
+The links see the node pressures through a three-point capacitance
+correction, ``p = (I - E) pi`` with ``I + E`` the mean of the lumped and the
+consistent (linear finite-element) capacitance, ``[1/12, 5/6, 1/12]``, and
+``I - E`` its inverse to first order: the ladder's phase error becomes fourth
+order in ``dx`` (lumped alone, its dispersion put the blocked response 11-24 %
+off near 200 Hz, which loss states fitted at every pressure could only partly
+offset: 20.4 % before this model).  In the capacitance-weighted inner product
+(half weight at node 0) ``I - E`` is symmetric.  It makes the cell-to-cell mode
+``sqrt(4/3)`` faster, so :func:`auto_segments` takes 13 % fewer segments for
+the same RK4 limit (50 for 10 m at 0.5 ms, against 58).  The loss states relax
+at up to about 1070 1/s in a 4 mm hose at 0.9 bar (:func:`loss_rate_per_s`);
+:func:`pack_line` refuses a hose so narrow that RK4 could not integrate them
+(the scaled rates grow as ``1 / d^2``).
 
 Discretization: a segmented lumped line (the control-volume R-C-I model of
 "A simplified lumped parameter model for pneumatic tubes", Math. Comput.
@@ -110,7 +115,8 @@ an underdamped pair keeps ``|lambda| = omega``.  With ``h = 0.5 ms`` and
 ``c = 343 m/s`` this is ``dx ~ c h ~ 0.17 m`` (5.8 segments per metre): 8
 nodes per wavelength at the 250 Hz Nyquist frequency of the 500 Hz
 controller (phase-speed error 2.6 % there, negligible at the line's first
-resonances).  A line shorter than about ``c h`` (its quarter wave above
+resonances); with the capacitance correction of the frequency-dependent
+losses ``dx ~ 0.2 m`` (5 per metre), its phase error fourth order.  A line shorter than about ``c h`` (its quarter wave above
 500 Hz, beyond what the controller can see) gets ``N = 0``: no line dynamics,
 its volume (:func:`added_volume_m3`, ``A L k / k_L``) is added to the
 chamber's dead volume; that is also the "added volume" model the validation
@@ -121,8 +127,8 @@ the chamber pressure and the chamber receives the valve flow.
 Kernel interface: :func:`port_pressure` (what the valve sees) and
 :func:`line_rhs` on a packed parameter array (:func:`pack_line`) and a slice
 ``x[offset : offset + line_states]`` of the state (``[p_0 .. p_{N-1},
-q_0 .. q_{N-1}]``, then ``[w_0 .. w_{N-1}, theta_0 .. theta_{N-1}]`` with
-frequency-dependent losses).
+q_0 .. q_{N-1}]``; with frequency-dependent losses ``[sigma_0 .. sigma_{N-1},
+q_0 .. q_{N-1}, w1_0 .. w1_{N-1}, w2_0 .. w2_{N-1}, theta_0 .. theta_{N-1}]``).
 ``line_rhs`` takes the valve's flow and the chamber pressure and returns the
 port pressure and the mass flow into the chamber; the chamber's volume gains
 ``line[L_ADDED_VOLUME]``.  The references the model is checked against (its
@@ -134,6 +140,7 @@ method-of-characteristics solution) serve only the tests and live with them
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -157,15 +164,27 @@ BLASIUS_EXPONENT = 0.75
 LAMINAR_REYNOLDS_BOUND = 1000.0
 """Re below which ``0.3164 Re^0.75 / 64 < 1`` (it reaches 1 at Re = 1198): the friction is Poiseuille's."""
 
-UNSTEADY_FRICTION_M = 15.19
-"""m of the unsteady wall-friction state (module docstring), dimensionless."""
-UNSTEADY_FRICTION_N = 557.3
-"""n of the unsteady wall-friction state: its rate is ``n a_v``, dimensionless."""
-THERMAL_RATE_A = 32.04
-"""a of the heat-exchange state: its rate is ``a a_v / Pr``, dimensionless.  m, n and a were fitted (least
-squares, then minimax) to the first three modes of the exact laminar line (:mod:`pneu_sim.model.line_exact`) of
-2, 5 and 10 m x 4 mm hoses at 1-5 bar, blocked and open; being dimensionless in ``omega R^2 / nu`` they hold at
-every pressure."""
+FIT_DIAMETER_M = 4.0e-3
+"""Inner diameter of the hoses the loss states were fitted for, m; a narrower bore ``d`` gets the rates times
+``(FIT_DIAMETER_M / d)^2`` and its weights scaled to match (:func:`pack_line`), so that its response in
+``s R^2 / nu`` is the fitted one's; a wider one keeps them (module docstring: the accuracy off 4 mm)."""
+FIT_PRANDTL = 0.71
+"""Prandtl number of the fit; another Pr scales the heat-exchange rate by ``FIT_PRANDTL / Pr`` (the exact line's
+thermal response is a function of ``s R^2 Pr / nu``)."""
+FRICTION_RATES_PER_S = (131.4, 938.6)
+"""lambda_1, lambda_2: relaxation rates of the two wall-friction states of each link, 1/s (fixed: the same at
+every pressure, module docstring)."""
+FRICTION_WEIGHTS = ((19.64, 1.685), (59.29, 1.574))
+"""(u_k, v_k) of the wall-friction weights ``g_k = x (u_k + v_k x)``, ``x = sqrt(a_v)``: u_k in s^-1/2, v_k
+dimensionless (g_k in 1/s)."""
+INERTANCE_WEIGHT = (0.02492, 0.00355)
+"""(u, v) of the inertance increment ``kappa = x (u + v x)`` (dimensionless; u in s^1/2, v in s): the wall
+shear's part that stays in phase with the acceleration up to 200 Hz (a friction state too fast to resolve)."""
+HEAT_RATE_PER_S = 27.73
+"""mu: relaxation rate of each node's heat-exchange state, 1/s.  Rates, weights and this were fitted (least
+squares, then minimax) to the blocked-end pressure response of the exact laminar line
+(:mod:`pneu_sim.model.line_exact`) of 2, 5 and 10 m x 4 mm hoses at 1, 2, 3 and 5 bar, 1-200 Hz, on the
+segments the kernel uses (``scripts/fit_line_losses.py``)."""
 LOWEST_PRESSURE_FRACTION = 0.9
 """The loss states' rates are checked against RK4's limit down to this fraction of the exhaust pressure (the
 rates grow as 1/p; the valve's balance pressure at full negative input is 0.97 P_e)."""
@@ -174,9 +193,13 @@ LOSS_MODELS = ("frequency-dependent", "quasi-steady")
 with a fixed polytropic index."""
 
 # Packed parameter layout (see pack_line).
-(L_SEGMENTS, L_C2, L_AREA, L_DX, L_FRICTION, L_REYNOLDS, L_TURBULENT, L_ADDED_VOLUME, L_UNSTEADY, L_M, L_N,
- L_THERMAL, L_GAMMA_MINUS_1) = range(13)
-LINE_PACK_SIZE = 13
+(L_SEGMENTS, L_C2, L_AREA, L_DX, L_FRICTION, L_REYNOLDS, L_TURBULENT, L_ADDED_VOLUME, L_UNSTEADY, L_RATE_1,
+ L_RATE_2, L_HEAT_RATE, L_GAMMA_MINUS_1, L_U1, L_V1, L_U2, L_V2, L_KAPPA_U, L_KAPPA_V) = range(19)
+LINE_PACK_SIZE = 19
+CORRECTION_SELF = 7.0 / 6.0
+"""Weight of a node's own value in its pressure (the three-point capacitance correction, module docstring)."""
+CORRECTION_NEIGHBOUR = 1.0 / 12.0
+"""Weight of each neighbour's value (twice it at the valve end's half cell, whose mirror image is node 1)."""
 
 
 @dataclass(frozen=True)
@@ -196,7 +219,8 @@ class LineGas:
     losses : str
         ``frequency-dependent`` or ``quasi-steady`` (:data:`LOSS_MODELS`).
     prandtl_number : float
-        Pr of the gas (heat exchange with the wall), dimensionless.
+        Pr of the gas (heat exchange with the wall), dimensionless: the heat-exchange state's rate is
+        scaled by :data:`FIT_PRANDTL` / Pr.
     """
 
     dynamic_viscosity_Pa_s: float
@@ -295,11 +319,33 @@ def added_volume_m3(line: LineParams, gas: LineGas, cylinder: CylinderParams, se
 # --------------------------------------------------------------------------
 
 def _ladder_matrix(n: int, line: LineParams, c2: float, chamber_krt: float, end_volume_m3: float,
-                   added_m3: float) -> np.ndarray:
-    """Lossless linearized ladder + chamber, valve closed: ``[p_0..p_{N-1}, q_0..q_{N-1}, P]``."""
+                   added_m3: float, gamma: float = 0.0) -> np.ndarray:
+    """Lossless linearized ladder + chamber, valve closed: ``[p_0..p_{N-1}, q_0..q_{N-1}, P]``.
+
+    ``gamma > 0``: the ladder of frequency-dependent losses, whose node states are ``sigma_j``
+    (pressure ``gamma sigma`` when lossless) and whose links see the corrected pressures
+    (:func:`_corrected_pressure`).
+    """
     dx = line.length_m / n
     a = line.area_m2
     m = np.zeros((2 * n + 1, 2 * n + 1))
+    if gamma > 0.0:
+        # node pressure as a row over the states: 7/6 gamma sigma_j - 1/12 gamma (sigma_{j-1} + sigma_{j+1}),
+        # the chamber's P for j = N and beyond, the valve end mirrored
+        rows = np.zeros((n + 1, 2 * n + 1))
+        node = [gamma * np.eye(2 * n + 1)[j] for j in range(n)] + [np.eye(2 * n + 1)[2 * n]]
+        for j in range(n):
+            rows[j] = CORRECTION_SELF * node[j] - CORRECTION_NEIGHBOUR * (
+                2.0 * node[1] if j == 0 else node[j - 1] + node[j + 1])
+        rows[n] = node[n]
+        for i in range(n):
+            cap = 2.0 if i == 0 else 1.0
+            if i > 0:
+                m[i, n + i - 1] = c2 / (gamma * a * dx)
+            m[i, n + i] = -cap * c2 / (gamma * a * dx)
+            m[n + i] = a / dx * (rows[i] - rows[i + 1])
+        m[2 * n, 2 * n - 1] = chamber_krt / (end_volume_m3 + added_m3)
+        return m
     for i in range(n):
         cap = 2.0 if i == 0 else 1.0
         if i > 0:
@@ -316,11 +362,13 @@ def spectral_radius_per_s(line: LineParams, gas: LineGas, cylinder: CylinderPara
     """Largest ``|lambda|`` of the lossless linearized line with ``segments`` and its chamber, 1/s.
 
     The chamber is closed (piston held) with volume ``end_volume_m3``
-    (default: the cylinder's dead volume, its smallest).
+    (default: the cylinder's dead volume, its smallest).  With frequency-dependent losses the ladder has
+    the capacitance correction, whose cell-to-cell mode is ``sqrt(4/3)`` faster.
     """
     v_end = cylinder.dead_volume_m3 if end_volume_m3 is None else end_volume_m3
     c = wave_speed_m_per_s(gas, cylinder)
-    m = _ladder_matrix(segments, line, c * c, cylinder.krT, v_end, added_volume_m3(line, gas, cylinder, segments))
+    m = _ladder_matrix(segments, line, c * c, cylinder.krT, v_end, added_volume_m3(line, gas, cylinder, segments),
+                       gas.polytropic_index if gas.frequency_dependent else 0.0)
     return float(np.max(np.abs(np.linalg.eigvals(m))))
 
 
@@ -332,10 +380,26 @@ def auto_segments(line: LineParams, gas: LineGas, cylinder: CylinderParams, subs
     """
     if line.length_m == 0.0:
         return 0
+    return _auto_segments(line.length_m, line.inner_diameter_m, gas, cylinder, substep_s)
+
+
+@functools.lru_cache(maxsize=64)
+def _auto_segments(length_m: float, diameter_m: float, gas: LineGas, cylinder: CylinderParams,
+                   substep_s: float) -> int:
+    """:func:`auto_segments`, searched from the cell-to-cell mode's estimate (``sqrt(4/3)`` fewer segments with
+    the capacitance correction) and cached: each eigenvalue solve of a 10 m ladder takes milliseconds."""
+    line = LineParams(length_m, diameter_m)
     c = wave_speed_m_per_s(gas, cylinder)
-    n = int(math.floor(line.length_m / (c * substep_s)))
+    top = int(math.floor(length_m / (c * substep_s)))
+
+    def stable(n: int) -> bool:
+        return spectral_radius_per_s(line, gas, cylinder, n) * substep_s <= RK4_SPECTRAL_MARGIN
+
+    n = min(top, int(top / math.sqrt(4.0 / 3.0)) + 1) if gas.frequency_dependent else top
+    while n < top and stable(n + 1):
+        n += 1
     while n >= 1:
-        if spectral_radius_per_s(line, gas, cylinder, n) * substep_s <= RK4_SPECTRAL_MARGIN:
+        if stable(n):
             return n
         n -= 1
     return 0
@@ -346,7 +410,8 @@ def pack_line(line: LineParams, gas: LineGas, cylinder: CylinderParams, substep_
     """Packed parameter array of :func:`line_rhs`.
 
     ``[N, c^2, A, dx, 32 mu r T / d^2, 4 / (pi d mu), Blasius ratio coefficient, added volume,
-    frequency-dependent (0|1), m, n, a / Pr, gamma - 1]``.
+    frequency-dependent (0|1), lambda_1, lambda_2, mu, gamma - 1, u_1, v_1, u_2, v_2, u_3, v_3]`` (the loss
+    constants scaled to the bore, module docstring).
 
     Parameters
     ----------
@@ -390,10 +455,17 @@ def pack_line(line: LineParams, gas: LineGas, cylinder: CylinderParams, substep_
     out[L_ADDED_VOLUME] = added_volume_m3(line, gas, cylinder, n) if line.length_m > 0.0 else 0.0
     if gas.frequency_dependent:
         out[L_UNSTEADY] = 1.0
-        out[L_M] = UNSTEADY_FRICTION_M
-        out[L_N] = UNSTEADY_FRICTION_N
-        out[L_THERMAL] = THERMAL_RATE_A / gas.prandtl_number
+        # a narrower bore: the fit's rates and weights scaled to it, the same response in s R^2 / nu (module
+        # docstring); a wider one keeps them (measured closer to the exact line than scaled ones)
+        scale = max(1.0, (FIT_DIAMETER_M / d) ** 2)
+        root = math.sqrt(scale)
+        out[L_RATE_1], out[L_RATE_2] = (scale * rate for rate in FRICTION_RATES_PER_S)
+        out[L_HEAT_RATE] = scale * HEAT_RATE_PER_S * FIT_PRANDTL / gas.prandtl_number
         out[L_GAMMA_MINUS_1] = gas.polytropic_index - 1.0
+        (u1, out[L_V1]), (u2, out[L_V2]) = FRICTION_WEIGHTS
+        out[L_U1], out[L_U2] = root * u1, root * u2
+        out[L_KAPPA_U] = INERTANCE_WEIGHT[0] / root
+        out[L_KAPPA_V] = INERTANCE_WEIGHT[1] / scale
         if n > 0 and substep_s is not None:
             problem = loss_rate_problem(line, gas, cylinder, substep_s)
             if problem:
@@ -401,51 +473,64 @@ def pack_line(line: LineParams, gas: LineGas, cylinder: CylinderParams, substep_
     return out
 
 
+def loss_weights(packed: np.ndarray, pressure_Pa: float) -> tuple[float, float, float]:
+    """``(g_1, g_2, kappa)`` of a link at mean pressure ``pressure_Pa``: the wall-friction weights (1/s) and the
+    inertance increment (dimensionless), with ``x = sqrt(a_v)``, ``a_v = mu r T / (p R^2)`` (module docstring)."""
+    x = math.sqrt(packed[L_FRICTION] / (8.0 * pressure_Pa))
+    return (x * (packed[L_U1] + packed[L_V1] * x), x * (packed[L_U2] + packed[L_V2] * x),
+            x * (packed[L_KAPPA_U] + packed[L_KAPPA_V] * x))
+
+
 def loss_rate_problem(line: LineParams, gas: LineGas, cylinder: CylinderParams, substep_s: float) -> str | None:
     """Why RK4 at ``substep_s`` cannot integrate this hose's loss states, or None.
 
-    They relax at up to 619 ``a_v`` (:func:`loss_rate_per_s`), ``a_v = mu r T / (p R^2)``, fastest at the lowest
-    pressure a hose sees (the
-    valve's balance at full negative input is 0.97 P_e; checked at :data:`LOWEST_PRESSURE_FRACTION` P_e).
-    Independent of the length.
+    A link's flow and its two wall-friction states relax at up to :func:`loss_rate_per_s`, fastest at the
+    lowest pressure a hose sees (the valve's balance at full negative input is 0.97 P_e; checked at
+    :data:`LOWEST_PRESSURE_FRACTION` P_e), where ``a_v = mu r T / (p R^2)`` is largest; there too the fitted
+    weights must stay positive (dissipative).  Independent of the length.
     """
     if not gas.frequency_dependent:
         return None
     probe = dataclasses.replace(line, length_m=max(line.length_m, 1.0), segments=1)
-    packed = pack_line(probe, dataclasses.replace(gas, losses="quasi-steady"), cylinder, None)
-    packed[L_UNSTEADY], packed[L_N] = 1.0, UNSTEADY_FRICTION_N
-    packed[L_THERMAL], packed[L_GAMMA_MINUS_1] = THERMAL_RATE_A / gas.prandtl_number, gas.polytropic_index - 1.0
-    rate = loss_rate_per_s(packed, LOWEST_PRESSURE_FRACTION * cylinder.exhaust_pressure_Pa)
+    packed = pack_line(probe, gas, cylinder, None)
+    lowest = LOWEST_PRESSURE_FRACTION * cylinder.exhaust_pressure_Pa
+    if min(loss_weights(packed, lowest)) < 0.0:
+        return (f"a {line.inner_diameter_m:g} m hose is outside the fitted range of the wall-friction model "
+                f"(a weight turns negative at {LOWEST_PRESSURE_FRACTION:g} x the exhaust pressure; a wider "
+                "hose, or losses: quasi-steady)")
+    rate = loss_rate_per_s(packed, lowest)
     if rate * substep_s <= RK4_SPECTRAL_MARGIN:
         return None
-    return (f"a {line.inner_diameter_m:g} m hose's wall-friction state relaxes at {rate:.0f} 1/s at "
+    return (f"a {line.inner_diameter_m:g} m hose's wall-friction states relax at {rate:.0f} 1/s at "
             f"{LOWEST_PRESSURE_FRACTION:g} x the exhaust pressure: |lambda| h = {rate * substep_s:.2f} > "
             f"{RK4_SPECTRAL_MARGIN} at the {substep_s:g} s RK4 substep (a wider hose, more substeps, or "
             "losses: quasi-steady)")
 
 
 def loss_rate_per_s(packed: np.ndarray, pressure_Pa: float) -> float:
-    """Fastest relaxation of the frequency-dependent loss states at ``pressure_Pa``, 1/s (0 quasi-steady).
+    """Fastest relaxation of a link's flow and its loss states at ``pressure_Pa``, 1/s (0 quasi-steady).
 
-    With ``a_v = mu r T / (p R^2)``: the link's flow and its wall-friction state form the pair
-    ``[[-(8 + 4 m) a_v, 4 a_v], [n m a_v, -n a_v]]`` (laminar), whose faster root is the larger of
-    ``lambda^2 + (8 + 4 m + n) a_v lambda + 8 n a_v^2 = 0`` (619 a_v); the heat exchange relaxes at
-    ``gamma a a_v / Pr`` (63 a_v).
+    The laminar link at rest with its node pressures held: ``(1 + kappa) dq/dt = -8 a_v q - sum_k g_k (q - w_k)``,
+    ``dw_k/dt = lambda_k (q - w_k)``: the largest ``|lambda|`` of that 3 x 3 system, or the heat exchange's
+    rate ``mu``, whichever is larger.
     """
     if packed[L_UNSTEADY] < 0.5:
         return 0.0
-    a_v = packed[L_FRICTION] / (8.0 * pressure_Pa)
-    b = 8.0 + 4.0 * packed[L_M] + packed[L_N]
-    friction_pair = 0.5 * (b + math.sqrt(b * b - 32.0 * packed[L_N]))
-    return a_v * max(friction_pair, (1.0 + packed[L_GAMMA_MINUS_1]) * packed[L_THERMAL])
+    g1, g2, kappa = loss_weights(packed, pressure_Pa)
+    lam1, lam2 = packed[L_RATE_1], packed[L_RATE_2]
+    jac = np.array([[-(packed[L_FRICTION] / pressure_Pa + g1 + g2) / (1.0 + kappa), g1 / (1.0 + kappa),
+                     g2 / (1.0 + kappa)],
+                    [lam1, -lam1, 0.0],
+                    [lam2, 0.0, -lam2]])
+    return float(max(np.max(np.abs(np.linalg.eigvals(jac))), packed[L_HEAT_RATE]))
 
 
 @_jit
 def line_states(line):
-    """States the line adds to the kernel: ``2 N`` (pressures, flows), ``4 N`` with frequency-dependent losses
-    (and the wall-friction and heat-exchange states)."""
+    """States the line adds to the kernel: ``2 N`` (pressures, flows), ``5 N`` with frequency-dependent losses
+    (masses, flows, the two wall-friction states of each link, the heat-exchange state of each node)."""
     n = int(line[0])
-    return 4 * n if line[8] > 0.5 else 2 * n
+    return 5 * n if line[8] > 0.5 else 2 * n
 
 
 def line_state_size(packed: np.ndarray) -> int:
@@ -459,18 +544,18 @@ def flow_states(packed: np.ndarray) -> np.ndarray:
     mask = np.zeros(line_state_size(packed), dtype=bool)
     mask[n:2 * n] = True
     if packed[L_UNSTEADY] > 0.5:
-        mask[2 * n:3 * n] = True
+        mask[2 * n:4 * n] = True
     return mask
 
 
 def line_initial_state(packed: np.ndarray, pressure_Pa: float) -> np.ndarray:
-    """Line at rest at ``pressure_Pa``: ``[p = P, q = 0]``, and ``[w = 0, theta = P]`` with frequency-dependent
-    losses."""
+    """Line at rest at ``pressure_Pa``: ``[p = P, q = 0]``, and with frequency-dependent losses ``[sigma = P,
+    q = 0, w_1 = w_2 = 0, theta = P]``."""
     n = int(packed[L_SEGMENTS])
     x = np.zeros(line_state_size(packed), dtype=np.float64)
     x[:n] = pressure_Pa
     if packed[L_UNSTEADY] > 0.5:
-        x[3 * n:] = pressure_Pa
+        x[4 * n:] = pressure_Pa
     return x
 
 
@@ -479,14 +564,27 @@ def line_initial_state(packed: np.ndarray, pressure_Pa: float) -> np.ndarray:
 # --------------------------------------------------------------------------
 
 @_jit
+def _node_value(line, x, offset, n, j, p_chamber):
+    """``pi_j = gamma sigma_j - (gamma - 1) theta_j`` of node ``j`` (the pressure before the capacitance
+    correction), Pa; the chamber's pressure for ``j = N``."""
+    if j >= n:
+        return p_chamber
+    return (1.0 + line[12]) * x[offset + j] - line[12] * x[offset + 4 * n + j]
+
+
+@_jit
 def port_pressure(line, x, offset, p_chamber):
     """Pressure at the valve port, Pa: node 0 of the line, or the chamber's when N = 0.
 
     The kernel evaluates the valve's flow ``q(u, p_port)`` with it before
     calling :func:`line_rhs`.
     """
-    if int(line[0]) == 0:
+    n = int(line[0])
+    if n == 0:
         return p_chamber
+    if line[8] > 0.5:
+        return CORRECTION_SELF * _node_value(line, x, offset, n, 0, p_chamber) \
+            - 2.0 * CORRECTION_NEIGHBOUR * _node_value(line, x, offset, n, 1, p_chamber)
     return x[offset]
 
 
@@ -528,12 +626,13 @@ def line_rhs(line, x, offset, q_valve, p_chamber, out):
     n = int(line[0])
     if n == 0:
         return p_chamber, q_valve
+    if line[8] > 0.5:
+        return _line_rhs_losses(line, x, offset, n, q_valve, p_chamber, out)
     k_p = line[1] / (line[2] * line[3])
     k_q = line[2] / line[3]
     friction = line[4]
     reynolds = line[5]
     blasius = line[6]
-    unsteady = line[8] > 0.5
     q_in = q_valve
     for i in range(n):
         p_i = x[offset + i]
@@ -555,15 +654,82 @@ def line_rhs(line, x, offset, q_valve, p_chamber, out):
                     phi = turb
         per_p = friction / (0.5 * (p_i + p_next))   # 8 a_v at the link's mean pressure
         drag = per_p * phi * q_i
-        if unsteady:
-            # unsteady wall shear: w_i relaxes towards m q_i at n a_v; the lag adds 4 a_v (m q_i - w_i)
-            lag = line[9] * q_i - x[offset + 2 * n + i]
-            drag += 0.5 * per_p * lag
-            out[offset + 2 * n + i] = 0.125 * line[10] * per_p * lag
-            # heat exchange with the wall: theta_i (the isothermal-equivalent pressure) relaxes towards p_i
-            exchange = 0.125 * line[11] * friction / p_i * (p_i - x[offset + 3 * n + i])
-            out[offset + i] -= line[12] * exchange
-            out[offset + 3 * n + i] = exchange
         out[offset + n + i] = k_q * (p_i - p_next) - drag
         q_in = q_i
     return x[offset], x[offset + 2 * n - 1]
+
+
+@_jit
+def _blasius_factor(reynolds, blasius, q):
+    """phi = max(1, 0.3164 Re^(3/4) / 64) at the link's flow ``q`` (1 without the Blasius correction)."""
+    phi = 1.0
+    if blasius > 0.0:
+        re = reynolds * abs(q)
+        if re > LAMINAR_REYNOLDS_BOUND:  # below it Blasius is under Poiseuille: skip the power
+            turb = blasius * re ** BLASIUS_EXPONENT
+            if turb > phi:
+                phi = turb
+    return phi
+
+
+@_jit
+def _line_rhs_losses(line, x, offset, n, q_valve, p_chamber, out):
+    """:func:`line_rhs` with frequency-dependent losses (module docstring): states ``[sigma_0 .. sigma_{N-1}
+    (Pa), q_0 .. q_{N-1} (kg/s), w1_0 .. w1_{N-1}, w2_0 .. w2_{N-1} (kg/s), theta_0 .. theta_{N-1} (Pa)]``."""
+    gm1 = line[12]
+    gamma = 1.0 + gm1
+    k_sigma = line[1] / (gamma * line[2] * line[3])   # r T / (A dx)
+    k_q = line[2] / line[3]
+    friction = line[4]
+    reynolds = line[5]
+    blasius = line[6]
+    lam1 = line[9]
+    lam2 = line[10]
+    mu = line[11]
+    u1 = line[13]
+    v1 = line[14]
+    u2 = line[15]
+    v2 = line[16]
+    ku = line[17]
+    kv = line[18]
+    sg = offset
+    qo = offset + n
+    w1 = offset + 2 * n
+    w2 = offset + 3 * n
+    th = offset + 4 * n
+    c_self = CORRECTION_SELF
+    c_next = CORRECTION_NEIGHBOUR
+    pi_cur = gamma * x[sg] - gm1 * x[th]
+    pi_next = gamma * x[sg + 1] - gm1 * x[th + 1] if n > 1 else p_chamber
+    p_cur = c_self * pi_cur - 2.0 * c_next * pi_next
+    p_port = p_cur
+    q_in = q_valve
+    for i in range(n):
+        q_i = x[qo + i]
+        sigma_i = x[sg + i]
+        theta_i = x[th + i]
+        flow = k_sigma * (q_in - q_i)
+        out[sg + i] = 2.0 * flow if i == 0 else flow
+        out[th + i] = mu * (sigma_i - theta_i)
+        if i + 2 < n:
+            pi_next2 = gamma * x[sg + i + 2] - gm1 * x[th + i + 2]
+        else:
+            pi_next2 = p_chamber
+        if i + 1 < n:
+            p_next = c_self * pi_next - c_next * (pi_cur + pi_next2)
+        else:
+            p_next = p_chamber
+        per_p = friction / (0.5 * (p_cur + p_next))   # 8 a_v at the link's mean pressure
+        xs = math.sqrt(0.125 * per_p)
+        lag1 = q_i - x[w1 + i]
+        lag2 = q_i - x[w2 + i]
+        drive = k_q * (p_cur - p_next) - per_p * _blasius_factor(reynolds, blasius, q_i) * q_i \
+            - xs * ((u1 + v1 * xs) * lag1 + (u2 + v2 * xs) * lag2)
+        out[qo + i] = drive / (1.0 + xs * (ku + kv * xs))
+        out[w1 + i] = lam1 * lag1
+        out[w2 + i] = lam2 * lag2
+        q_in = q_i
+        pi_cur = pi_next
+        pi_next = pi_next2
+        p_cur = p_next
+    return p_port, x[qo + n - 1]

@@ -86,6 +86,10 @@ FINGERTIP = {"stiffness_N_per_m": 200.0, "damping_Ns_per_m": 2.0, "mass_kg": 0.0
 N s/m and a few hundred N/m, the order of the fingertip impedance measured by Hajian and Howe
 ("Identification of the mechanical impedance at the human finger tip", J. Biomech. Eng. 119(1),
 109-114, 1997); at the soft end of it, as a light touch on the master."""
+FINGERTIP_FAILURE_DELAY_S = 0.14
+"""A one-way delay past the fingertip grip's margin on the soft obstacle with 5 m hoses on both sides (4ch, exp
+gains, held in contact): the linear model's margin is 0.096 s, the simulator's first unstable delay 0.12 s on a
+0.01 s grid, tdpa's and tdpa-er's 0.16 s.  There 4ch oscillates and tdpa and tdpa-er hold, s."""
 GRIP_DELAYS_S = (0.0, 0.1, 0.5)
 GRIP_HOSES_M = (0.0, 5.0)
 

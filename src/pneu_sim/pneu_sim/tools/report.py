@@ -47,6 +47,7 @@ import numpy as np
 from pneu_sim.analysis import metrics as M
 from pneu_sim.base.cli import json_safe, run_command
 from pneu_sim.base.errors import ScenarioError
+from pneu_sim.studies.rig_study import FINGERTIP_FAILURE_DELAY_S
 
 TABLE = [(env, delay, "sim") for env in ("stiff", "soft") for delay in (0.0, 0.01, 0.1)] + [
     ("stiff", 0.1, "exp"), ("soft", 0.1, "exp")]
@@ -199,10 +200,11 @@ def _beyond_figures(model: Model, out: Path) -> dict:
 
     res: dict = {}
     grip = R.with_grip(model)
-    pair = [(f"{arch}, fingertip grip", contact_run(grip, "soft", "exp", 0.1, architecture=arch, plant="rig",
+    d = R.FINGERTIP_FAILURE_DELAY_S
+    pair = [(f"{arch}, fingertip grip", contact_run(grip, "soft", "exp", d, architecture=arch, plant="rig",
                                                      hose_m=R.FAILURE_HOSE_M)[0]) for arch in ("4ch", "tdpa")]
-    plot_contact_pair(pair, out / "beyond_grip_soft_0.1.png",
-                      title="Rig model, 5 m hoses, soft obstacle, 0.1 s, fingertip grip: held in contact")
+    plot_contact_pair(pair, out / "beyond_grip_soft.png",
+                      title=f"Rig model, 5 m hoses, soft obstacle, {d:g} s, fingertip grip: held in contact")
     sc = Scenario("stiff", 0.1, gains="exp", architecture="tdpa", plant="rig", hose_m=R.FAILURE_HOSE_M)
     tmp = Path(_tempfile.mkdtemp(prefix="beyond_bag_"))
     try:
@@ -330,7 +332,7 @@ def _beyond_markdown(bz: dict, model: Model) -> list[str]:
         L.append(f"| {r['environment']} | {r['hose_m']:g} | {r['delay_s']:g} | {r['spectral_radius']:.4f} | "
                  f"{r['4ch']['observed']} ({M.oscillation_text(r['4ch'])}) | "
                  f"{r['tdpa']['observed']} ({M.oscillation_text(r['tdpa'])}) |")
-    L.append("\n![beyond_grip_soft_0.1.png](beyond_grip_soft_0.1.png)\n")
+    L.append("\n![beyond_grip_soft.png](beyond_grip_soft.png)\n")
     L.append("### A delay-robust controller: time-domain passivity (`--arch tdpa`)\n")
     L.append("Passivity observer and controller at each side (Hannaford and Ryu 2002; Ryu, Kwon and Hannaford "
              "2004), energies exchanged with the samples in the time-delay-power-network form (Ryu, Artigas and "
@@ -842,8 +844,9 @@ def make_report(out: Path, params_dir: str | None = None, jobs: int | None = Non
     return write_replacing(out, build)
 
 
-QUICK_DISPLAYED = {"delays": (0.1,), "environments": ("soft",)}
-"""``--quick``: the displayed-impedance table at 0.1 s on the soft obstacle only (both grips, every architecture)."""
+QUICK_DISPLAYED = {"delays": (FINGERTIP_FAILURE_DELAY_S,), "environments": ("soft",)}
+"""``--quick``: the displayed-impedance table at the fingertip grip's failure delay (0.14 s) on the soft obstacle only
+(both grips, every architecture)."""
 
 
 def _submit_displayed(model: Model, pool, quick: bool) -> list:
