@@ -24,8 +24,8 @@
         losses: frequency-dependent       # the exact laminar line's unsteady wall friction and heat exchange with the
                                           # wall (pneu_sim/model/lines.py: two friction states per link, one heat state per
                                           # node, fitted to the Bessel-function solution of pneu_sim/model/line_exact.py by
-                                          # scripts/fit_line_losses.py; 2-10 m x 4 mm at 1-5 bar: response within 4.0 % to
-                                          # 200 Hz, first three modes within 1.3 % in frequency, 5.3 % in decay rate). The
+                                          # scripts/fit_line_losses.py; 2-10 m x 4 mm at 1-5 bar: response within 3.9 % to
+                                          # 200 Hz, first three modes within 1.4 % in frequency, 5.2 % in decay rate). The
                                           # heat exchange takes the compliance to isothermal in slow filling.
                                           # quasi-steady: Poiseuille + Blasius friction, k_L fixed (damping 1.8-3.4x
                                           # too low at the first resonance of a 5 m hose, frequency 9-18 % too high)

@@ -9,7 +9,7 @@
 #   docs/figures/tdpa_vs_4ch.png       python -m pneu_sim.report (its beyond_controllers.png)
 #   docs/figures/displayed.png         python -m pneu_sim.report (its displayed.png; also python -m pneu_sim.displayed --plot)
 #   docs/figures/sweep_map.png         python -m pneu_sim.sweep docs/sweeps/map_stiff_5m.yaml --plot (66 cells on Dask)
-#   docs/figures/margins_map.png       python -m pneu_sim.sweep docs/sweeps/margins_fingertip_soft_5m.yaml --margins --plot
+#   docs/figures/margins_map.png       python -m pneu_sim.sweep docs/sweeps/margins_fingertip_soft_5m.yaml --margins --plot (231 cells)
 #
 # The report takes about 4 minutes on 2 cores; everything runs in the venv of scripts/dev.sh.
 set -euo pipefail

@@ -4,7 +4,7 @@
 #       --plot margins_map.png --x delay_s --y grip --facet architecture
 axes:
   environment: soft
-  delay_s: "0:0.1:0.01"
+  delay_s: "0:0.2:0.01"
   architecture: 4ch
   gains: exp
   grip: "0:1:0.1"

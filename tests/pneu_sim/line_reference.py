@@ -358,3 +358,14 @@ def line_frequency_response(packed: np.ndarray, cylinder: CylinderParams, end_vo
         x = np.linalg.solve(2j * math.pi * f * np.eye(jac.shape[0]) - jac, b)
         out[k] = x[-1] / (port @ x)
     return out
+
+
+def line_input_admittance(packed: np.ndarray, cylinder: CylinderParams, end_volume_m3: float, pressure_Pa: float,
+                          frequency_Hz: np.ndarray) -> np.ndarray:
+    """``q_0 / p_0``: the valve's flow into the port over the port's pressure (the lumped line linearized at
+    ``pressure_Pa``, the far end at ``end_volume_m3``), kg / (Pa s), complex, at each of ``frequency_Hz``."""
+    jac, b, port = _linearized(packed, cylinder, end_volume_m3, pressure_Pa)
+    out = np.empty(len(frequency_Hz), dtype=complex)
+    for k, f in enumerate(np.asarray(frequency_Hz, dtype=float)):
+        out[k] = 1.0 / (port @ np.linalg.solve(2j * math.pi * f * np.eye(jac.shape[0]) - jac, b))
+    return out

@@ -6,8 +6,8 @@ kernel integrates: ``lines.pack_line`` with ``params/lines.yaml`` (losses: frequ
 the 0.5 ms RK4 substep, linearized at rest by central differences of ``lines.line_rhs``.
 
 Targets: the first three modes' natural frequency within 2 % and decay rate within 15 %, blocked and open far
-end, 2 / 5 / 10 m x 4 mm, 1-5 bar (measured: at most 1.26 % and 5.3 %); the pressure frequency response within
-10 % up to 200 Hz (measured: at most 4.0 %, 10 m at 5 bar; the quasi-steady model is off by up to 1100 % there).
+end, 2 / 5 / 10 m x 4 mm, 1-5 bar (measured: at most 1.39 % and 5.2 %); the pressure frequency response within
+10 % up to 200 Hz (measured: at most 3.9 %, 10 m at 5 bar; the quasi-steady model is off by up to 1100 % there).
 """
 from __future__ import annotations
 
@@ -98,7 +98,7 @@ def test_modes_as_rk4_realizes_them(model, gas, length_m: float, end: str) -> No
 @pytest.mark.parametrize("bar", PRESSURES_BAR)
 @pytest.mark.parametrize("length_m", LENGTHS_M)
 def test_frequency_response_against_the_exact_line(model, gas, length_m: float, bar: float) -> None:
-    """Blocked line driven in pressure, |p_L / p_0| from 1 to 200 Hz: within 10 % (measured at most 4.0 %)."""
+    """Blocked line driven in pressure, |p_L / p_0| from 1 to 200 Hz: within 10 % (measured at most 3.9 %)."""
     line = _line(model, length_m)
     packed = L.pack_line(line, gas, model.cylinder, SUBSTEP_S)
     f = np.linspace(1.0, 200.0, 400)
@@ -110,7 +110,7 @@ def test_frequency_response_against_the_exact_line(model, gas, length_m: float, 
 @pytest.mark.parametrize("diameter_m", [2.5e-3, 3e-3, 5e-3])
 def test_other_bores_against_the_exact_line(model, gas, diameter_m: float) -> None:
     """Bores the fit did not see (a narrower one with its rates scaled, a wider one with the fit's own): the same
-    blocked response within 10 % (measured at most 6.2 / 5.7 / 9.7 % over 2-10 m and 1-5 bar; 6 mm is 16.6 %
+    blocked response within 10 % (measured at most 5.8 / 6.6 / 9.9 % over 2-10 m and 1-5 bar; 6 mm is 16.8 %
     off, the module docstring says so)."""
     f = np.linspace(1.0, 200.0, 200)
     for length_m in LENGTHS_M:
@@ -121,6 +121,27 @@ def test_other_bores_against_the_exact_line(model, gas, diameter_m: float) -> No
             exact = np.abs(E.frequency_response(f, tube, "blocked"))
             lumped = np.abs(LR.line_frequency_response(packed, model.cylinder, 0.0, bar * 1e5, f))
             np.testing.assert_allclose(lumped, exact, rtol=0.10)
+
+
+@pytest.mark.parametrize("length_m", LENGTHS_M)
+def test_input_admittance_in_the_loop_band(model, gas, length_m: float) -> None:
+    """What the valve and the delayed loop see below the line's first mode: the blocked line's input admittance
+    ``q_0 / p_0`` at 0.1-5 Hz within 12 % of the exact line's (measured at most 11.9 %, 2 m at 1 bar at 5 Hz; 10.4 %
+    at 1.8 Hz, 10 m at 5 bar, where the fixed heat-exchange rate cannot follow the thermal boundary layer's
+    pressure-dependent transition), and closer than the quasi-steady model (up to 16.5 % at 3 bar, a
+    constant index missing the isothermal compliance)."""
+    f = np.geomspace(0.1, 5.0, 30)
+    line = _line(model, length_m)
+    qs = dataclasses.replace(gas, losses="quasi-steady")
+    for bar in (1.0, 3.0, 5.0):
+        tube = E.TubeAir.from_params(line, gas, model.cylinder, bar * 1e5)
+        exact = np.asarray(E.blocked_input_admittance(2j * math.pi * f, tube))
+        err = {}
+        for name, g in (("fd", gas), ("qs", qs)):
+            packed = L.pack_line(line, g, model.cylinder, SUBSTEP_S)
+            err[name] = np.max(np.abs(LR.line_input_admittance(packed, model.cylinder, 0.0, bar * 1e5, f) / exact - 1.0))
+        assert err["fd"] <= 0.12, (bar, err)
+        assert err["fd"] < err["qs"], (bar, err)
 
 
 def test_each_node_conserves_mass_exactly(model, gas) -> None:
@@ -155,8 +176,8 @@ def test_the_loss_weights_are_dissipative(model, gas) -> None:
 
 
 def test_a_hose_too_narrow_for_the_substep_is_refused(model, gas, tmp_path) -> None:
-    """A link's loss states relax at up to 1070 1/s in a 4 mm hose at 0.9 bar, 16x that in a 1 mm one (the fit's
-    rates scaled to the bore): |lambda| h = 8.6 at the 0.5 ms substep.  A run
+    """A link's loss states relax at up to 1020 1/s in a 4 mm hose at 0.9 bar, 16x that in a 1 mm one (the fit's
+    rates scaled to the bore): |lambda| h = 8.1 at the 0.5 ms substep.  A run
     with such a hose is refused with one line (exit 2); with the file's length 0 the file itself loads (no hose,
     no loss states)."""
     import shutil

@@ -44,7 +44,7 @@ def test_report_files_and_figures(report):
     assert len(shown) == 6 and {r["architecture"] for r in shown} == {"4ch", "tdpa", "tdpa-er"}
     assert all(r["stiffness_ratio"] is not None and (r["in_contact"] or r["observed"] == "unstable") for r in shown)
     tip = {r["architecture"]: r["observed"] for r in shown if r["grip"] == "fingertip"}
-    assert tip == {"4ch": "unstable", "tdpa": "stable", "tdpa-er": "stable"}  # soft, 5 m hoses, 0.14 s
+    assert tip == {"4ch": "unstable", "tdpa": "stable", "tdpa-er": "stable"}  # soft, 5 m hoses, 0.13 s
     assert (out / ".pneu_report").is_file()
     assert "Infinity" not in (out / "report.json").read_text() and "NaN" not in (out / "report.json").read_text()
 

@@ -190,7 +190,7 @@ def test_a_cells_grip_and_force_gain_make_its_model(model) -> None:
 
 def test_margins_of_a_sweep_are_located_and_checked_against_its_cells(tmp_path: Path) -> None:
     """The fingertip grip's failure (soft obstacle, 5 m hoses on both sides): along the delay the linear
-    margin lies in (0, 0.14] s and the simulator's first unstable cell is 0.14 s (agree); along the grip at 0.14 s
+    margin lies in (0, 0.13] s and the simulator's first unstable cell is 0.13 s (agree); along the grip at 0.13 s
     the critical firmness lies in (0, 1) and the simulator fails with the fingertip (agree); at 0 s neither
     finds one.  Each located margin is the one the bisection finds run here."""
     from distributed import Client

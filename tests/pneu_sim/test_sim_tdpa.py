@@ -204,7 +204,7 @@ def test_tdpa_is_stable_and_does_the_task(model, env: str, delay: float, hose: f
 
 
 def test_tdpa_holds_what_4ch_cannot(model) -> None:
-    """The rig touched with a fingertip grip, soft obstacle, 5 m hoses: 4ch oscillates at 0.14 s, past its margin
+    """The rig touched with a fingertip grip, soft obstacle, 5 m hoses: 4ch oscillates at 0.13 s, past its margin
     (stable at 0 s); tdpa and tdpa-er hold it."""
     grip = with_grip(model)
     d = FINGERTIP_FAILURE_DELAY_S

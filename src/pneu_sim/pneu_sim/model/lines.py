@@ -52,18 +52,24 @@ wall-friction states ``w1_i``, ``w2_i``; with ``a_v = mu r T / (p R^2)``
 (``gamma = k_L``).  At steady state ``w = q`` (Poiseuille) and ``theta = sigma``
 (isothermal compliance ``A dx / (r T)``); at high frequency the adiabatic line
 with the boundary layer's added inertance ``kappa`` and resistance ``g_1 + g_2``.
-Each ``g_k s / (s + lambda_k)`` is positive real (``g_k > 0`` at every
-pressure), so the losses only dissipate.  The rates ``lambda_1``, ``lambda_2``
+Each ``g_k s / (s + lambda_k)`` is positive real while ``g_k > 0`` (and
+``kappa > 0``), so the losses only dissipate: that holds for ``a_v`` below 160 1/s,
+every pressure above 0.1 bar in a 4 mm hose, and :func:`pack_line` refuses a
+hose where a weight would turn negative at its lowest pressure.  The rates ``lambda_1``, ``lambda_2``
 and ``mu`` are fixed in 1/s and the weights change with the local pressure
 (:data:`FRICTION_RATES_PER_S`, :data:`FRICTION_WEIGHTS`,
 :data:`INERTANCE_WEIGHT`, :data:`HEAT_RATE_PER_S`): fitted by
 ``scripts/fit_line_losses.py`` to the exact line's blocked response, 2-10 m x
-4 mm, 1-5 bar, 1-200 Hz.  The kernel's model meets it within 4.0 % in
-amplitude, and the first three modes (blocked and open) within 1.3 % in
-frequency and 5.3 % in decay rate (tests/pneu_sim/test_sim_line_losses.py).
+4 mm, 1-5 bar, 1-200 Hz.  The kernel's model meets it within 3.9 % in
+amplitude, and the first three modes (blocked and open) within 1.4 % in
+frequency and 5.2 % in decay rate (tests/pneu_sim/test_sim_line_losses.py).
+In the delayed loop's band (0.1-5 Hz, below the first mode) the input
+admittance ``q_0 / p_0`` is within 11.9 % (the quasi-steady model: 16.5 %): a
+fixed heat-exchange rate cannot follow the thermal boundary layer's
+transition, whose frequency falls as the pressure rises.
 A narrower bore gets the rates times ``(4 mm / d)^2`` with the weights scaled
-to keep its response in ``s R^2 / nu`` (2.5 and 3 mm: within 6.2 and 5.7 %); a
-wider one keeps the fitted rates (5 mm: 9.7 %; 6 mm: 16.6 %, 8 mm: 28 %, not
+to keep its response in ``s R^2 / nu`` (2.5 and 3 mm: within 5.8 and 6.6 %); a
+wider one keeps the fitted rates (5 mm: 9.9 %; 6 mm: 16.8 %, 8 mm: 28 %, not
 fitted for).
 
 The links see the node pressures through a three-point capacitance
@@ -76,7 +82,7 @@ offset: 20.4 % before this model).  In the capacitance-weighted inner product
 (half weight at node 0) ``I - E`` is symmetric.  It makes the cell-to-cell mode
 ``sqrt(4/3)`` faster, so :func:`auto_segments` takes 13 % fewer segments for
 the same RK4 limit (50 for 10 m at 0.5 ms, against 58).  The loss states relax
-at up to about 1070 1/s in a 4 mm hose at 0.9 bar (:func:`loss_rate_per_s`);
+at up to about 1020 1/s in a 4 mm hose at 0.9 bar (:func:`loss_rate_per_s`);
 :func:`pack_line` refuses a hose so narrow that RK4 could not integrate them
 (the scaled rates grow as ``1 / d^2``).
 
@@ -171,16 +177,16 @@ FIT_DIAMETER_M = 4.0e-3
 FIT_PRANDTL = 0.71
 """Prandtl number of the fit; another Pr scales the heat-exchange rate by ``FIT_PRANDTL / Pr`` (the exact line's
 thermal response is a function of ``s R^2 Pr / nu``)."""
-FRICTION_RATES_PER_S = (131.4, 938.6)
+FRICTION_RATES_PER_S = (130.6, 893.4)
 """lambda_1, lambda_2: relaxation rates of the two wall-friction states of each link, 1/s (fixed: the same at
 every pressure, module docstring)."""
-FRICTION_WEIGHTS = ((19.64, 1.685), (59.29, 1.574))
+FRICTION_WEIGHTS = ((19.14, 1.852), (60.65, -1.032))
 """(u_k, v_k) of the wall-friction weights ``g_k = x (u_k + v_k x)``, ``x = sqrt(a_v)``: u_k in s^-1/2, v_k
 dimensionless (g_k in 1/s)."""
-INERTANCE_WEIGHT = (0.02492, 0.00355)
+INERTANCE_WEIGHT = (0.03092, -0.00244)
 """(u, v) of the inertance increment ``kappa = x (u + v x)`` (dimensionless; u in s^1/2, v in s): the wall
 shear's part that stays in phase with the acceleration up to 200 Hz (a friction state too fast to resolve)."""
-HEAT_RATE_PER_S = 27.73
+HEAT_RATE_PER_S = 27.78
 """mu: relaxation rate of each node's heat-exchange state, 1/s.  Rates, weights and this were fitted (least
 squares, then minimax) to the blocked-end pressure response of the exact laminar line
 (:mod:`pneu_sim.model.line_exact`) of 2, 5 and 10 m x 4 mm hoses at 1, 2, 3 and 5 bar, 1-200 Hz, on the

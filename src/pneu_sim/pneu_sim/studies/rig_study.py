@@ -86,11 +86,11 @@ FINGERTIP = {"stiffness_N_per_m": 200.0, "damping_Ns_per_m": 2.0, "mass_kg": 0.0
 N s/m and a few hundred N/m, the order of the fingertip impedance measured by Hajian and Howe
 ("Identification of the mechanical impedance at the human finger tip", J. Biomech. Eng. 119(1),
 109-114, 1997); at the soft end of it, as a light touch on the master."""
-FINGERTIP_FAILURE_DELAY_S = 0.14
+FINGERTIP_FAILURE_DELAY_S = 0.13
 """A one-way delay past the fingertip grip's margin on the soft obstacle with 5 m hoses on both sides (4ch, exp
-gains, held in contact): the linear model's margin is 0.096 s, the simulator's first unstable delay 0.12 s on a
-0.01 s grid, tdpa's and tdpa-er's 0.16 s.  There 4ch oscillates and tdpa and tdpa-er hold, s."""
-GRIP_DELAYS_S = (0.0, 0.1, 0.5)
+gains, held in contact), s: the linear model's margin is 0.096 s, the simulator's first unstable delay 0.12 s on
+a 0.01 s grid, tdpa's 0.15 s and tdpa-er's 0.16 s.  There 4ch oscillates and tdpa and tdpa-er hold."""
+GRIP_DELAYS_S = (0.0, 0.1, FINGERTIP_FAILURE_DELAY_S, 0.5)
 GRIP_HOSES_M = (0.0, 5.0)
 
 Progress = Callable[[str], None]
@@ -517,7 +517,7 @@ STUDY_PARTS = (  # (key, function, keyword arguments of one piece), longest firs
 """The study in independent pieces (:func:`submit_study`); concatenated in the order of their functions'
 default arguments, they are exactly what one call of each function gives."""
 QUICK = {"boundary": {"frictions": (0.0, 1.0)}, "controllers": {"hoses": (0.0, 5.0)},
-         "grip": {"delays": (0.0, 0.1)}, "valve": {"gains": (0.5, 0.6, 0.7, 1.0, 1.5, 2.0, 3.0, 3.5)}}
+         "grip": {"delays": (0.0, 0.1, FINGERTIP_FAILURE_DELAY_S)}, "valve": {"gains": (0.5, 0.6, 0.7, 1.0, 1.5, 2.0, 3.0, 3.5)}}
 """``quick``: fewer grid points in the longest pieces (the report's ``--quick``; the same functions and rows,
 fewer of them: friction x10, the 10 m hoses of the controllers table and the fingertip grip at 0.5 s left
 out, a coarser C_f grid for the valve)."""

@@ -596,19 +596,24 @@ def _claims(rows: list[dict], cmps: list, stab: dict, model: Model, beyond: dict
                        "" if exp_unstable else "not reproduced: the paper blames friction and leakage that neither its "
                        "model nor ours has"))
     else:
-        grip = [r for r in beyond["grip"] if r["delay_s"] in (0.0, 0.1)]
+        grip = beyond["grip"]
         fails = [r for r in grip if r["delay_s"] == 0.1 and r["4ch"]["observed"] == "unstable"]
+        later = [r for r in grip if r["delay_s"] > 0.1 and r["4ch"]["observed"] == "unstable"]
         zero_ok = all(r["4ch"]["observed"] == "stable" for r in grip if r["delay_s"] == 0.0)
         plausible = beyond["failure"]["reproduced"]
         holds = "yes" if plausible else ("partly" if fails and zero_ok else "no")
-        where = ", ".join(f"{r['environment']} with {r['hose_m']:g} m hoses" for r in fails) or "nowhere"
+
+        def where(rows: list[dict]) -> str:
+            return ", ".join(f"{r['environment']} with {r['hose_m']:g} m hoses at {r['delay_s']:g} s"
+                             for r in rows) or "nowhere"
         c.append(Claim("§II-E, Fig. 14", "With the experimental gains and 100 ms, contact (even soft) is unstable on the rig",
                        f"paper model at 0.1 s: stiff {vexp[0]}, soft {vexp[1]}; {lin}. Rig model (friction, leakage, "
                        f"sensors, 5 m hoses) with the paper's hand: {'unstable' if plausible else 'stable'} held in "
-                       f"contact; with a fingertip grip: unstable at 0.1 s ({where}), stable at 0 s: "
-                       f"{'yes' if zero_ok else 'no'}", holds,
+                       f"contact; with a fingertip grip: unstable at 0.1 s {where(fails)}, at longer delays "
+                       f"{where(later)}; stable at 0 s: {'yes' if zero_ok else 'no'}", holds,
                        "" if holds == "yes" else "friction, leakage, hoses and sensor noise at plausible values do not "
-                       "make the delay matter; a light operator grip does (see Beyond the paper)"))
+                       "make the delay matter; a light operator grip does"
+                       + ("" if fails else ", past 0.1 s") + " (see Beyond the paper)"))
     free0 = next(x for x in cmps if x.gains == "sim" and x.delay_s == 0.0)
     f = free0.identified.frequencies_Hz
     low = f <= 2.0
@@ -845,7 +850,7 @@ def make_report(out: Path, params_dir: str | None = None, jobs: int | None = Non
 
 
 QUICK_DISPLAYED = {"delays": (FINGERTIP_FAILURE_DELAY_S,), "environments": ("soft",)}
-"""``--quick``: the displayed-impedance table at the fingertip grip's failure delay (0.14 s) on the soft obstacle only
+"""``--quick``: the displayed-impedance table at the fingertip grip's failure delay (0.13 s) on the soft obstacle only
 (both grips, every architecture)."""
 
 
