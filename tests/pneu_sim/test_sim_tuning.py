@@ -31,8 +31,8 @@ def test_a_tie_goes_to_the_parameter_files_value() -> None:
 
 def test_the_held_out_set_is_apart_from_the_tuning_set() -> None:
     assert not set(U.TUNING_SET) & set(U.HELD_OUT_SET)
-    assert {c.delay_s for c in U.TUNING_SET if c.grip == "fingertip"} == {0.5}  # the grip is tuned at 0.5 s only
-    assert U.Case("soft", "fingertip", 0.1, 5.0) in U.HELD_OUT_SET  # the rig failure 4ch cannot hold
+    assert {c.delay_s for c in U.TUNING_SET if c.grip == "fingertip"} == {0.13}  # the grip is tuned at 0.13 s only
+    assert U.Case("soft", "fingertip", 0.2, 5.0) in U.HELD_OUT_SET  # the grip past its margin, untuned
     assert all(c.jitter_s == c.loss == 0.0 for c in U.TUNING_SET) and any(c.loss for c in U.HELD_OUT_SET)
 
 

@@ -35,6 +35,7 @@ from dataclasses import dataclass
 
 from pneu_sim.base.cli import json_safe, run_command
 from pneu_sim.base.errors import ScenarioError
+from pneu_sim.studies.rig_study import FINGERTIP_FAILURE_DELAY_S
 
 
 @dataclass(frozen=True)
@@ -57,15 +58,16 @@ class Case:
 
 
 TUNING_SET = (Case("stiff", "hand", 0.0, 5.0), Case("stiff", "hand", 0.1, 5.0), Case("soft", "hand", 0.1, 5.0),
-              Case("soft", "fingertip", 0.5, 5.0))
-"""Eq. (17)'s hand on both obstacles at 0 and 0.1 s, and the fingertip grip on the soft obstacle at 0.5 s (the
-one grip found that makes 4ch unstable, so the controller must act), 5 m hoses, no jitter, no loss."""
+              Case("soft", "fingertip", FINGERTIP_FAILURE_DELAY_S, 5.0))
+"""Eq. (17)'s hand on both obstacles at 0 and 0.1 s, and the fingertip grip on the soft obstacle past its margin
+(:data:`pneu_sim.studies.rig_study.FINGERTIP_FAILURE_DELAY_S`, 0.13 s: the one grip found that makes 4ch unstable,
+so the controller must act), 5 m hoses, no jitter, no loss."""
 HELD_OUT_SET = (Case("soft", "fingertip", 0.1, 5.0), Case("soft", "fingertip", 0.2, 5.0),
                 Case("stiff", "fingertip", 0.5, 10.0), Case("soft", "hand", 0.5, 10.0),
                 Case("stiff", "hand", 0.2, 0.0, jitter_s=0.01, loss=0.1),
                 Case("soft", "fingertip", 0.05, 0.0, jitter_s=0.005), Case("soft", "hand", 0.025, 5.0, loss=0.1),
                 Case("stiff", "fingertip", 0.025, 10.0, jitter_s=0.002, loss=0.05))
-"""None of them in the tuning set: the fingertip grip at other delays (0.025-0.2 s; tuned at 0.5 s only), on the
+"""None of them in the tuning set: the fingertip grip at other delays (0.025-0.2 s; tuned at 0.13 s only), on the
 stiff obstacle and with 0 and 10 m hoses; Eq. (17)'s hand at 0.025-0.5 s with 0, 5 or 10 m hoses; jitter
 and loss."""
 GRID_TDPA = {"damping_time_constant_s": (0.002, 0.005, 0.01, 0.02, 0.05), "velocity_noise_multiple": (3.0, 10.0, 30.0)}
