@@ -651,15 +651,8 @@ def line_rhs(line, x, offset, q_valve, p_chamber, out):
             out[offset] = 2.0 * k_p * (q_in - q_i)
         else:
             out[offset + i] = k_p * (q_in - q_i)
-        phi = 1.0
-        if blasius > 0.0:
-            re = reynolds * abs(q_i)
-            if re > LAMINAR_REYNOLDS_BOUND:  # below it Blasius is under Poiseuille: skip the power
-                turb = blasius * re ** BLASIUS_EXPONENT
-                if turb > phi:
-                    phi = turb
         per_p = friction / (0.5 * (p_i + p_next))   # 8 a_v at the link's mean pressure
-        drag = per_p * phi * q_i
+        drag = per_p * _blasius_factor(reynolds, blasius, q_i) * q_i
         out[offset + n + i] = k_q * (p_i - p_next) - drag
         q_in = q_i
     return x[offset], x[offset + 2 * n - 1]
