@@ -56,7 +56,7 @@ def _stats(rows: list[dict], key: str) -> str:
 
 
 def main() -> int:
-    from pneu_sim.control.scenario import load_model
+    from pneu_sim.config.loader import load_model
 
     parser = argparse.ArgumentParser()
     parser.add_argument("--sim-trials", type=int, default=20)

@@ -36,7 +36,8 @@ RIG = {"gains": "exp", "plant": "rig", "hose_m": 10.0}
 
 
 def _timed_runs(repeat: int, with_bag: bool, **scenario_kwargs) -> list[float]:
-    from pneu_sim.control.scenario import Scenario, load_model
+    from pneu_sim.config.loader import load_model
+    from pneu_sim.config.scenario import Scenario
     from pneu_sim.studies.simulate import simulate
 
     model = load_model()
@@ -57,7 +58,8 @@ def _timed_runs(repeat: int, with_bag: bool, **scenario_kwargs) -> list[float]:
 
 
 def _profile() -> list[tuple[str, float]]:
-    from pneu_sim.control.scenario import Scenario, load_model
+    from pneu_sim.config.loader import load_model
+    from pneu_sim.config.scenario import Scenario
     from pneu_sim.studies.simulate import simulate
 
     model = load_model()
@@ -96,7 +98,7 @@ def _profile() -> list[tuple[str, float]]:
 
 
 def _pure_python_time() -> float:
-    code = ("import time; from pneu_sim.control.scenario import Scenario, load_model; "
+    code = ("import time; from pneu_sim.config.scenario import Scenario; from pneu_sim.config.loader import load_model; "
             "from pneu_sim.studies.simulate import simulate; m = load_model(); "
             "simulate(Scenario('stiff', 0.1, duration_s=1.0), m, None); t = time.perf_counter(); "
             "simulate(Scenario('stiff', 0.1), m, None); print(time.perf_counter() - t)")
@@ -127,9 +129,9 @@ def _load_times(repeat: int) -> tuple[list[float], list[float]]:
     Formerly the valve fit's balance pressures came from ``scipy.optimize.brentq``; importing
     it was most of the loading time.  :mod:`pneu_sim.base.roots` gives the same floats without it.
     """
-    load = ("import time, pneu_sim.studies.simulate, pneu_sim.control.scenario as s; t = time.perf_counter(); "
+    load = ("import time, pneu_sim.studies.simulate, pneu_sim.config.loader as s; t = time.perf_counter(); "
             "m = s.load_model(); m.force_gain_N_per_V; print(time.perf_counter() - t)")
-    scipy = ("import time, pneu_sim.studies.simulate, pneu_sim.control.scenario as s; t = time.perf_counter(); "
+    scipy = ("import time, pneu_sim.studies.simulate, pneu_sim.config.loader as s; t = time.perf_counter(); "
              "import scipy.optimize; print(time.perf_counter() - t)")
     out = []
     for code in (load, scipy):

@@ -30,7 +30,7 @@ import sys
 
 import numpy as np
 
-from pneu_sim.control.scenario import load_model
+from pneu_sim.config.loader import load_model
 from pneu_sim.model import line_exact as E
 from pneu_sim.model import lines as L
 from pneu_sim.model.params import params_dir

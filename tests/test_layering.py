@@ -12,14 +12,17 @@ imports must not form a cycle.  Read bottom up:
 
 * ``base``: the package itself, errors, the command-line plumbing, the numba
   switch, work on all cores and the SciPy-free root finder; used by everything.
+* ``messages``: the ROS-free message mirrors, CDR, the topic contract, the
+  parameter declarations' type and rosbag2 I/O (:mod:`pneu_msgs_py` without
+  the middleware); it imports nothing of :mod:`pneu_sim`, and the sides
+  serialize their samples with it.
 * ``model``: the physics: parameters, cylinder, valve and its equilibria,
   friction, leakage, lines, valve dynamics, the integration kernel, hand,
   environment, rig.
-* ``control``: the 4-channel law, TDPA, the delay line, fault behaviour, and
-  the scenario/model loader that puts model and control parameters together.
-* ``messages``: the ROS-free message mirrors, CDR, the topic contract and
-  rosbag2 I/O (:mod:`pneu_msgs_py` without the middleware); it imports nothing
-  of :mod:`pneu_sim`, and the sides serialize their samples with it.
+* ``config``: the scenario table, the registries of control laws and plants,
+  the model loaded from ``params/`` and the nodes' parameters generated from
+  them: below every layer that is built from a scenario.
+* ``control``: the 4-channel law, TDPA, the delay line, fault behaviour.
 * ``drivers``: the simulated cylinder, the hardware driver and its simulated
   board, and one side of the teleoperator (driver + half of the law).
 * ``middleware``: rclpy (the one module that imports it), the Fast DDS
@@ -58,8 +61,8 @@ from pathlib import Path
 SRC = Path(__file__).resolve().parents[1] / "src"
 
 #: The layers, bottom first.  The folders of :mod:`pneu_sim` are named after them.
-LAYER_NAMES = ["base", "model", "control", "messages", "drivers", "middleware", "nodes", "analysis", "studies", "tools",
-               "entry"]
+LAYER_NAMES = ["base", "messages", "model", "config", "control", "drivers", "middleware", "nodes", "analysis", "studies",
+               "tools", "entry"]
 
 #: The layers of the modules outside :mod:`pneu_sim`'s folders.
 FLAT: dict[str, str] = {
@@ -67,6 +70,7 @@ FLAT: dict[str, str] = {
     "pneu_msgs_py.bag": "messages",
     "pneu_msgs_py.cdr": "messages",
     "pneu_msgs_py.msg": "messages",
+    "pneu_msgs_py.parameters": "messages",
     "pneu_msgs_py.recover": "messages",
     "pneu_msgs_py.topics": "messages",
     "pneu_msgs_py.fastdds": "middleware",

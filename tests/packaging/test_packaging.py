@@ -133,9 +133,9 @@ def test_launch_file_starts_the_graph() -> None:
     funcs = {n.name for n in tree.body if isinstance(n, ast.FunctionDef)}
     assert "generate_launch_description" in funcs
     text = path.read_text()
-    # Each node of the map (pneu_sim.control.node_params.NODES) is its package's console script; what each gets is
+    # Each node of the map (pneu_sim.config.node_params.NODES) is its package's console script; what each gets is
     # compared with the orchestrator's in tests/pneu_sim/test_sim_node_params.py.
-    from pneu_sim.control.node_params import NODES
+    from pneu_sim.config.node_params import NODES
 
     assert set(NODES) == {"pneu_master", "pneu_slave", "pneu_channel"}
     assert "Node(package=name, executable=name, name=name" in text and "for name in NODES" in text

@@ -13,7 +13,7 @@ import pytest
 from graph_procs import wait_nodes
 
 from pneu_sim.analysis.bagdata import mode_timeline, safe_hold_summary
-from pneu_sim.control.scenario import load_model
+from pneu_sim.config.loader import load_model
 
 # The bag's clock for "input went silent" is the recorder's receive time of the last
 # /slave/master_state, which the slave receives within a millisecond or two of it (before

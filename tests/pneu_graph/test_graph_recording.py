@@ -14,7 +14,7 @@ from graph_procs import descendants, wait_nodes
 
 MAX_LOSS_S = 0.5
 """A recorder killed at any moment after the run starts loses at most this much of every stream (it closes a
-chunk every pneu_msgs_py.recorder.FLUSH_EVERY_S = 0.25 s)."""
+chunk every pneu_msgs_py.parameters.FLUSH_EVERY_S = 0.25 s)."""
 STREAMS = ("/master/state", "/slave/state", "/master/pressure_p", "/master/pressure_n", "/slave/pressure_p",
            "/slave/pressure_n", "/master/valve_cmd", "/slave/valve_cmd", "/slave/contact")
 """The sides' 500 Hz topics: they start with the run."""

@@ -9,7 +9,8 @@ import pytest
 
 from pneu_msgs_py import cdr
 from pneu_msgs_py import topics as T
-from pneu_msgs_py.middleware import MiddlewareError, NodeArgumentError, ParamSpec, create_node
+from pneu_msgs_py.middleware import MiddlewareError, NodeArgumentError, create_node
+from pneu_msgs_py.parameters import ParamSpec
 
 SPECS = (ParamSpec("delay_s", 0.0, "one-way delay, s", read_only=False, low=0.0, high=60.0),
          ParamSpec("order", "fifo", "order policy", choices=("fifo", "latest")),

@@ -26,7 +26,7 @@ def test_parameters_typed_with_named_errors() -> None:
 
 
 def test_parameters_take_ranges_and_choices_from_their_specs() -> None:
-    from pneu_msgs_py.middleware import ParamSpec
+    from pneu_msgs_py.parameters import ParamSpec
 
     specs = {s.name: s for s in (ParamSpec("delay_s", 0.0, "d", low=0.0, high=60.0),
                                  ParamSpec("seed", 0, "s", low=0),
@@ -159,8 +159,9 @@ def test_a_teardown_that_hangs_ends_the_node_with_its_stacks(tmp_path) -> None:
 @pytest.mark.parametrize("value", ["8876331821041531", "true", "1e3", "it's", "/tmp/a b", "", "sim"])
 def test_param_arg_keeps_a_string_a_string(value: str) -> None:
     """A random session id of digits only once made the master refuse its session (rcl read an integer)."""
-    from pneu_msgs_py.middleware import ParamSpec, create_node
+    from pneu_msgs_py.middleware import create_node
     from pneu_msgs_py.node_runtime import param_arg
+    from pneu_msgs_py.parameters import ParamSpec
 
     node = create_node("param_arg", ["--ros-args", *param_arg("session", value)], [ParamSpec("session", "", "id")])
     try:
@@ -197,8 +198,8 @@ def test_status_message_carries_level_hardware_id_and_message() -> None:
 
 
 def test_help_text_lists_every_parameter_from_its_descriptor() -> None:
-    from pneu_msgs_py.middleware import ParamSpec
     from pneu_msgs_py.node_runtime import help_text
+    from pneu_msgs_py.parameters import ParamSpec
 
     text = help_text("pneu_x", "The x node.\n\nMore.", (
         ParamSpec("delay_s", 0.0, "one-way delay, s", read_only=False, low=0.0, high=60.0),

@@ -5,7 +5,7 @@ from pathlib import Path
 
 import pytest
 
-from pneu_sim.control.scenario import load_model
+from pneu_sim.config.loader import load_model
 from pneu_sim.model.params import params_dir
 
 

@@ -107,12 +107,13 @@ def decode_topic(messages: list[tuple[int, Any]]) -> dict[str, np.ndarray]:
 def record(kwargs: dict, model: Any = None) -> Record:
     """Run :func:`pneu_sim.studies.simulate.simulate` into a temporary bag and return its :class:`Record`.
 
-    ``model``: the parameters (default: the project's, :func:`pneu_sim.control.scenario.load_model`).
+    ``model``: the parameters (default: the project's, :func:`pneu_sim.config.loader.load_model`).
     """
     from pneu_msgs_py import topics as T
     from pneu_msgs_py.bag import BagReader
     from pneu_msgs_py.cdr import deserialize
-    from pneu_sim.control.scenario import Scenario, load_model
+    from pneu_sim.config.loader import load_model
+    from pneu_sim.config.scenario import Scenario
     from pneu_sim.studies.simulate import simulate
 
     tmp = Path(tempfile.mkdtemp(prefix="fingerprint_"))

@@ -18,7 +18,7 @@ import numpy as np
 from scipy.integrate import ode
 
 from pneu_sim.analysis.linearize import amplitude_for, linearize, simulate_nonlinear
-from pneu_sim.control.scenario import load_model
+from pneu_sim.config.loader import load_model
 
 
 def reference_positions(duration_s: float = 10.0, omega: float = 1.0) -> tuple[np.ndarray, np.ndarray, float]:

@@ -118,7 +118,7 @@ def test_no_energy_is_created_with_closed_valves(model, env) -> None:
 @pytest.mark.parametrize("env", ["stiff", "soft"])
 def test_contact_runs_converge_in_the_substeps(model, env: str) -> None:
     from pneu_sim.analysis import metrics as M
-    from pneu_sim.control.scenario import Scenario
+    from pneu_sim.config.scenario import Scenario
     from pneu_sim.studies.simulate import Simulation
 
     runs = {}

@@ -3,7 +3,8 @@ from __future__ import annotations
 
 import pytest
 
-from pneu_sim.control.four_channel import ARCHITECTURES, FourChannelGains, GainSet, master_command, slave_command
+from pneu_sim.config.loader import GainSet
+from pneu_sim.control.four_channel import ARCHITECTURES, FourChannelGains, master_command, slave_command
 from pneu_sim.model.params import InvalidField
 
 SIM = GainSet(800.0, 4.0)

@@ -22,7 +22,7 @@ def test_integrator_against_a_tight_reference() -> None:
 
 
 def test_compiled_and_pure_python_agree() -> None:
-    code = ("import json; from pneu_sim.control.scenario import Scenario, load_model; "
+    code = ("import json; from pneu_sim.config.scenario import Scenario; from pneu_sim.config.loader import load_model; "
             "from pneu_sim.studies.simulate import Simulation; import pneu_sim.model.kernel as k; "
             "s = Simulation(Scenario('stiff', 0.01, duration_s=2.0), load_model()); r = s.run(); "
             "print(json.dumps([k.JIT, r.slave.position_m.tolist(), r.master.force_N.tolist()]))")
@@ -68,7 +68,7 @@ def test_impact_conserves_momentum(model, env_mass: float) -> None:
 
 @pytest.mark.parametrize("env", ["soft", "stiff"])
 def test_pressures_stay_physical_in_contact_runs(model, env: str) -> None:
-    from pneu_sim.control.scenario import Scenario
+    from pneu_sim.config.scenario import Scenario
     from pneu_sim.studies.simulate import Simulation
 
     sim = Simulation(Scenario(env, 0.01, duration_s=5.0), model)

@@ -208,7 +208,7 @@ def test_no_hose_no_check_of_its_rates(tmp_path) -> None:
     """Without a hose there are no loss states: a coarse substep (2 per period, 1 ms) still loads."""
     import shutil
 
-    from pneu_sim.control.scenario import load_model
+    from pneu_sim.config.loader import load_model
 
     d = tmp_path / "params"
     shutil.copytree(params_dir(), d)

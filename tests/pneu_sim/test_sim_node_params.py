@@ -15,8 +15,8 @@ import pytest
 import yaml
 
 from pneu_sim.base.errors import ScenarioError
-from pneu_sim.control.node_params import NODES, node_parameters, scenario_from_launch
-from pneu_sim.control.scenario import Scenario
+from pneu_sim.config.node_params import NODES, node_parameters, scenario_from_launch
+from pneu_sim.config.scenario import Scenario
 from pneu_sim.tools.orchestrate import node_commands
 
 LAUNCH_FILE = Path(__file__).resolve().parents[2] / "src" / "pneu_sim" / "launch" / "teleop.launch.py"
@@ -137,9 +137,8 @@ orchestrator shuts it down; a launched one ends two seconds after the sides)."""
 @pytest.mark.parametrize("overrides, scenario", [
     ({}, Scenario("stiff", 0.1, duration_s=10.0)),
     ({"environment": "soft", "delay_s": "0.2", "jitter_s": "0.01", "loss": "0.05", "seed": "7", "gains": "exp",
-      "arch": "tdpa-er", "plant": "rig", "hose_slave_m": "5.0", "hose_master_m": "0.0", "supply_Pa": "3e5",
-      "duration_s": "12.0", "session": "0123456789", "outage_start_s": "2.0", "outage_length_s": "0.5",
-      "order": "latest", "motion": "press-hold"},
+      "architecture": "tdpa-er", "plant": "rig", "hose_slave_m": "5.0", "hose_master_m": "0.0", "supply_Pa": "3e5",
+      "duration_s": "12.0", "session": "0123456789", "outage": "2.0:0.5", "order": "latest", "motion": "press-hold"},
      Scenario("soft", 0.2, jitter_s=0.01, loss=0.05, seed=7, gains="exp", architecture="tdpa-er", plant="rig",
               hose_master_m=0.0, hose_slave_m=5.0, supply_Pa=3e5, duration_s=12.0, outage=(2.0, 0.5),
               order="latest", motion="press-hold")),
@@ -166,13 +165,14 @@ def test_launch_file_and_orchestrator_give_the_same_parameters(monkeypatch, tmp_
 
 
 EXPECTED_KEYS = {
-    "pneu_channel": {"delay_s", "jitter_s", "loss", "order", "seed", "start", "duration_s", "rt_priority"},
+    "pneu_channel": {"delay_s", "jitter_s", "loss", "order", "seed", "start", "duration_s", "rt_priority",
+                     "outage_start_s", "outage_length_s"},
     "pneu_slave": {"params_dir", "gains", "arch", "duration_s", "expected_delay_s", "session", "start", "plant",
                    "seed", "supply_Pa", "hose_m", "environment", "rt_priority", "driver", "motion"},
     "pneu_master": {"params_dir", "gains", "arch", "duration_s", "expected_delay_s", "session", "start", "plant",
                     "seed", "supply_Pa", "hose_m", "rt_priority", "driver", "motion", "environment"},
 }
-"""What the launch file gives each node: the scenario's parameters (the channel's outage only with one)."""
+"""What the launch file gives each node: the scenario's parameters (the channel's outage length 0: none)."""
 
 
 def test_launch_gives_each_node_its_parameters_and_runs_until_stopped_with_duration_0(monkeypatch) -> None:
@@ -195,19 +195,20 @@ def test_launch_gives_each_node_its_parameters_and_runs_until_stopped_with_durat
     forever = _launch(monkeypatch, {"params_dir": "/params", "duration_s": "0.0"})
     assert forever["pneu_slave"]["duration_s"] == forever["pneu_master"]["duration_s"] == 0.0
     assert forever["pneu_channel"]["duration_s"] == 0.0
-    cut = _launch(monkeypatch, {"params_dir": "/params", "outage_start_s": "1.0", "outage_length_s": "0.2"})
-    assert set(cut["pneu_channel"]) == EXPECTED_KEYS["pneu_channel"] | {"outage_start_s", "outage_length_s"}
+    assert launched["pneu_channel"]["outage_length_s"] == 0.0
+    cut = _launch(monkeypatch, {"params_dir": "/params", "outage": "1.0:0.2"})
+    assert (cut["pneu_channel"]["outage_start_s"], cut["pneu_channel"]["outage_length_s"]) == (1.0, 0.2)
 
 
 def test_launch_arguments_are_checked_like_the_command_line() -> None:
     base = {"environment": "stiff", "delay_s": "0.1", "jitter_s": "0", "loss": "0", "order": "fifo", "seed": "0",
-            "gains": "sim", "arch": "4ch", "plant": "paper", "hose_m": "-1", "hose_master_m": "", "hose_slave_m": "",
-            "supply_Pa": "-1", "duration_s": "10", "outage_start_s": "0", "outage_length_s": "0"}
+            "gains": "sim", "architecture": "4ch", "plant": "paper", "hose_m": "", "hose_master_m": "",
+            "hose_slave_m": "", "supply_Pa": "", "duration_s": "10", "outage": ""}
     sc = scenario_from_launch(base)
     assert sc.side_hose_m("master") is None and sc.supply_Pa is None and sc.outage is None
     with pytest.raises(ScenarioError, match="delay_s"):
         scenario_from_launch({**base, "delay_s": "fast"})
-    with pytest.raises(ScenarioError, match="--loss"):
+    with pytest.raises(ScenarioError, match="^argument loss: must be in"):
         scenario_from_launch({**base, "loss": "1.5"})
     params = node_parameters(scenario_from_launch({**base, "hose_m": "5"}), params_dir="/p")
     assert params["pneu_master"]["hose_m"] == params["pneu_slave"]["hose_m"] == 5.0

@@ -7,7 +7,7 @@ from pathlib import Path
 import pytest
 
 from pneu_sim.base.errors import ParameterError
-from pneu_sim.control.scenario import load_model
+from pneu_sim.config.loader import load_model
 
 
 def _edit(path: Path, pattern: str, repl: str) -> None:
@@ -71,7 +71,7 @@ def test_a_parameter_overlay_replaces_a_files_value_and_only_where_the_file_has_
     """What a node's command line gives over the model files (parameter_overlay): the key's value, validated
     as the file's would be; a key no file has changes nothing."""
     from pneu_sim.base.errors import ParameterError
-    from pneu_sim.control.scenario import load_model
+    from pneu_sim.config.loader import load_model
     from pneu_sim.model.params import parameter_overlay
 
     base = load_model()

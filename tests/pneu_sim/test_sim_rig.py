@@ -33,9 +33,11 @@ from paper_fingerprint import (
 )
 
 from pneu_sim.base.errors import ScenarioError
-from pneu_sim.control.scenario import Scenario, scenario_yaml
+from pneu_sim.config.record import scenario_yaml
+from pneu_sim.config.scenario import Scenario
+from pneu_sim.control.four_channel import law_record
 from pneu_sim.drivers.sides import build_side
-from pneu_sim.drivers.sim_plant import SimulatedCylinder
+from pneu_sim.drivers.sim_plant import SimulatedCylinder, cylinder_options
 from pneu_sim.model import kernel, leakage, lines
 from pneu_sim.model.friction import FrictionParams
 
@@ -144,7 +146,7 @@ def test_field_tolerances_lie_between_rounding_and_the_integrators_error(model) 
 
 
 def test_pure_python_kernel_matches_numba_with_the_rig() -> None:
-    code = ("import json; from pneu_sim.control.scenario import Scenario, load_model; "
+    code = ("import json; from pneu_sim.config.scenario import Scenario; from pneu_sim.config.loader import load_model; "
             "from pneu_sim.studies.simulate import Simulation; import pneu_sim.model.kernel as k; "
             "s = Simulation(Scenario('stiff', 0.02, gains='exp', plant='rig', hose_m=1.0, duration_s=0.6, seed=4), "
             "load_model()); r = s.run(); "
@@ -165,7 +167,7 @@ def test_pure_python_kernel_matches_numba_with_the_rig() -> None:
 def test_the_kernels_hose_is_the_validated_line_model(model, length_m: float) -> None:
     """Valve step, rod held by stiction: chamber P follows :func:`line_reference.simulate_line` (checked against the
     method of characteristics in test_sim_lines) to rounding, and stays put for the travel time L / c."""
-    opts = model.cylinder_options("paper", length_m, "slave", 0)
+    opts = cylinder_options(model, "paper", length_m, "slave", 0)
     held = FrictionParams(1e6, 1e6, 5e-3, 2.0, 0.0, 1.0)  # breakaway far above any gas force: the rod never moves
     cyl = SimulatedCylinder(model.cylinder, model.valve, 0.05, substeps=model.substeps, friction=held, **opts)
     x0 = cyl.state
@@ -238,11 +240,11 @@ def test_leakage_in_the_kernel_drains_closed_chambers_at_the_expected_rate(model
 
 
 def test_rig_sensors_on_the_read_side(model) -> None:
-    opts = model.cylinder_options("rig", None, "slave", 7)
+    opts = cylinder_options(model, "rig", None, "slave", 7)
     a = SimulatedCylinder(model.cylinder, model.valve, 0.04, substeps=model.substeps, **opts)
     b = SimulatedCylinder(model.cylinder, model.valve, 0.04, substeps=model.substeps, **opts)
     other = SimulatedCylinder(model.cylinder, model.valve, 0.04, substeps=model.substeps,
-                              **model.cylinder_options("rig", None, "master", 7))
+                              **cylinder_options(model, "rig", None, "master", 7))
     sp = model.rig.sensors
     ra = [a.read(k * PERIOD_NS) for k in range(50)]
     assert a.read(49 * PERIOD_NS) is ra[-1]  # the same instant is one sample
@@ -268,9 +270,9 @@ def test_build_side_takes_the_plant_and_the_hose(model) -> None:
 def test_scenario_names_and_records_the_plant(model) -> None:
     sc = Scenario("stiff", 0.1, gains="exp", plant="rig", hose_m=5.0)
     assert "plant rig, hose 5 m" in sc.describe()
-    doc = scenario_yaml(sc, model)
+    doc = scenario_yaml(sc, model, law_record(model, sc.architecture, sc.gains))
     assert "friction:" in doc and "length_m: 5.0" in doc
-    assert "friction:" not in scenario_yaml(Scenario("stiff", 0.1), model)
+    assert "friction:" not in scenario_yaml(Scenario("stiff", 0.1), model, law_record(model, "4ch", "sim"))
     with pytest.raises(ScenarioError, match="--plant"):
         Scenario("stiff", 0.1, plant="lab")
     with pytest.raises(ScenarioError, match="--hose"):
@@ -330,7 +332,7 @@ def test_hoses_per_side_reach_each_side_only(model) -> None:
     assert sim.master.line_segments == (0, 0) and sim.slave.line_segments == (five, five) and five > 0
     both = Simulation(Scenario("stiff", 0.1, hose_m=2.0, hose_master_m=5.0, duration_s=0.1), model)
     assert both.master.line_segments == (five, five) and 0 < both.slave.line_segments[0] < five
-    doc = scenario_yaml(sc, model)
+    doc = scenario_yaml(sc, model, law_record(model, sc.architecture, sc.gains))
     import yaml
 
     recorded = yaml.safe_load(doc)["model"]["lines"]
@@ -357,7 +359,7 @@ def test_model_loads_without_scipy_optimize(tmp_path: Path) -> None:
 
     How long loading takes is measured in ``bench/bench_simulate.py`` (19 ms, BENCHMARKS.md), not asserted:
     a unit test holds no timing threshold."""
-    code = ("import sys, pneu_sim.studies.simulate, pneu_sim.control.scenario as s; "
+    code = ("import sys, pneu_sim.studies.simulate, pneu_sim.config.loader as s; "
             "m = s.load_model(); m.force_gain_N_per_V; print('scipy.optimize' in sys.modules)")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True, cwd=tmp_path)
     assert out.stdout.split() == ["False"]
@@ -411,7 +413,8 @@ def test_another_supply_refits_the_valve_as_the_files_were(model) -> None:
     assert "supply 300000 Pa" in sc.describe()
     import yaml
 
-    assert yaml.safe_load(scenario_yaml(sc, model))["model"]["plant"]["supply_pressure_Pa"] == 3e5
+    record = yaml.safe_load(scenario_yaml(sc, model, law_record(model, sc.architecture, sc.gains)))
+    assert record["model"]["plant"]["supply_pressure_Pa"] == 3e5
     cmds = {c.name: c.cmd for c in node_commands(sc, "params", Path("bag"), Path("scenario.yaml"))}
     assert "supply_Pa:=300000.0" in cmds["pneu_master"] and "supply_Pa:=300000.0" in cmds["pneu_slave"]
     from pneu_sim.studies.simulate import Simulation

@@ -8,6 +8,8 @@ import numpy as np
 import pytest
 
 from pneu_msgs_py.msg import Header, JointState, Time
+from pneu_sim.config.scenario import Scenario
+from pneu_sim.control.four_channel import controller_gains
 from pneu_sim.control.safety import (
     REJECT_REASONS,
     SlaveSupervisor,
@@ -15,7 +17,7 @@ from pneu_sim.control.safety import (
     remote_from_joint_state,
     supervisor_for,
 )
-from pneu_sim.control.scenario import Scenario
+from pneu_sim.control.tdpa import passivity_params
 from pneu_sim.studies.simulate import Simulation
 
 MS = 1_000_000
@@ -24,7 +26,7 @@ PERIOD = 2 * MS
 
 @pytest.fixture(scope="module")
 def gains(model):
-    return model.controller(Scenario("stiff", 0.0))
+    return controller_gains(model, "4ch", "sim")
 
 
 def _sup(model, gains, role="slave", delay_ms=100):
@@ -347,13 +349,14 @@ def test_an_operators_hold_and_its_release(model, gains) -> None:
 def test_a_gain_change_is_ramped_in_without_a_step(model, role, arch) -> None:
     """set_gains moves the command linearly from the old law to the new over the ramp: per period by
     (u_new - u_old) / N exactly (the inputs held still), never in one step; then it is the new law."""
-    from pneu_sim.control.four_channel import FourChannelGains, GainSet
+    from pneu_sim.config.loader import GainSet
+    from pneu_sim.control.four_channel import FourChannelGains
 
     def preset(cy, cf):
         return FourChannelGains.preset(arch, GainSet(cy, cf), model.valve.rated_input_V, model.force_gain_N_per_V)
 
     old, new = preset(500.0, 0.5), preset(250.0, 1.0)
-    kw = dict(passivity=model.passivity, period_s=PERIOD / 1e9) if arch == "tdpa" else {}
+    kw = dict(passivity=passivity_params(model), period_s=PERIOD / 1e9) if arch == "tdpa" else {}
 
     def make(g):
         return supervisor_for(role, g, model.safety, model.cylinder.stroke_m, model.force_gain_N_per_V, 0, **kw)

@@ -11,7 +11,7 @@ import pytest
 
 from pneu_sim.analysis import metrics
 from pneu_sim.analysis.bagdata import BagError, run_data_from_bag
-from pneu_sim.control.scenario import Scenario
+from pneu_sim.config.scenario import Scenario
 from pneu_sim.studies.simulate import simulate
 
 _RESULTS: dict[tuple[str, float], dict] = {}
@@ -285,7 +285,7 @@ def test_press_hold_motion_is_the_held_contact_run(model) -> None:
     bit): both sides start at rest 5 mm before the obstacle, the hand presses and holds; the slave stays in
     contact to the end and, stable, holds the press force through the hand's spring (3 N, within the
     hand's damping and the 4-channel law's force error: 10 %)."""
-    from pneu_sim.control.scenario import APPROACH_M, PRESS_FORCE_N, hand_motion, press_points
+    from pneu_sim.config.scenario import APPROACH_M, PRESS_FORCE_N, hand_motion, press_points
     from pneu_sim.studies.simulate import Simulation
     from pneu_sim.studies.stability import contact_run
 

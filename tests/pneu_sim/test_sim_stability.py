@@ -9,7 +9,7 @@ import sys
 import numpy as np
 import pytest
 
-from pneu_sim.control.scenario import Scenario
+from pneu_sim.config.scenario import Scenario
 from pneu_sim.studies.simulate import Simulation
 from pneu_sim.studies.stability import closed_loop, continuous_rhp_roots, dominant_mode
 

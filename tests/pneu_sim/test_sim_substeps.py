@@ -14,7 +14,8 @@ import yaml
 from numpy.testing import assert_allclose
 
 from pneu_sim.base.errors import ParameterError
-from pneu_sim.control.scenario import Scenario, load_model
+from pneu_sim.config.loader import load_model
+from pneu_sim.config.scenario import Scenario
 from pneu_sim.model import substeps as P
 from pneu_sim.model.params import params_dir
 from pneu_sim.studies.simulate import Simulation

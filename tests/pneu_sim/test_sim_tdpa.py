@@ -19,10 +19,10 @@ from pneu_msgs_py import cdr
 from pneu_msgs_py import topics as T
 from pneu_msgs_py.msg import Header, JointState, Time
 from pneu_sim.analysis.bagdata import energy_arrays, passivity_observer, run_data_from_bag
+from pneu_sim.config.scenario import Scenario
 from pneu_sim.control.four_channel import FourChannelGains
 from pneu_sim.control.safety import remote_from_joint_state, supervisor_for
-from pneu_sim.control.scenario import Scenario
-from pneu_sim.control.tdpa import PassivityParams, PassivityPort
+from pneu_sim.control.tdpa import PassivityParams, PassivityPort, passivity_params
 from pneu_sim.drivers.sides import ControlSide, Remote
 from pneu_sim.studies.rig_study import FAILURE_HOSE_M, FINGERTIP_FAILURE_DELAY_S, contact, scenario_run, with_grip
 from pneu_sim.studies.simulate import simulate
@@ -140,11 +140,11 @@ def test_the_observer_never_stays_negative_after_the_controller_acts(model, tdpa
     v = a.device.velocity[order][:-1]
     from pneu_sim.drivers.sides import reading_velocity_noise
 
-    p = model.passivity
+    p = passivity_params(model)
     v_min = max(p.min_speed_m_per_s, p.velocity_noise_multiple * reading_velocity_noise(model, "rig", T_S))
     assert v_min == pytest.approx(10 * 0.675e-3, rel=0.01)  # the rig's velocity noise, params/rig.yaml
     can_act = np.abs(v) >= v_min
-    limit = 5 * model.passivity.damping_time_constant_s / T_S
+    limit = 5 * passivity_params(model).damping_time_constant_s / T_S
     negative = w < -1e-12
     assert negative.any()  # the controller had work to do
     acting, worst = 0, 0
@@ -218,7 +218,7 @@ def test_tdpa_holds_what_4ch_cannot(model) -> None:
 def _side(model, role: str, architecture: str) -> ControlSide:
     g = FourChannelGains.preset(architecture, model.gain_sets["exp"], 10.0, model.force_gain_N_per_V)
     sup = supervisor_for(role, g, model.safety, model.cylinder.stroke_m, model.force_gain_N_per_V,
-                     passivity=model.passivity, period_s=T_S)
+                     passivity=passivity_params(model), period_s=T_S)
     return ControlSide(role, sup, 0.04)
 
 
@@ -310,7 +310,7 @@ def test_passivity_property_the_observer_never_stays_negative_once_the_controlle
     recs = {role: _record_observer(side.supervisor.port)
             for role, side in (("master", sim.master_side), ("slave", sim.slave_side))}
     sim.run()
-    limit = 5 * m.passivity.damping_time_constant_s / T_S
+    limit = 5 * passivity_params(m).damping_time_constant_s / T_S
     for role, rec in recs.items():
         acting = worst = 0
         for w, free in rec:

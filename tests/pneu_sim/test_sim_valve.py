@@ -152,7 +152,7 @@ def test_fit_command_unwritable_outputs(tmp_path: Path) -> None:
 
 def test_model_with_an_unusable_fit_is_refused(params_copy: Path) -> None:
     from pneu_sim.base.errors import ParameterError
-    from pneu_sim.control.scenario import load_model
+    from pneu_sim.config.loader import load_model
 
     f = params_copy / "valve_fit.yaml"
     text = f.read_text()

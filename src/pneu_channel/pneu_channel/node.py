@@ -38,11 +38,9 @@ import time
 import numpy as np
 
 from pneu_msgs_py import topics as T
-from pneu_msgs_py.middleware import ParamSpec, publish_report
+from pneu_msgs_py.middleware import publish_report
 from pneu_msgs_py.node_runtime import (
     SERVE_EVERY_S,
-    START_AT_PARAMETER,
-    START_PARAMETER,
     DelayStats,
     LatencyTrace,
     NodeArgumentError,
@@ -54,7 +52,9 @@ from pneu_msgs_py.node_runtime import (
     say,
     set_priorities,
 )
-from pneu_sim.control.delay import ORDER_POLICIES, ChannelParams, DelayLine
+from pneu_msgs_py.parameters import ParamSpec
+from pneu_sim.config.node_params import declarations
+from pneu_sim.control.delay import ChannelParams, DelayLine
 from pneu_sim.model.params import InvalidField
 
 _STAMP = struct.Struct("<iI")  # header.stamp right after the 4-byte encapsulation header
@@ -62,23 +62,8 @@ STATUS_PERIOD_S = 0.1
 MAX_WAIT_S = 0.02
 """Longest single wait, s (a stop request is noticed within it)."""
 
-CHANNEL_PARAMETERS: tuple[ParamSpec, ...] = (
-    ParamSpec("delay_s", 0.0, "one-way delay, s (changeable while running)", read_only=False, low=0.0, high=60.0),
-    ParamSpec("jitter_s", 0.0, "standard deviation of a Gaussian jitter on each sample's delay, s (changeable)",
-              read_only=False, low=0.0, high=60.0),
-    ParamSpec("loss", 0.0, "probability in [0, 1) that a sample is lost (changeable)", read_only=False,
-              low=0.0, high=1.0),
-    ParamSpec("order", "fifo", "fifo: never reorder; latest: drop a sample overtaken by a newer one",
-              choices=tuple(ORDER_POLICIES)),
-    ParamSpec("seed", 0, "seed of the channel's random draws", low=0),
-    ParamSpec("duration_s", 0.0, "run length, s (0: until stopped)", low=0.0, high=1e6),
-    START_PARAMETER,
-    START_AT_PARAMETER,
-    ParamSpec("rt_priority", 0, "SCHED_FIFO priority of the relay thread (middleware threads one above; "
-              "0: normal scheduler)", low=0, high=98),
-    ParamSpec("outage_start_s", 0.0, "cut link: start, s after the run's start", low=0.0, high=1e6),
-    ParamSpec("outage_length_s", 0.0, "cut link: length, s (0: no outage)", low=0.0, high=1e6),
-)
+CHANNEL_PARAMETERS: tuple[ParamSpec, ...] = declarations("pneu_channel")
+"""Every parameter of the node: the scenario's that reach it and its own (:mod:`pneu_sim.config.node_params`)."""
 CHANGEABLE = ("delay_s", "jitter_s", "loss")
 
 

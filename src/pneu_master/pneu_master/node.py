@@ -10,7 +10,7 @@ input actually applied, and computes that input from its sensors and the
 latest accepted slave sample.  Physics and control live in :mod:`pneu_sim`;
 the wiring shared with the slave in :mod:`pneu_sim.nodes.side_node`.
 
-Parameters (:data:`pneu_sim.nodes.side_node.SIDE_PARAMETERS`, all read-only):
+Parameters (:func:`pneu_sim.config.node_params.declarations`, all read-only):
 ``params_dir``, ``gains``, ``arch``, ``duration_s`` (0: until stopped),
 ``start`` (``auto``/``stdin``/``lifecycle``), ``rt_priority``, ``expected_delay_s``,
 ``session``, ``driver``, ``driver_timeout_s``, the simulated plant's and hand's (``plant``, ``hose_m``,

@@ -264,7 +264,7 @@ class BagWriter:
         :func:`pneu_msgs_py.recover.recover`.  The bytes are in the operating
         system's cache, not necessarily on the disk (no ``fsync``: a power cut
         can still lose what the disk had not written).  The recorder calls this
-        every :data:`pneu_msgs_py.recorder.FLUSH_EVERY_S`.
+        every :data:`pneu_msgs_py.parameters.FLUSH_EVERY_S`.
 
         Raises
         ------

@@ -51,10 +51,10 @@ import os
 import sys
 import time
 from collections.abc import Callable, Iterable, Sequence
-from dataclasses import dataclass
 from typing import Any
 
 from . import rclpy_internals
+from .parameters import ParamSpec
 from .topics import QosSpec, TopicSpec
 
 _clock = time.perf_counter_ns
@@ -84,45 +84,6 @@ def node_logger(name: str) -> Callable[[str, str], None] | None:
     """``f(level, text)``: the log of the open node named ``name`` (rclpy's: stderr and ``/rosout``, filtered by
     ``--log-level``; :func:`pneu_msgs_py.rclpy_internals.log_writer`), or None."""
     return _LOGGERS.get(name)
-
-
-@dataclass(frozen=True)
-class ParamSpec:
-    """A node parameter: declared through rclpy with a descriptor.
-
-    Attributes
-    ----------
-    name : str
-        Parameter name.
-    default : bool, int, float or str
-        Default value; its type is the parameter's type (ROS 2 refuses a value
-        of another type, e.g. ``-p delay_s:=0`` for a double: write ``0.0``).
-    description : str
-        What it is, with its unit.
-    read_only : bool
-        True (default) where a change cannot apply while running.
-    low, high : float or None
-        Range of a numeric parameter (``FloatingPointRange``/``IntegerRange``
-        of the descriptor), inclusive.
-    choices : tuple of str
-        Allowed values of a string parameter (in the descriptor's
-        ``additional_constraints``; checked by the node).
-    """
-
-    name: str
-    default: bool | int | float | str
-    description: str
-    read_only: bool = True
-    low: float | None = None
-    high: float | None = None
-    choices: tuple[str, ...] = ()
-
-    def __post_init__(self) -> None:
-        if not isinstance(self.default, (bool, int, float, str)):
-            raise TypeError(f"parameter {self.name}: default must be bool, int, float or str")
-        if (self.low is not None or self.high is not None) and (
-                isinstance(self.default, (bool, str))):
-            raise TypeError(f"parameter {self.name}: a range needs a numeric parameter")
 
 
 def _noop(_msg: Any) -> None:  # subscriptions are taken from, never called back

@@ -30,8 +30,9 @@ from typing import Any
 
 from . import cdr
 from . import topics as T
-from .middleware import MiddlewareError, Node, NodeArgumentError, ParamSpec, create_node, node_logger
+from .middleware import MiddlewareError, Node, NodeArgumentError, create_node, node_logger
 from .msg import DiagnosticArray, DiagnosticStatus, Header, KeyValue, Time
+from .parameters import START_AT_PARAMETER, START_MODES, START_PARAMETER, ParamSpec
 
 __all__ = ["DelayStats", "DiagnosticsOut", "LatencyTrace", "LoopClock", "MiddlewareError", "NodeArgumentError",
            "NodeProcess", "Parameters", "START_AT_PARAMETER", "START_MODES", "START_PARAMETER", "Samples",
@@ -91,7 +92,7 @@ class Parameters:
     """Typed access to a node's declared parameter values.
 
     rclpy has already checked each value's type and range against its
-    descriptor (:class:`pneu_msgs_py.middleware.ParamSpec`); these accessors
+    descriptor (:class:`pneu_msgs_py.parameters.ParamSpec`); these accessors
     check again, with a message naming the node and the parameter, and add
     what a descriptor cannot say (finite numbers, a list of choices).  The
     range and the choices are the spec's (``specs``, by name): they live
@@ -337,7 +338,6 @@ class StdinCommands:
             cb()
 
 
-START_MODES = ('auto', 'stdin', 'lifecycle')
 START_LATE_NS = 100_000_000
 """A ``start_at_ns`` more than this in the past is not a start time (an old parameter file's): the run starts
 at once, with a warning (a loop started in the past would run its missed periods back to back)."""
@@ -347,16 +347,6 @@ START_PREPARE_NS = 300_000_000
 then."""
 START_AHEAD_MAX_S = 600.0
 """The farthest ahead a ``start_at_ns`` may be set, s."""
-"""How a node's run starts (its ``start`` parameter): :class:`StartGate`."""
-
-
-START_PARAMETER = ParamSpec(
-    "start", "auto", "auto: when the peers are matched (after 30 s anyway); stdin: READY / START <t0_ns> "
-    "(the orchestrator); lifecycle: when a lifecycle client activates it, at start_at_ns", choices=START_MODES)
-START_AT_PARAMETER = ParamSpec(
-    "start_at_ns", 0, "start:=lifecycle: the run starts at this wall-clock time, ns (0: at activation; -1: at the "
-    "time set next: a coordinator arms every node, then gives them one start)", read_only=False, low=-1)
-"""The start parameters of the channel and the side nodes (the recorder has its own ``start``)."""
 
 
 class StartGate:

@@ -30,9 +30,7 @@ from pathlib import Path
 from . import cdr
 from . import topics as T
 from .bag import BagWriter
-from .middleware import ParamSpec
 from .node_runtime import (
-    START_MODES,
     NodeArgumentError,
     NodeProcess,
     Parameters,
@@ -41,30 +39,16 @@ from .node_runtime import (
     say,
     set_priorities,
 )
+from .parameters import RECORDER_PARAMETERS
 
 POLL_S = 0.01
 """The recorder takes and writes what arrived every this many seconds."""
-FLUSH_EVERY_S = 0.25
-"""Default of ``flush_every_s``: the recorder closes its MCAP chunk and hands the bytes to the OS this often,
-s (:meth:`BagWriter.flush`); a recorder killed at any moment loses at most about this much plus
-:data:`POLL_S` of messages."""
+
 HISTORY_DEPTH = 1000
 """Reader history per topic, samples (2 s of a 500 Hz stream)."""
 STATUS_EVERY_S = 1.0
 """Period of ``/recorder/status`` (and once more, ``stopped``, at the end), s."""
 
-RECORDER_PARAMETERS: tuple[ParamSpec, ...] = (
-    ParamSpec("output", "", "bag directory to create (required)"),
-    ParamSpec("scenario_file", "", "YAML file published once on /scenario (transient local)"),
-    ParamSpec("start", "auto", "auto: record at once; stdin: READY when every stream is matched, STOP to end; "
-              "lifecycle: record at once, activate is refused until every stream is matched, shutdown ends it",
-              choices=START_MODES),
-    ParamSpec("rt_priority", 0, "SCHED_FIFO priority of the middleware threads, which stamp arrivals (the loop "
-              "that writes the bag stays on the normal scheduler; 0: normal scheduler)", low=0, high=98),
-    ParamSpec("flush_every_s", FLUSH_EVERY_S, "close the MCAP chunk and hand the bytes to the OS this often, s: "
-              "a recorder killed at any moment loses at most about this much (0: only when a chunk reaches "
-              "1 MiB, about 2 s of a run)", low=0.0, high=60.0),
-)
 
 
 class RecorderNode(NodeProcess):

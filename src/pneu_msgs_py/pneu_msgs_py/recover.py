@@ -3,7 +3,7 @@
 ``python -m pneu_msgs_py.recover BAG [--json]``
 
 The recorder writes MCAP in chunks (``rosbags``' writer), closing one at least
-every :data:`pneu_msgs_py.recorder.FLUSH_EVERY_S` (0.25 s; or at 1 MiB); a chunk
+every :data:`pneu_msgs_py.parameters.FLUSH_EVERY_S` (0.25 s; or at 1 MiB); a chunk
 reaches the file whole when it closes, and the schemas and channels travel in
 the first chunk.  After a SIGKILL the file holds the header and every closed
 chunk, then perhaps part of the next one.  This reads the file record by

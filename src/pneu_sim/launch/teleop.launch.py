@@ -22,7 +22,7 @@ ROS_AUTOMATIC_DISCOVERY_RANGE=SYSTEM_DEFAULT
 FASTRTPS_DEFAULT_PROFILES_FILE=<install>/share/pneu_sim/params/fastdds_localhost.xml``;
 on another RMW, ``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST``.  The parameter file is given first, so
 the launch arguments override it.  The arguments are read into a scenario and mapped to the nodes'
-parameters by :mod:`pneu_sim.control.node_params`, the map the orchestrator uses (the expected delay, the
+parameters by :mod:`pneu_sim.config.node_params`, the map the orchestrator uses (the expected delay, the
 hoses per side and the session's type cannot differ between the two; a test compares them).
 """
 from launch import LaunchDescription
@@ -33,12 +33,7 @@ from launch_ros.parameter_descriptions import ParameterValue
 from launch_ros.substitutions import FindPackageShare
 
 from pneu_msgs_py.topics import TOPICS
-from pneu_sim.control.node_params import NODES, launch_parameters
-
-SCENARIO_ARGS = ("environment", "delay_s", "jitter_s", "loss", "order", "seed", "gains", "arch", "plant", "hose_m",
-                 "hose_master_m", "hose_slave_m", "supply_Pa", "duration_s", "outage_start_s", "outage_length_s",
-                 "motion")
-"""The launch arguments :func:`pneu_sim.control.node_params.launch_parameters` reads."""
+from pneu_sim.config.node_params import NODES, launch_arguments, launch_parameters
 
 
 def _typed(value):
@@ -53,7 +48,7 @@ def nodes(context, *_args, **_kwargs) -> list:
     import secrets
 
     lc = LaunchConfiguration
-    values = {name: lc(name).perform(context) for name in SCENARIO_ARGS}
+    values = {a.name: lc(a.name).perform(context) for a in launch_arguments()}
     params_dir = lc("params_dir").perform(context)
     session = lc("session").perform(context) or secrets.token_hex(8)  # a run's own: another run's are refused
     rt = lc("rt_priority").perform(context)
@@ -82,31 +77,13 @@ def generate_launch_description() -> LaunchDescription:
         return DeclareLaunchArgument(name, default_value=default, description=description, **kw)
 
     args = [
-        arg("environment", "stiff", "free, soft or stiff", choices=["free", "soft", "stiff"]),
-        arg("delay_s", "0.1", "one-way delay, s"),
-        arg("jitter_s", "0.0", "delay jitter (standard deviation), s"),
-        arg("loss", "0.0", "sample loss probability in [0, 1)"),
-        arg("order", "fifo", "channel order policy", choices=["fifo", "latest"]),
-        arg("seed", "0", "seed of the channel's draws"),
-        arg("gains", "sim", "gain set of params/control.yaml"),
-        arg("arch", "4ch", "controller architecture", choices=["4ch", "4ch-literal", "peb", "dfr", "tdpa", "tdpa-er"]),
-        arg("plant", "paper", "simulated plant", choices=["paper", "rig"]),
-        arg("hose_m", "-1.0", "hoses valve-chamber on both sides, m (-1: lines.yaml)"),
-        arg("hose_master_m", LaunchConfiguration("hose_m"), "the master's hoses, m (default: hose_m)"),
-        arg("hose_slave_m", LaunchConfiguration("hose_m"), "the slave's hoses, m (default: hose_m; beside an MRI "
-            "room the slave's, with the master's valves on its cylinder: hose_master_m:=0.0)"),
-        arg("supply_Pa", "-1.0", "supply pressure of the simulated plants, Pa absolute (-1: plant.yaml's; "
-            "the paper's rig: 3e5)"),
-        arg("duration_s", "10.0", "run length, s (0: until stopped)"),
-        arg("motion", "cycle", "the operator's intended motion: cycle (hand.yaml's) or press-hold (press on the "
-            "obstacle and hold)", choices=["cycle", "press-hold"]),
+        *(arg(a.name, a.default, a.description, **({"choices": list(a.choices)} if a.choices else {}))
+          for a in launch_arguments()),
         arg("session", "", "the run's id in header.frame_id, a string ('' = a new random one): master and slave "
             "accept only each other's"),
         arg("rt_priority", "20", "SCHED_FIFO priority of the sides' loops (the channel two above; 0: none)"),
         arg("master_driver", "sim", "the master's driver: sim or serial:PORT"),
         arg("slave_driver", "sim", "the slave's driver: sim or serial:PORT"),
-        arg("outage_start_s", "0.0", "cut link: start, s after the channel's start"),
-        arg("outage_length_s", "0.0", "cut link: length, s (0: none)"),
         arg("params_dir", PathJoinSubstitution([FindPackageShare("pneu_sim"), "params"]),
             "parameter directory (model files and teleop.yaml)"),
         arg("record", "true", "record every topic with ros2 bag record -s mcap"),

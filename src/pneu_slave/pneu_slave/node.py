@@ -10,7 +10,7 @@ actually applied and ``/slave/contact``, and computes that input from its
 sensors and the latest accepted master sample.  Physics and control live in
 :mod:`pneu_sim`; the wiring shared with the master in :mod:`pneu_sim.nodes.side_node`.
 
-Parameters: those of :data:`pneu_sim.nodes.side_node.SIDE_PARAMETERS` (``environment``:
+Parameters: those of :func:`pneu_sim.config.node_params.declarations` (``environment``:
 ``free``/``soft``/``stiff``, the slave's), all read-only but the gains.
 ``expected_delay_s`` is the channel's one-way delay (the stale limit),
 ``session`` the run's id (samples whose ``header.frame_id`` differs are

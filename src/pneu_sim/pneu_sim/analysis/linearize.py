@@ -41,7 +41,7 @@ import numpy as np
 
 from pneu_sim.base.cli import run_command
 from pneu_sim.base.errors import ScenarioError
-from pneu_sim.control.scenario import load_model
+from pneu_sim.config.loader import load_model
 from pneu_sim.drivers.sim_plant import SimulatedCylinder, pack_cylinder
 from pneu_sim.model import kernel
 from pneu_sim.model.equilibrium import SetPoint, set_point, static_force_gain

@@ -1,3 +1,3 @@
-"""The 4-channel law, TDPA, the delay line, fault behaviour (sample checks, watchdog, safe hold), the scenario
-and the nodes' parameter map.
+"""The control laws (the 4-channel law, TDPA), the delay line and the fault behaviour (sample checks, watchdog,
+safe hold).
 """

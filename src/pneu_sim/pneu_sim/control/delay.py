@@ -31,9 +31,9 @@ from typing import Any, Generic, TypeVar
 
 import numpy as np
 
+from pneu_sim.config.scenario import NS_PER_S, ORDER_POLICIES, Scenario
 from pneu_sim.model.params import InvalidField
 
-ORDER_POLICIES = ("fifo", "latest")
 T = TypeVar("T")
 
 
@@ -76,6 +76,13 @@ class ChannelParams:
             v = getattr(self, name)
             if not isinstance(v, int) or v < 0:
                 raise InvalidField(name, f"must be an integer >= 0, got {v!r}")
+
+    @classmethod
+    def of(cls, scenario: Scenario) -> ChannelParams:
+        """Each direction's parameters of ``scenario`` (its delay, jitter, loss, order and outage)."""
+        start, length = scenario.outage if scenario.outage is not None else (0.0, 0.0)
+        return cls(scenario.delay_ns, scenario.jitter_ns, float(scenario.loss), scenario.order,
+                   int(round(start * NS_PER_S)), int(round(length * NS_PER_S)))
 
     def in_outage(self, send_ns: int) -> bool:
         """True if a sample sent at ``send_ns`` falls in the outage window."""

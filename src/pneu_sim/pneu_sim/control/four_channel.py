@@ -43,11 +43,17 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
 
+from pneu_sim.config.loader import GainSet
+from pneu_sim.config.registry import ARCHITECTURES as _REGISTRY
 from pneu_sim.model.params import InvalidField, finite, positive
 
-ARCHITECTURES = ("4ch", "4ch-literal", "peb", "dfr", "tdpa", "tdpa-er")
-"""Architecture names known to the scenarios and the command lines."""
+if TYPE_CHECKING:
+    from pneu_sim.config.loader import Model
+
+ARCHITECTURES = _REGISTRY.names
+"""Architecture names known to the scenarios and the command lines (:data:`pneu_sim.config.registry.ARCHITECTURES`)."""
 
 PASSIVITY_ARCHITECTURES = ("tdpa", "tdpa-er")
 """The architectures with the passivity observer and controller (:mod:`pneu_sim.control.tdpa`): the ``4ch`` law
@@ -57,25 +63,6 @@ underneath (the linear models and the undamped comparisons use it)."""
 def law_of(architecture: str) -> str:
     """The architecture whose linear law ``architecture`` runs: ``4ch`` for the passivity-controlled ones."""
     return "4ch" if architecture in PASSIVITY_ARCHITECTURES else architecture
-
-
-@dataclass(frozen=True)
-class GainSet:
-    """A named pair of tuning gains.
-
-    Attributes
-    ----------
-    position_gain_V_per_m : float
-        C_y, V/m.
-    force_gain_V_per_N : float
-        C_f, V/N.
-    """
-
-    position_gain_V_per_m: float
-    force_gain_V_per_N: float
-
-    def __post_init__(self) -> None:
-        positive(self, "position_gain_V_per_m", "force_gain_V_per_N")
 
 
 @dataclass(frozen=True)
@@ -210,3 +197,29 @@ def slave_command(g: FourChannelGains, y_s: float, f_e: float, y_m_remote: float
     """
     u = -g.cs * y_s + g.c1 * y_m_remote + g.c3 * f_h_remote - g.c5 * f_e
     return _clip(u, g.saturation_V)
+
+
+def controller_gains(model: Model, architecture: str, gains: str) -> FourChannelGains:
+    """The gains of ``architecture`` with the gain set ``gains`` of ``model`` (its valve's rated input, its K_F).
+
+    Raises
+    ------
+    ScenarioError
+        An unknown gain set (naming ``--gains``) or architecture (naming ``--arch``).
+    """
+    _REGISTRY.entry(architecture)
+    return FourChannelGains.preset(architecture, model.gain_set(gains), model.valve.rated_input_V,
+                                   model.force_gain_N_per_V)
+
+
+def law_record(model: Model, architecture: str, gains: str) -> dict[str, Any]:
+    """What the ``/scenario`` record holds of a scenario's law: its gains as ``controller`` and, with the
+    passivity controller, its ``passivity`` section (:func:`pneu_sim.config.record.scenario_yaml`'s ``law``)."""
+    from dataclasses import asdict
+
+    from pneu_sim.control.tdpa import passivity_params
+
+    record: dict[str, Any] = {"controller": asdict(controller_gains(model, architecture, gains))}
+    if architecture in PASSIVITY_ARCHITECTURES:
+        record["passivity"] = asdict(passivity_params(model))
+    return record

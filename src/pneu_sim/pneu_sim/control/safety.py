@@ -57,9 +57,9 @@ import math
 from dataclasses import dataclass, field
 from typing import Any, ClassVar
 
+from pneu_sim.config.loader import SafetyParams
 from pneu_sim.control.four_channel import FourChannelGains, blend_gains, master_command, slave_command
 from pneu_sim.control.tdpa import PassivityParams, PassivityPort
-from pneu_sim.model.params import finite, positive
 
 REJECT_REASONS = ("malformed", "wrong_length", "wrong_peer", "not_finite", "out_of_range", "future", "stale",
                   "out_of_order")
@@ -68,48 +68,6 @@ MASTER_MODES = ("running", "remote_lost", "resuming", "safe_hold")
 NS_PER_S = 1_000_000_000
 DEACTIVATED = "deactivated"
 """The reason of an operator's hold (:meth:`Supervisor.hold`: a managed node deactivated)."""
-
-
-@dataclass(frozen=True)
-class SafetyParams:
-    """Limits and times of the fault behaviour (``params/safety.yaml``).
-
-    Attributes
-    ----------
-    timeout_s : float
-        Watchdog: longest time without an accepted sample, s.
-    stale_margin_s : float
-        A sample older than the expected delay plus this is stale, s.
-    future_tolerance_s : float
-        A sample stamped more than this ahead of the local clock is rejected, s.
-    hold_force_limit_N : float
-        Static force the slave's actuator may exert in safe hold, N.
-    resume_s : float
-        Ramp from safe hold back to teleoperation, s.
-    fade_s : float
-        Master's fade of the force feedback, out and back in, s.
-    position_margin_m : float
-        Accepted positions are [-margin, stroke + margin], m.
-    max_speed_m_per_s : float
-        Largest accepted |velocity|, m/s.
-    max_force_N : float
-        Largest accepted |force|, N.
-    """
-
-    timeout_s: float
-    stale_margin_s: float
-    future_tolerance_s: float
-    hold_force_limit_N: float
-    resume_s: float
-    fade_s: float
-    position_margin_m: float
-    max_speed_m_per_s: float
-    max_force_N: float
-
-    def __post_init__(self) -> None:
-        positive(self, "timeout_s", "stale_margin_s", "future_tolerance_s", "hold_force_limit_N", "resume_s",
-                 "fade_s", "max_speed_m_per_s", "max_force_N")
-        finite(self, "position_margin_m")
 
 
 def check_sample(position_m: float, velocity_m_per_s: float, force_N: float, stamp_ns: int, now_ns: int,
@@ -412,7 +370,8 @@ class Supervisor:
         return self._command_4ch(now_ns, fresh, position_m, force_N, remote_position_m, remote_force_N)
 
     def _command_4ch(self, now_ns: int, fresh: bool, y: float, f: float, y_r: float, f_r: float) -> float:
-        """:meth:`command` of the 4-channel architectures (``4ch``, ``2ch``, ...): the role's modes and law."""
+        """:meth:`command` of the 4-channel architectures (``4ch``, ``4ch-literal``, ``peb``, ``dfr``): the role's
+        modes and law."""
         raise NotImplementedError
 
     def _command_tdpa(self, port: PassivityPort, now_ns: int, fresh: bool, y: float, f: float, y_r: float,

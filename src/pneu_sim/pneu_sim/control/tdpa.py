@@ -116,8 +116,15 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 from pneu_sim.model.params import positive
+
+if TYPE_CHECKING:
+    from pneu_sim.config.loader import Model
+
+PARAMS_SECTION = "passivity"
+"""The section of ``control.yaml`` the passivity controller reads (:class:`PassivityParams`)."""
 
 CATCH_UP_TAU = 5.0
 """After this many tau_a of a deficit the damper could act on, it steps to the whole of it."""
@@ -155,6 +162,17 @@ class PassivityParams:
 
     def __post_init__(self) -> None:
         positive(self, "min_speed_m_per_s", "velocity_noise_multiple", "reflection_time_s", "damping_time_constant_s")
+
+
+def passivity_params(model: Model) -> PassivityParams:
+    """The passivity controller's limits of ``model`` (``control.yaml``, :data:`PARAMS_SECTION`).
+
+    Raises
+    ------
+    ParameterError
+        The section is missing or holds a bad value (naming the file and the key).
+    """
+    return model.law_params(PassivityParams, PARAMS_SECTION)
 
 
 class PassivityPort:

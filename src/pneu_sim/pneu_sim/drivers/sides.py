@@ -15,12 +15,12 @@ from dataclasses import dataclass
 
 from pneu_msgs_py import cdr
 from pneu_msgs_py.msg import JointState
+from pneu_sim.config.loader import Model
+from pneu_sim.config.scenario import hand_motion
 from pneu_sim.control.safety import RemoteSample, Supervisor, remote_from_joint_state, supervisor_for
-from pneu_sim.control.scenario import Model, hand_motion
 from pneu_sim.drivers.driver import DriverFault, Sensors
 from pneu_sim.drivers.sim_plant import SimulatedCylinder, simulated_cylinder
 from pneu_sim.model.rig import (
-    PLANTS,
     ROLES,
     HoseLengths,
     check_hose,
@@ -340,10 +340,10 @@ def build_side(model: Model, role: str, gains: str, architecture: str,
     :class:`pneu_sim.model.rig.HoseLengths`; None: ``lines.yaml``'s) and ``seed`` (the scenario's:
     the rig's sensor noise of ``role`` is drawn from a stream derived from
     it) and ``supply_Pa`` (Pa absolute, the valve refitted at it,
-    :meth:`pneu_sim.control.scenario.Model.plant_parts`; None: ``plant.yaml``'s) choose the
+    :meth:`pneu_sim.config.loader.Model.plant_parts`; None: ``plant.yaml``'s) choose the
     simulated cylinder; they are ignored when ``driver`` is given.  ``motion``
-    (:data:`pneu_sim.control.scenario.MOTIONS`) is the operator's: both sides start where it starts
-    (:func:`pneu_sim.control.scenario.hand_motion`; ``press-hold`` presses on ``environment``, which the
+    (:data:`pneu_sim.config.scenario.MOTIONS`) is the operator's: both sides start where it starts
+    (:func:`pneu_sim.config.scenario.hand_motion`; ``press-hold`` presses on ``environment``, which the
     master then needs too).
 ``attempt_clock_ns`` as in :class:`ControlSide`.
 
@@ -353,14 +353,14 @@ def build_side(model: Model, role: str, gains: str, architecture: str,
         Unknown gain set, architecture or plant, or a bad hose length (naming the argument).
     """
     from pneu_sim.base.errors import ScenarioError
-    from pneu_sim.control.four_channel import ARCHITECTURES, FourChannelGains
+    from pneu_sim.config.registry import ARCHITECTURES, PLANTS
+    from pneu_sim.control.four_channel import FourChannelGains
+    from pneu_sim.control.tdpa import passivity_params
 
     if gains not in model.gain_sets:
         raise ScenarioError("gains", f"unknown gain set {gains!r}; choose one of {', '.join(sorted(model.gain_sets))}")
-    if architecture not in ARCHITECTURES:
-        raise ScenarioError("arch", f"unknown architecture {architecture!r}; choose one of {', '.join(ARCHITECTURES)}")
-    if plant not in PLANTS:
-        raise ScenarioError("plant", f"unknown plant {plant!r}; choose one of {', '.join(PLANTS)}")
+    ARCHITECTURES.entry(architecture, "arch")
+    PLANTS.entry(plant, "plant")
     problem = check_hose(hose_m)
     if problem:
         raise ScenarioError("hose", problem)
@@ -391,6 +391,6 @@ def build_side(model: Model, role: str, gains: str, architecture: str,
     rest = start if rest_position_m is None else rest_position_m
     period_s = model.period_ns / 1e9
     sup = supervisor_for(role, g, model.safety, model.cylinder.stroke_m, model.force_gain_N_per_V, expected_delay_ns,
-                     passivity=model.passivity, period_s=period_s,
+                     passivity=passivity_params(model) if g.passivity else None, period_s=period_s,
                      velocity_noise_m_per_s=reading_velocity_noise(model, plant, period_s))
     return driver, ControlSide(role, sup, rest, attempt_clock_ns=attempt_clock_ns)

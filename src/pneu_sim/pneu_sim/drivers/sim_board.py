@@ -144,7 +144,7 @@ class SimBoard:
 
 def command(argv: list[str] | None) -> int:
     from pneu_sim.base.errors import ScenarioError
-    from pneu_sim.control.scenario import load_model
+    from pneu_sim.config.loader import load_model
     from pneu_sim.model.hand import IntendedMotion
 
     parser = argparse.ArgumentParser(prog="python -m pneu_sim.sim_board", description=__doc__.split("\n\n")[0])

@@ -6,7 +6,7 @@ piston is held by the external force ``S (P_p^e - P_n^e)``.
 :func:`static_force_gain` is the force per volt of the blocked actuator there,
 the ``K_F`` of the 4-channel law (:mod:`pneu_sim.control.four_channel`).
 
-Model layer: the parameter loader (:mod:`pneu_sim.control.scenario`) needs ``K_F`` and
+Model layer: the parameter loader (:mod:`pneu_sim.config.scenario`) needs ``K_F`` and
 the tangent linearization (:mod:`pneu_sim.analysis.linearize`) builds on the set point,
 so both import this module rather than each other.
 """

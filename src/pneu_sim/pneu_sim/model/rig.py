@@ -15,7 +15,7 @@ the real rig has (``params/rig.yaml``, each value with its source there):
 The supply pressure is independent of the plant too: ``--supply P_PA``
 runs either at another supply than ``plant.yaml``'s 5.2 bar, with the
 valve's characteristic (``valve.yaml``'s physical model) refitted at that
-supply (:meth:`pneu_sim.control.scenario.Model.plant_parts`).  The paper's rig ran at 3 bar
+supply (:meth:`pneu_sim.config.loader.Model.plant_parts`).  The paper's rig ran at 3 bar
 (``--supply 3e5``).
 
 Hoses (:mod:`pneu_sim.model.lines`, ``params/lines.yaml``) are independent of the
@@ -25,7 +25,7 @@ set one side (:class:`HoseLengths`).  Beside an MRI room only the slave has
 them: its valves stay outside the shielded room, while the master sits with
 its valves at the operator's console.
 
-The controller's design figures (K_F of :attr:`pneu_sim.control.scenario.Model.force_gain_N_per_V`)
+The controller's design figures (K_F of :attr:`pneu_sim.config.loader.Model.force_gain_N_per_V`)
 stay those of the paper's model whatever the plant: a rig's controller is
 designed on the model its makers had, not on what they did not know.
 """
@@ -46,8 +46,6 @@ from pneu_sim.model.rig_sensors import SensorParams
 from pneu_sim.model.spool import ValveDynamics
 from pneu_sim.model.valve import ValvePolynomial
 
-PLANTS = ("paper", "rig")
-"""Plant names of ``--plant``."""
 MIN_SUPPLY_PA = 1.5e5
 """Lowest supply ``--supply`` accepts, Pa absolute (half a bar over the 1 bar exhaust)."""
 MAX_SUPPLY_PA = 1.0e6

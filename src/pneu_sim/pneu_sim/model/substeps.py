@@ -5,7 +5,7 @@ obstacle's body alone explicitly, with classical RK4; an element whose fastest r
 substep ``h`` leaves RK4's stability region blows up (a light body behind a stiff, damped obstacle did,
 silently).  :func:`required_substeps` gives the least count that keeps ``|lambda| h <= RK4_STEP_LIMIT``;
 :class:`pneu_sim.drivers.sim_plant.SimulatedCylinder` takes at least that many, and
-:func:`pneu_sim.control.scenario.load_model` refuses parameter files that would need more than ``MAX_SUBSTEPS``.
+:func:`pneu_sim.config.loader.load_model` refuses parameter files that would need more than ``MAX_SUBSTEPS``.
 """
 from __future__ import annotations
 

@@ -17,10 +17,8 @@ from pathlib import Path
 
 from pneu_msgs_py import cdr
 from pneu_msgs_py import topics as T
-from pneu_msgs_py.middleware import ParamSpec, publish_report
+from pneu_msgs_py.middleware import publish_report
 from pneu_msgs_py.node_runtime import (
-    START_AT_PARAMETER,
-    START_PARAMETER,
     DelayStats,
     LatencyTrace,
     LoopClock,
@@ -33,56 +31,15 @@ from pneu_msgs_py.node_runtime import (
     periodic_run,
     set_priorities,
 )
-from pneu_sim.control.four_channel import ARCHITECTURES
+from pneu_msgs_py.parameters import ParamSpec
+from pneu_sim.base.errors import ScenarioError
+from pneu_sim.config.loader import GainSet, load_model
+from pneu_sim.config.node_params import declarations, side_scenario
+from pneu_sim.control.four_channel import FourChannelGains
 from pneu_sim.control.safety import DEACTIVATED
-from pneu_sim.control.scenario import MOTIONS, load_model
 from pneu_sim.drivers.sides import build_side, open_driver
-from pneu_sim.model.environment import ENVIRONMENTS
-from pneu_sim.model.rig import MAX_HOSE_M, MAX_SUPPLY_PA, MIN_SUPPLY_PA, PLANTS
 
-_STAMP = struct.Struct("<iI")
-MAX_POSITION_GAIN = 1e4
-"""Largest C_y a node accepts, V/m (12x the paper's 800)."""
-MAX_FORCE_GAIN = 100.0
-"""Largest C_f a node accepts, V/N (25x the paper's 4)."""  # header.stamp right after the 4-byte CDR encapsulation header
-
-SIDE_PARAMETERS: tuple[ParamSpec, ...] = (
-    ParamSpec("params_dir", "", "model parameter directory ('' = the project's params/)"),
-    ParamSpec("gains", "sim", "gain set of control.yaml (sim: C_y = 800 V/m, C_f = 4 V/N; exp: 500 V/m, 0.5 V/N)"),
-    ParamSpec("arch", "4ch", "controller architecture", choices=tuple(ARCHITECTURES)),
-    ParamSpec("duration_s", 0.0, "run length, s (0: until stopped)", low=0.0, high=1e6),
-    START_PARAMETER,
-    START_AT_PARAMETER,
-    ParamSpec("rt_priority", 0, "SCHED_FIFO priority of the loop (middleware threads one above; 0: normal "
-              "scheduler)", low=0, high=98),
-    ParamSpec("expected_delay_s", 0.0, "one-way delay of the channel, s: samples older than this + "
-              "safety.stale_margin_s are stale", low=0.0, high=60.0),
-    ParamSpec("session", "", "the run's id (header.frame_id); samples of another session are rejected"),
-    ParamSpec("driver", "sim", "sim (the simulated cylinder) or serial:PORT (an analog I/O board)"),
-    ParamSpec("driver_timeout_s", 0.005, "longest wait for the board's reply, s; beyond it: driver fault, safe hold",
-              low=1e-4, high=1.0),
-    ParamSpec("plant", "paper", "simulated plant: paper (the paper's model) or rig (friction, leakage, sensors of "
-              "rig.yaml)", choices=PLANTS),
-    ParamSpec("hose_m", -1.0, f"length of this side's two hoses valve-chamber (simulated plant), m, in [0, {MAX_HOSE_M:g}] "
-              "(-1: the lengths of lines.yaml)", low=-1.0, high=MAX_HOSE_M),
-    ParamSpec("supply_Pa", -1.0, f"supply pressure of the simulated plant, Pa absolute, in [{MIN_SUPPLY_PA:g}, "
-              f"{MAX_SUPPLY_PA:g}], the valve refitted at it (-1: plant.yaml's)", low=-1.0, high=MAX_SUPPLY_PA),
-    ParamSpec("seed", 0, "the scenario's seed (the rig's sensor noise of this side is drawn from it)", low=0),
-    ParamSpec("motion", "cycle", "the operator's intended motion (simulated plant): cycle (hand.yaml's push to the "
-              "obstacle and back) or press-hold (both sides start at rest 5 mm before the environment's obstacle, the "
-              "hand presses with 3 N and holds)", choices=MOTIONS),
-    ParamSpec("environment", "stiff", "environment (environment.yaml): the slave's, and the obstacle a press-hold "
-              "motion presses on", choices=tuple(ENVIRONMENTS)),
-    ParamSpec("position_gain_V_per_m", -1.0, f"C_y, V/m, > 0 and at most {MAX_POSITION_GAIN:g} (-1: the gain set's); "
-              "changes while running, ramped in over gain_ramp_s; set it on both sides", read_only=False,
-              low=-1.0, high=MAX_POSITION_GAIN),
-    ParamSpec("force_gain_V_per_N", -1.0, f"C_f, V/N, > 0 and at most {MAX_FORCE_GAIN:g} (-1: the gain set's); changes "
-              "while running, ramped in over gain_ramp_s; set it on both sides", read_only=False,
-              low=-1.0, high=MAX_FORCE_GAIN),
-    ParamSpec("gain_ramp_s", 0.5, "a gain change moves linearly from the old value to the new over this time, s "
-              "(bumpless: the command moves by dC * error spread over it)", low=0.0, high=10.0),
-)
-"""Parameters of both side nodes: all read-only (they cannot change while running) but the two gains."""
+_STAMP = struct.Struct("<iI")  # header.stamp right after the 4-byte CDR encapsulation header
 
 
 class SideNode(NodeProcess):
@@ -95,8 +52,13 @@ class SideNode(NodeProcess):
     """
 
     role = "master"
-    PARAMETERS: tuple[ParamSpec, ...] = SIDE_PARAMETERS
-    """Every parameter of the node (a subclass adds its own)."""
+    PARAMETERS: tuple[ParamSpec, ...] = declarations("pneu_master")
+    """Every parameter of the node: the scenario's that reach its side and its own
+    (:func:`pneu_sim.config.node_params.declarations`); all read-only but the two gains."""
+
+    def __init_subclass__(cls, **kwargs: object) -> None:
+        super().__init_subclass__(**kwargs)
+        cls.PARAMETERS = declarations(f"pneu_{cls.role}")
 
     def __init__(self, argv: list[str]) -> None:
         super().__init__(f"pneu_{self.role}", argv, self.PARAMETERS)
@@ -108,23 +70,19 @@ class SideNode(NodeProcess):
         self.period_ns = model.period_ns
         self.session = p.str("session")
         self.start_mode = p.str("start")
-        environment = p.str("environment")
-        hose = p.float("hose_m")
-        if -1.0 < hose < 0.0:
-            raise NodeArgumentError(f"{self.name}: parameter hose_m: -1 (lines.yaml) or a length in "
-                                    f"[0, {MAX_HOSE_M:g}] m, got {hose!r}")
-        supply = p.float("supply_Pa")
-        if supply != -1.0 and supply < MIN_SUPPLY_PA:
-            raise NodeArgumentError(f"{self.name}: parameter supply_Pa: -1 (plant.yaml) or a pressure in "
-                                    f"[{MIN_SUPPLY_PA:g}, {MAX_SUPPLY_PA:g}] Pa, got {supply!r}")
+        p.str("gains", sorted(model.gain_sets))
+        try:
+            scenario = side_scenario(p.values, self.role)
+        except ScenarioError as exc:
+            raise NodeArgumentError(f"{self.name}: parameter {exc.argument}: {exc.reason}") from None
         self.driver, self.side = build_side(
-            model, self.role, p.str("gains", sorted(model.gain_sets)), p.str("arch"), environment,
+            model, self.role, scenario.gains, scenario.architecture, scenario.environment,
             expected_delay_ns=int(round(p.float("expected_delay_s") * 1e9)),
             driver=open_driver(p.str("driver"), p.float("driver_timeout_s"), model.valve.rated_input_V),
-            plant=p.str("plant"), hose_m=None if hose < 0 else hose, seed=p.int("seed"),
-            supply_Pa=None if supply == -1.0 else supply, motion=p.str("motion"))
-        self._model, self._arch = model, p.str("arch")
-        gain_set = model.gain_sets[p.str("gains")]
+            plant=scenario.plant, hose_m=scenario.hose_m, seed=scenario.seed, supply_Pa=scenario.supply_Pa,
+            motion=scenario.motion)
+        self._model, self._arch = model, scenario.architecture
+        gain_set = model.gain_sets[scenario.gains]
         self._gain_ramp_ns = int(round(p.float("gain_ramp_s") * 1e9))
         self._gains = {"position_gain_V_per_m": gain_set.position_gain_V_per_m,
                        "force_gain_V_per_N": gain_set.force_gain_V_per_N}
@@ -242,8 +200,6 @@ class SideNode(NodeProcess):
                 self.trace.save()
 
     def _preset(self, gains: dict[str, float]):
-        from pneu_sim.control.four_channel import FourChannelGains, GainSet
-
         return FourChannelGains.preset(self._arch, GainSet(gains["position_gain_V_per_m"], gains["force_gain_V_per_N"]),
                                        self._model.valve.rated_input_V, self._model.force_gain_N_per_V)
 

@@ -46,7 +46,7 @@ from __future__ import annotations
 from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
-    from pneu_sim.control.scenario import Model
+    from pneu_sim.config.loader import Model
 
 import argparse
 import dataclasses
@@ -340,7 +340,7 @@ def command(argv: list[str] | None) -> int:
     parser.add_argument("--json", action="store_true", help="print the rows as JSON")
     parser.add_argument("--plot", default=None, metavar="FILE.png", help="draw the figure")
     args = parser.parse_args(argv)
-    from pneu_sim.control.scenario import load_model
+    from pneu_sim.config.loader import load_model
     from pneu_sim.model.rig import check_hose
 
     delays = tuple(parse_delays(args.delays))

@@ -22,7 +22,7 @@ import math
 from collections.abc import Sequence
 from typing import Any
 
-from pneu_sim.control.scenario import Model
+from pneu_sim.config.loader import Model
 
 
 def _radius(model: Model, environment: str, gains: str, architecture: str, delay_s: float, plant: str,

@@ -45,7 +45,7 @@ from __future__ import annotations
 from typing import TYPE_CHECKING
 
 if TYPE_CHECKING:
-    from pneu_sim.control.scenario import Model
+    from pneu_sim.config.loader import Model
 
 import argparse
 import dataclasses
@@ -127,7 +127,7 @@ def rig_variant(model: Model, *, friction: float = 1.0, leakage: bool = True, se
 
 def with_gains(model: Model, position_gain_V_per_m: float, force_gain_V_per_N: float) -> tuple[object, str]:
     """``(model, name)`` with an extra gain set ``name`` holding these gains."""
-    from pneu_sim.control.four_channel import GainSet
+    from pneu_sim.config.loader import GainSet
 
     name = f"C_y={position_gain_V_per_m:g},C_f={force_gain_V_per_N:g}"
     sets = dict(model.gain_sets)
@@ -160,7 +160,7 @@ def scenario_run(model: Model, environment: str, delay_s: float, *, architecture
                  plant: str = "rig", hose_m: float | None = None, jitter_s: float = 0.0, loss: float = 0.0,
                  seed: int = 0) -> dict:
     """The whole scenario (approach, press, release): metrics, drift and the dissipated energies."""
-    from pneu_sim.control.scenario import Scenario
+    from pneu_sim.config.scenario import Scenario
     from pneu_sim.studies.simulate import Simulation
 
     sc = Scenario(environment, delay_s, gains=gains, architecture=architecture, plant=plant, hose_m=hose_m,
@@ -599,7 +599,7 @@ def _diagnose_command(args, json_safe) -> int:
 
 def command(argv: list[str] | None) -> int:
     from pneu_sim.base.cli import json_safe
-    from pneu_sim.control.scenario import load_model
+    from pneu_sim.config.loader import load_model
 
     parser = argparse.ArgumentParser(prog="python -m pneu_sim.rig_study", description=__doc__.split("\n\n")[0])
     parser.add_argument("--params-dir", default=None)

@@ -48,16 +48,11 @@ from pneu_sim.analysis import metrics as M
 from pneu_sim.analysis.plots import plot_run
 from pneu_sim.base.cli import check_writable, run_command
 from pneu_sim.base.errors import ScenarioError
-from pneu_sim.control.delay import DelayLine
-from pneu_sim.control.scenario import (
-    Model,
-    Scenario,
-    add_arguments,
-    default_bag_dir,
-    load_model,
-    scenario_from_args,
-    scenario_yaml,
-)
+from pneu_sim.config.loader import Model, load_model
+from pneu_sim.config.record import scenario_yaml
+from pneu_sim.config.scenario import Scenario, add_arguments, default_bag_dir, scenario_from_args
+from pneu_sim.control.delay import ChannelParams, DelayLine
+from pneu_sim.control.four_channel import law_record
 from pneu_sim.drivers.driver import Sensors
 from pneu_sim.drivers.sides import ControlSide, Remote, build_side
 from pneu_sim.drivers.sim_plant import SimulatedCylinder
@@ -162,8 +157,8 @@ class Simulation:
                                                  **plant)
         self.mode_log: list[tuple[int, str, str]] = []  # (t_ns, role, mode) at each change
         rng_ms, rng_sm = (np.random.default_rng(s) for s in np.random.SeedSequence(scenario.seed).spawn(2))
-        self.to_slave: DelayLine[Remote] = DelayLine(scenario.channel, rng_ms)
-        self.to_master: DelayLine[Remote] = DelayLine(scenario.channel, rng_sm)
+        self.to_slave: DelayLine[Remote] = DelayLine(ChannelParams.of(scenario), rng_ms)
+        self.to_master: DelayLine[Remote] = DelayLine(ChannelParams.of(scenario), rng_sm)
         self.period_ns = model.period_ns
         self.steps = int(round(scenario.duration_s * 1e9 / self.period_ns))
 
@@ -189,7 +184,8 @@ class Simulation:
             fp = cdr.fluid_pressure_serializer()
             f64, b8 = cdr.serialize_float64, cdr.serialize_bool
             write = bag.write  # type: ignore[attr-defined]
-            write(T.SCENARIO, 0, cdr.serialize_string(scenario_yaml(self.scenario, self.model)))
+            law = law_record(self.model, self.scenario.architecture, self.scenario.gains)
+            write(T.SCENARIO, 0, cdr.serialize_string(scenario_yaml(self.scenario, self.model, law)))
         counts[T.SCENARIO] += 1
         every = max(1, n // 100)
         status_every = max(1, int(round(STATUS_PERIOD_S * 1e9 / period)))
@@ -339,7 +335,7 @@ def command(argv: list[str] | None) -> int:
     args = parser.parse_args(argv)
     scenario = scenario_from_args(args)
     model = load_model(args.params_dir)
-    model.controller(scenario)  # validates --gains before anything is written
+    law_record(model, scenario.architecture, scenario.gains)  # validates --gains before anything is written
     out = None if args.no_bag else (args.out if args.out is not None else default_bag_dir(scenario, "sim_"))
     if out is not None and out.exists():
         raise ScenarioError("--out", f"{out} exists; choose a new directory")

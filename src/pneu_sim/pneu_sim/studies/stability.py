@@ -54,15 +54,15 @@ import numpy as np
 
 from pneu_sim.base.cli import parse_delays, run_command
 from pneu_sim.base.errors import ScenarioError
-from pneu_sim.control.four_channel import PASSIVITY_ARCHITECTURES, law_of
-from pneu_sim.control.scenario import (  # noqa: F401  (the press-hold motion's points, named here too)
+from pneu_sim.config.loader import Model
+from pneu_sim.config.scenario import (  # noqa: F401  (the press-hold motion's points, named here too)
     APPROACH_M,
     PRESS_FORCE_N,
     RISE_S,
-    Model,
     Scenario,
     press_points,
 )
+from pneu_sim.control.four_channel import PASSIVITY_ARCHITECTURES, controller_gains, law_of
 
 
 def _side(model: Model, y_m: float, load: tuple[float, float, float], sensor: str):
@@ -129,7 +129,7 @@ def closed_loop(model: Model, environment: str, gains: str, architecture: str, d
     if architecture in PASSIVITY_ARCHITECTURES:
         raise ScenarioError("--arch", f"{architecture} switches its damping by the energy it observes: no linear model "
                             "(the simulator sweep covers it)")
-    g = model.controller(Scenario(environment, 0.0, gains=gains, architecture=architecture))
+    g = controller_gains(model, Scenario(environment, 0.0, gains=gains, architecture=architecture).architecture, gains)
     h, e = model.hand, model.environments[environment]
     if e.is_free:
         raise ScenarioError("--env", "the contact analysis needs soft or stiff")
@@ -375,7 +375,7 @@ def largest_stable_delay_continuous(model: Model, environment: str, gains: str, 
 
 # --- the prediction checked on the simulator ----------------------------------------------------
 
-# Persistent-contact runs (the press-hold motion of pneu_sim.control.scenario): start APPROACH_M before the
+# Persistent-contact runs (the press-hold motion of pneu_sim.config.scenario): start APPROACH_M before the
 # obstacle, then press on it with PRESS_FORCE_N.
 LAST_S = 1.0  # s: the end of a held-contact run over which the contact fraction is given
 
@@ -391,7 +391,7 @@ def contact_run(model: Model, environment: str, gains: str, delay_s: float, *, a
     in contact while the loop settles or does not (:func:`press_points`).  Default length
     ``8 s + 12 T_d`` (six round trips after the impact).  ``plant``,
     ``hose_m`` (:mod:`pneu_sim.model.rig`), ``seed``, ``jitter_s`` and ``loss`` as in
-    :class:`pneu_sim.control.scenario.Scenario`.  ``reference``: another intended motion of the hand
+    :class:`pneu_sim.config.scenario.Scenario`.  ``reference``: another intended motion of the hand
     (``t -> (m, m/s)``) instead of that press and hold.
     """
     from pneu_sim.drivers.sim_plant import simulated_cylinder
@@ -500,7 +500,7 @@ def with_force_gain(model: Model, position_gain_V_per_m: float, force_gain_V_per
     """``model`` with a gain set ``C_f=<value>`` of these two gains, and its name."""
     import dataclasses
 
-    from pneu_sim.control.four_channel import GainSet
+    from pneu_sim.config.loader import GainSet
 
     name = f"C_f={force_gain_V_per_N:g}"
     gs = dict(model.gain_sets)
@@ -599,7 +599,7 @@ def contact_stability(model: Model, environment: str, gains: str, delays: list[f
 def command(argv: list[str] | None) -> int:
     from pneu_sim.analysis.metrics import oscillation_text
     from pneu_sim.base.cli import check_writable, json_safe
-    from pneu_sim.control.scenario import load_model
+    from pneu_sim.config.loader import load_model
 
     parser = argparse.ArgumentParser(prog="python -m pneu_sim.stability", description=__doc__.split("\n\n")[0])
     parser.add_argument("--env", default="stiff", help="soft or stiff")
@@ -630,8 +630,9 @@ def command(argv: list[str] | None) -> int:
         except ValueError:
             raise ScenarioError("--hose", f"not a number: {args.hose!r}") from None
     model = load_model(args.params_dir)
-    model.controller(Scenario(args.env, 0.0, gains=args.gains, architecture=args.arch, plant=args.plant,
-                              hose_m=hose))
+    scenario = Scenario(args.env, 0.0, gains=args.gains, architecture=args.arch, plant=args.plant, hose_m=hose)
+    controller_gains(model, scenario.architecture, scenario.gains)
+
     def progress(fraction: float) -> None:  # on stderr, with --json too
         print(f"simulated {100 * fraction:5.1f} % of the sweep", file=sys.stderr, flush=True)
 

@@ -110,9 +110,9 @@ def cells(axes: dict[str, list[Any]]) -> list[dict[str, Any]]:
 
 def check_axes(axes: dict[str, list[Any]], model: Any) -> None:
     """Refuse (exit 2, naming the flag) a value no cell can run with."""
-    from pneu_sim.control.four_channel import ARCHITECTURES
+    from pneu_sim.config.registry import ARCHITECTURES, PLANTS
     from pneu_sim.model.environment import ENVIRONMENTS
-    from pneu_sim.model.rig import MAX_HOSE_M, PLANTS
+    from pneu_sim.model.rig import MAX_HOSE_M
 
     choices = {"environment": [e for e in ENVIRONMENTS if e != "free"], "architecture": list(ARCHITECTURES),
                "gains": sorted(model.gain_sets), "plant": list(PLANTS)}
@@ -173,7 +173,7 @@ _MODELS: dict[str | None, Any] = {}
 def _model(params_dir: str | None) -> Any:
     """The model of ``params_dir``, loaded once per worker process."""
     if params_dir not in _MODELS:
-        from pneu_sim.control.scenario import load_model
+        from pneu_sim.config.loader import load_model
 
         _MODELS[params_dir] = load_model(params_dir)
     return _MODELS[params_dir]
@@ -455,7 +455,7 @@ def command(argv: list[str] | None) -> int:
         # the file's axes first, checked as its keys; then the flags given, checked as flags
         spec_axes = parse_axes({a: spec_texts.get(a, DEFAULTS[a]) for a in AXES}, str(args.spec))
     axes = parse_axes({a: given[a] if given[a] is not None else spec_texts.get(a, DEFAULTS[a]) for a in AXES})
-    from pneu_sim.control.scenario import load_model
+    from pneu_sim.config.loader import load_model
 
     model = load_model(args.params_dir)
     if spec_axes is not None:

@@ -43,7 +43,7 @@ from __future__ import annotations
 from typing import TYPE_CHECKING
 
 if TYPE_CHECKING:
-    from pneu_sim.control.scenario import Model
+    from pneu_sim.config.loader import Model
 
 import argparse
 import json
@@ -234,7 +234,7 @@ def predicted_hybrid(model: Model, gains, delay_s: float, frequencies_Hz: np.nda
 
     Parameters
     ----------
-    model : pneu_sim.control.scenario.Model
+    model : pneu_sim.config.loader.Model
     gains : pneu_sim.control.four_channel.FourChannelGains
     delay_s : float
         One-way delay, s.
@@ -341,7 +341,7 @@ def run_experiments(model: Model, gains: str, delay_s: float, *, architecture: s
     """The slave-free and master-locked experiments on the nonlinear simulator."""
     import dataclasses
 
-    from pneu_sim.control.scenario import Scenario
+    from pneu_sim.config.scenario import Scenario
     from pneu_sim.drivers.sim_plant import SimulatedCylinder
     from pneu_sim.model.hand import HandParams
     from pneu_sim.studies.simulate import Simulation
@@ -413,9 +413,10 @@ class Comparison:
 
 def compare(model: Model, gains: str, delay_s: float, *, architecture: str = "4ch", rig: Rig = Rig()) -> Comparison:
     """Identify H on the simulator and compute both predictions at the same lines."""
-    from pneu_sim.control.scenario import Scenario
+    from pneu_sim.config.scenario import Scenario
+    from pneu_sim.control.four_channel import controller_gains
 
-    fg = model.controller(Scenario("free", delay_s, gains=gains, architecture=architecture))
+    fg = controller_gains(model, Scenario("free", delay_s, gains=gains, architecture=architecture).architecture, gains)
     free, locked, exc = run_experiments(model, gains, delay_s, architecture=architecture, rig=rig)
     ident = identify_hybrid(free, locked, exc, rig.periods)
     f = ident.frequencies_Hz
@@ -427,7 +428,7 @@ def compare(model: Model, gains: str, delay_s: float, *, architecture: str = "4c
 
 
 def command(argv: list[str] | None) -> int:
-    from pneu_sim.control.scenario import load_model
+    from pneu_sim.config.loader import load_model
 
     parser = argparse.ArgumentParser(prog="python -m pneu_sim.transparency", description=__doc__.split("\n\n")[0])
     parser.add_argument("--gains", default="sim")
@@ -449,7 +450,7 @@ def command(argv: list[str] | None) -> int:
     if args.gains not in model.gain_sets:
         raise ScenarioError("--gains", f"unknown gain set {args.gains!r}; choose one of "
                             f"{', '.join(sorted(model.gain_sets))}")
-    from pneu_sim.control.scenario import Scenario
+    from pneu_sim.config.scenario import Scenario
 
     Scenario("free", delay, gains=args.gains, architecture=args.arch)
     cmp = compare(model, args.gains, delay, architecture=args.arch)

@@ -24,7 +24,7 @@ from __future__ import annotations
 from typing import TYPE_CHECKING
 
 if TYPE_CHECKING:
-    from pneu_sim.control.scenario import Model
+    from pneu_sim.config.loader import Model
 
 import argparse
 import dataclasses
@@ -35,6 +35,7 @@ from dataclasses import dataclass
 
 from pneu_sim.base.cli import json_safe, run_command
 from pneu_sim.base.errors import ScenarioError
+from pneu_sim.control.tdpa import PARAMS_SECTION, passivity_params
 from pneu_sim.studies.rig_study import FINGERTIP_FAILURE_DELAY_S
 
 
@@ -126,7 +127,7 @@ def cost(rows: list[dict], reference: list[dict]) -> float:
 
 
 def _with(model: Model, **changes):
-    return dataclasses.replace(model, passivity=dataclasses.replace(model.passivity, **changes))
+    return model.with_law_params(PARAMS_SECTION, **changes)
 
 
 def _candidates(grid: dict) -> list[dict]:
@@ -147,7 +148,7 @@ def tune(model: Model, cases=TUNING_SET, jobs: int | None = None, progress=lambd
     """Both stages on ``cases`` (module docstring): every candidate's cost and the chosen values."""
     from pneu_sim.base.parallel import executor
 
-    current = dataclasses.asdict(model.passivity)
+    current = dataclasses.asdict(passivity_params(model))
     with executor(jobs) as pool:
         ref_f = [pool.submit(evaluate, model, c, "4ch") for c in cases]
         stage1 = [(p, [pool.submit(evaluate, _with(model, **p), c, "tdpa") for c in cases])
@@ -219,7 +220,7 @@ def command(argv: list[str] | None) -> int:
     args = parser.parse_args(argv)
     if args.jobs is not None and args.jobs < 1:
         raise ScenarioError("--jobs", f"must be >= 1, got {args.jobs}")
-    from pneu_sim.control.scenario import load_model
+    from pneu_sim.config.loader import load_model
 
     model = load_model(args.params_dir)
     def say(s: str) -> None:

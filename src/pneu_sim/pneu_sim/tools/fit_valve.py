@@ -136,7 +136,7 @@ def draw_error_map(report: FitReport, u: np.ndarray, pressure: np.ndarray, q: np
 
 
 def _fit_problem(poly: ValvePolynomial, pressure: np.ndarray) -> str | None:
-    from pneu_sim.control.scenario import valve_problem
+    from pneu_sim.config.loader import valve_problem
     from pneu_sim.model.plant import CylinderParams
 
     lo, hi = float(pressure.min()), float(pressure.max())

@@ -44,22 +44,19 @@ from typing import Any
 
 from pneu_sim.base.cli import check_writable, run_command
 from pneu_sim.base.errors import ScenarioError
-from pneu_sim.control.scenario import (
-    Scenario,
-    add_arguments,
-    default_bag_dir,
-    load_model,
-    scenario_from_args,
-    scenario_yaml,
-)
+from pneu_sim.config.loader import load_model
+from pneu_sim.config.node_params import on_both_hosts
+from pneu_sim.config.record import scenario_yaml
+from pneu_sim.config.scenario import Scenario, add_arguments, default_bag_dir, scenario_from_args
+from pneu_sim.control.four_channel import law_record
 from pneu_sim.tools.orchestrate import DEFAULT_RT_PRIORITY, EXIT_TIMEOUT_S, RunError, node_commands
 
 ROLES = ("slave", "master")
 WAIT_S = 120.0
 """Default of ``--wait``: how long a host waits for the other one (its nodes configured and matched), s."""
-ON_BOTH_HOSTS = ("gains", "arch", "duration_s", "expected_delay_s", "session", "plant", "seed", "supply_Pa")
+ON_BOTH_HOSTS = on_both_hosts()
 """The master's parameters the slave's host checks against its own scenario (the rest is the host's own:
-driver, priorities, parameter directory)."""
+driver, priorities, parameter directory, the side's hoses)."""
 
 
 def host_environment(domain: int, profile: Path, base: dict[str, str] | None = None) -> dict[str, str]:
@@ -195,7 +192,7 @@ class HostRun:
 
 def node_parameters_of(scenario: Scenario, params_dir: str, session: str, rt_priority: int) -> dict[str, dict]:
     """The scenario's values of :data:`ON_BOTH_HOSTS` per side (what the two hosts must agree on)."""
-    from pneu_sim.control.node_params import node_parameters
+    from pneu_sim.config.node_params import node_parameters
 
     params = node_parameters(scenario, params_dir=params_dir, session=session, start="lifecycle",
                              rt_priority=rt_priority)
@@ -212,7 +209,7 @@ def run_host(role: str, scenario: Scenario, model: Any, *, session: str, interfa
         profile = Path(tmp) / "fastdds.xml"
         profile.write_text(profile_xml(interface, peers))
         scen_file = Path(tmp) / "scenario.yaml"
-        scen_file.write_text(scenario_yaml(scenario, model))
+        scen_file.write_text(scenario_yaml(scenario, model, law_record(model, scenario.architecture, scenario.gains)))
         env = host_environment(domain, profile)
         run = HostRun(role, scenario, model.source, session, env, bag, scen_file, rt_priority, driver,
                       driver_timeout_s, wait_s, progress)
@@ -309,7 +306,7 @@ def command(argv: list[str] | None) -> int:
         raise ScenarioError("--session", "must not be empty")
     scenario = scenario_from_args(args)
     model = load_model(args.params_dir)
-    model.controller(scenario)
+    law_record(model, scenario.architecture, scenario.gains)
     from pneu_sim.tools.coordination import check_rmw
 
     check_rmw()

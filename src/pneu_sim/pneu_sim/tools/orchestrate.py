@@ -32,7 +32,7 @@ from __future__ import annotations
 from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
-    from pneu_sim.control.scenario import Model
+    from pneu_sim.config.loader import Model
 
 import argparse
 import ctypes
@@ -54,14 +54,10 @@ from pneu_msgs_py.node_runtime import TEARDOWN_TIMEOUT_MARK, TEARDOWN_TIMEOUT_S,
 from pneu_sim.analysis import metrics as M
 from pneu_sim.base.cli import check_writable, run_command
 from pneu_sim.base.errors import PneuError, ScenarioError
-from pneu_sim.control.scenario import (
-    Scenario,
-    add_arguments,
-    default_bag_dir,
-    load_model,
-    scenario_from_args,
-    scenario_yaml,
-)
+from pneu_sim.config.loader import load_model
+from pneu_sim.config.record import scenario_yaml
+from pneu_sim.config.scenario import Scenario, add_arguments, default_bag_dir, scenario_from_args
+from pneu_sim.control.four_channel import law_record
 from pneu_sim.model.params import read_parameter_file
 from pneu_sim.tools import coordination as C
 
@@ -285,14 +281,14 @@ def node_commands(scenario: Scenario, params_dir: str, bag: Path, scenario_file:
                   rt_priority: int = 0, session: str = "", drivers: dict[str, str] | None = None,
                   driver_timeout_s: float = 0.005, start: str = "lifecycle") -> list[Child]:
     """The four processes of a run, in start order; the nodes' parameters from
-    :func:`pneu_sim.control.node_params.node_parameters` (the launch file's map too), started by
+    :func:`pneu_sim.config.node_params.node_parameters` (the launch file's map too), started by
     ``start`` (``lifecycle``: driven through the lifecycle services, :mod:`pneu_sim.tools.coordination`).
 
     The parameter file comes first: rcl lets the node's section of a file
     override ``-p`` values given before the file (they land in ``/**``), so
     every ``-p`` follows it.
     """
-    from pneu_sim.control.node_params import node_parameters
+    from pneu_sim.config.node_params import node_parameters
 
     py = [sys.executable, "-m"]
     p = param_arg
@@ -368,7 +364,8 @@ class Orchestrator:
         self.bag.parent.mkdir(parents=True, exist_ok=True)
         with tempfile.TemporaryDirectory(prefix="pneu_orch_") as tmp:
             scen_file = Path(tmp) / "scenario.yaml"
-            scen_file.write_text(scenario_yaml(self.scenario, model))
+            law = law_record(model, self.scenario.architecture, self.scenario.gains)
+            scen_file.write_text(scenario_yaml(self.scenario, model, law))
             self.children = node_commands(self.scenario, self.params_dir, self.bag, scen_file, self.rt_priority,
                                           self.session, self.drivers, self.driver_timeout_s, start="lifecycle")
             nodes = [c.name for c in self.children]
@@ -585,7 +582,7 @@ def command(argv: list[str] | None) -> int:
             raise ScenarioError("--allow-exit", f"{name!r}: only pneu_channel and pneu_recorder may be allowed to exit")
     scenario = scenario_from_args(args)
     model = load_model(args.params_dir)
-    model.controller(scenario)
+    law_record(model, scenario.architecture, scenario.gains)
     C.check_rmw()
     teleop = Path(model.source) / "teleop.yaml"
     for node in ("pneu_recorder", "pneu_channel", "pneu_slave", "pneu_master"):

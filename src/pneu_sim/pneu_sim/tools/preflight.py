@@ -44,7 +44,7 @@ import numpy as np
 
 from pneu_sim.base.cli import run_command
 from pneu_sim.base.errors import ScenarioError
-from pneu_sim.control.scenario import load_model
+from pneu_sim.config.loader import load_model
 
 RATE_HZ = 500.0
 MAX_LOSS = 0.05

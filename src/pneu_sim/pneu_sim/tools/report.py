@@ -29,7 +29,7 @@ from __future__ import annotations
 from typing import TYPE_CHECKING
 
 if TYPE_CHECKING:
-    from pneu_sim.control.scenario import Model
+    from pneu_sim.config.loader import Model
 
 import argparse
 import json
@@ -74,7 +74,7 @@ def _progress(step: str) -> None:
 
 def _scenarios(model: Model, out: Path) -> list[dict]:
     from pneu_sim.analysis.plots import plot_run
-    from pneu_sim.control.scenario import Scenario
+    from pneu_sim.config.scenario import Scenario
     from pneu_sim.studies.simulate import Simulation
 
     rows = []
@@ -193,7 +193,7 @@ def _beyond_figures(model: Model, out: Path) -> dict:
 
     from pneu_sim.analysis.bagdata import mode_timeline, passivity_observer
     from pneu_sim.analysis.plots import plot_contact_pair, plot_energy, plot_run
-    from pneu_sim.control.scenario import Scenario
+    from pneu_sim.config.scenario import Scenario
     from pneu_sim.studies import rig_study as R
     from pneu_sim.studies.simulate import Simulation, simulate
     from pneu_sim.studies.stability import contact_run
@@ -811,7 +811,7 @@ def make_report(out: Path, params_dir: str | None = None, jobs: int | None = Non
     (:func:`write_replacing`); an existing ``out`` is replaced only if it is
     empty or carries :data:`MARKER`.
     """
-    from pneu_sim.control.scenario import load_model
+    from pneu_sim.config.loader import load_model
 
     out = Path(out)
     _check_out(out)

@@ -9,7 +9,7 @@ Samples :func:`pneu_sim.model.valve.physical_flow` with the parameters of
 result is the input of :mod:`pneu_sim.tools.fit_valve`; a measured table of a real
 valve, in the same CSV columns, replaces it.  ``--supply`` samples the same
 valve at another supply pressure (the simulator's ``--supply`` refits in
-memory the same way, :meth:`pneu_sim.control.scenario.Model.plant_parts`).
+memory the same way, :meth:`pneu_sim.config.loader.Model.plant_parts`).
 """
 from __future__ import annotations
 
