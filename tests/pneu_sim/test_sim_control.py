@@ -4,7 +4,7 @@ from __future__ import annotations
 import pytest
 
 from pneu_sim.config.loader import GainSet
-from pneu_sim.control.four_channel import ARCHITECTURES, FourChannelGains, master_command, slave_command
+from pneu_sim.control.four_channel import PRESETS, FourChannelGains, master_command, slave_command
 from pneu_sim.model.params import InvalidField
 
 SIM = GainSet(800.0, 4.0)
@@ -48,7 +48,7 @@ def test_saturation(g: FourChannelGains) -> None:
     assert master_command(g, 0.1, 0.0, 0.0, 0.0) == -10.0
 
 
-@pytest.mark.parametrize("arch", ARCHITECTURES)
+@pytest.mark.parametrize("arch", PRESETS)
 def test_presets_exist(arch: str) -> None:
     g = FourChannelGains.preset(arch, SIM, 10.0, KF)
     assert g.c1 == 800.0 and g.cs == 800.0  # the slave always tracks the master

@@ -35,7 +35,7 @@ from paper_fingerprint import (
 from pneu_sim.base.errors import ScenarioError
 from pneu_sim.config.record import scenario_yaml
 from pneu_sim.config.scenario import Scenario
-from pneu_sim.control.four_channel import law_record
+from pneu_sim.control.law import law_record
 from pneu_sim.drivers.sides import build_side
 from pneu_sim.drivers.sim_plant import SimulatedCylinder, cylinder_options
 from pneu_sim.model import kernel, leakage, lines
@@ -261,7 +261,7 @@ def test_build_side_takes_the_plant_and_the_hose(model) -> None:
     drv, side = build_side(model, "slave", "exp", "4ch", "stiff", plant="rig", hose_m=5.0, seed=3)
     assert drv.line_segments[0] > 0 and drv._sensors is not None and drv._rig[kernel.R_FRICTION] == 1.0
     drv, side = build_side(model, "master", "exp", "tdpa")
-    assert drv.line_segments == (0, 0) and drv._sensors is None and side.energy
+    assert drv.line_segments == (0, 0) and drv._sensors is None and side.layout.joints
     for kwargs, arg in (({"plant": "lab"}, "plant"), ({"hose_m": -1.0}, "hose"), ({"seed": -2}, "seed")):
         with pytest.raises(ScenarioError, match=f"argument {arg}"):
             build_side(model, "slave", "exp", "4ch", "stiff", **kwargs)

@@ -9,7 +9,9 @@ import pytest
 
 from pneu_msgs_py.msg import Header, JointState, Time
 from pneu_sim.config.scenario import Scenario
-from pneu_sim.control.four_channel import controller_gains
+from pneu_sim.control.four_channel import FourChannel
+from pneu_sim.control.law import Remote
+from pneu_sim.control.law import linear_gains as controller_gains
 from pneu_sim.control.safety import (
     REJECT_REASONS,
     SlaveSupervisor,
@@ -17,7 +19,6 @@ from pneu_sim.control.safety import (
     remote_from_joint_state,
     supervisor_for,
 )
-from pneu_sim.control.tdpa import passivity_params
 from pneu_sim.studies.simulate import Simulation
 
 MS = 1_000_000
@@ -29,9 +30,18 @@ def gains(model):
     return controller_gains(model, "4ch", "sim")
 
 
+def _r(position_m: float, force_N: float) -> Remote:
+    """The other side's sample in use: at ``position_m`` (m) with ``force_N`` (N), at rest."""
+    return Remote(0, position_m, 0.0, force_N)
+
+
+def _law(role, gains):
+    return FourChannel(role, gains, "4ch", "4ch")
+
+
 def _sup(model, gains, role="slave", delay_ms=100):
-    return supervisor_for(role, gains, model.safety, model.cylinder.stroke_m, model.force_gain_N_per_V,
-                      delay_ms * MS)
+    return supervisor_for(role, _law(role, gains), model.safety, model.cylinder.stroke_m, model.force_gain_N_per_V,
+                          delay_ms * MS)
 
 
 # --- every check, each with the one input that trips it -------------------------------------
@@ -81,7 +91,7 @@ def test_rejected_samples_never_reach_the_command(model, gains):
 
     side = ControlSide("slave", _sup(model, gains), 0.05)
     assert side.receive(Remote(1_000 * MS, 0.06, 0.0, 2.0), 1_050 * MS)
-    good = dataclasses.replace(side.remote)
+    good = side.remote  # an immutable tuple: a rejected sample cannot have changed it
     for bad in (Remote(1_010 * MS, math.nan, 0.0, 0.0), Remote(1_010 * MS, 0.06, 0.0, 1e6),
                 Remote(5_000 * MS, 0.06, 0.0, 0.0)):
         assert not side.receive(bad, 1_060 * MS)
@@ -103,7 +113,7 @@ def test_slave_enters_safe_hold_within_timeout_plus_one_period(model, gains):
     t = last
     while sup.mode == "running":
         t += PERIOD
-        sup.command(t, 0.05, 0.0, 0.05, 0.0)
+        sup.command(t, 0.05, 0.0, _r(0.05, 0.0))
     assert timeout < t - last <= timeout + PERIOD
     assert sup.state.reason == "timeout"
 
@@ -111,7 +121,7 @@ def test_slave_enters_safe_hold_within_timeout_plus_one_period(model, gains):
 def test_start_up_grace_is_one_delay_plus_the_timeout(model, gains):
     sup = _sup(model, gains, delay_ms=100)
     for k in range(int((0.1 + model.safety.timeout_s) * 1e9 / PERIOD)):
-        sup.command(k * PERIOD, 0.05, 0.0, 0.05, 0.0)
+        sup.command(k * PERIOD, 0.05, 0.0, _r(0.05, 0.0))
     assert sup.mode == "running"
     sup.command(int(0.21e9), 0.05, 0.0, 0.05, 0.0)
     assert sup.mode == "safe_hold"
@@ -123,13 +133,13 @@ def test_stale_samples_do_not_feed_the_watchdog(model, gains):
     for k in range(200):  # every sample 300 ms old: all stale
         t = k * PERIOD
         sup.accept(0.05, 0.0, 0.0, t - 300 * MS, t)
-        sup.command(t, 0.05, 0.0, 0.05, 0.0)
+        sup.command(t, 0.05, 0.0, _r(0.05, 0.0))
     assert sup.mode == "safe_hold" and sup.state.rejected["stale"] == 200
 
 
 def test_safe_hold_caps_the_actuator_force(model, gains):
     sup = _sup(model, gains, delay_ms=0)
-    sup.command(0, 0.05, 0.0, 0.05, 0.0)
+    sup.command(0, 0.05, 0.0, _r(0.05, 0.0))
     sup.command(int(1e9), 0.05, 0.0, 0.05, 0.0)
     assert sup.mode == "safe_hold"
     u = sup.command(int(1e9) + PERIOD, 0.03, 0.0, 0.09, 50.0)  # 20 mm off the hold, remote ignored
@@ -139,9 +149,9 @@ def test_safe_hold_caps_the_actuator_force(model, gains):
 
 def test_re_enable_needs_fresh_samples_and_ramps_without_a_jump(model, gains):
     sup = _sup(model, gains, delay_ms=0)
-    sup.command(0, 0.05, 0.0, 0.05, 0.0)
+    sup.command(0, 0.05, 0.0, _r(0.05, 0.0))
     t = int(1e9)
-    sup.command(t, 0.05, 0.0, 0.05, 0.0)
+    sup.command(t, 0.05, 0.0, _r(0.05, 0.0))
     assert sup.mode == "safe_hold"
     assert not sup.request_enable(t)  # no fresh sample: refused
     assert sup.state.enable_refused == 1
@@ -154,7 +164,7 @@ def test_re_enable_needs_fresh_samples_and_ramps_without_a_jump(model, gains):
         sup.accept(y_m, 0.0, 1.0, t, t)
         if k == 5:
             assert sup.request_enable(t)
-        u = sup.command(t, y_s, 0.5, y_m, 1.0)
+        u = sup.command(t, y_s, 0.5, _r(y_m, 1.0))
         if u_prev is not None:
             jumps.append(abs(u - u_prev))
         u_prev = u
@@ -169,20 +179,20 @@ def test_master_fades_force_feedback_out_and_back_in(model, gains):
     sup = _sup(model, gains, role="master", delay_ms=0)
     t = 0
     sup.accept(0.05, 0.0, 10.0, t, t)
-    full = sup.command(t, 0.05, 0.0, 0.05, 1.0)
+    full = sup.command(t, 0.05, 0.0, _r(0.05, 1.0))
     assert full == pytest.approx(-gains.c2 * 1.0)
     fade = int(model.safety.fade_s * 1e9)
     timeout = int(model.safety.timeout_s * 1e9)
     us = []
     while t < timeout + fade + 100 * MS:
         t += PERIOD
-        us.append(sup.command(t, 0.05, 0.0, 0.05, 1.0))
+        us.append(sup.command(t, 0.05, 0.0, _r(0.05, 1.0)))
     assert sup.mode == "remote_lost" and us[-1] == pytest.approx(0.0, abs=1e-9)
     assert max(abs(b - a) for a, b in zip(us, us[1:])) <= abs(full) * PERIOD / fade * 1.001
     for _ in range(int(fade / PERIOD) + 5):  # samples back: fades in again by itself
         t += PERIOD
         sup.accept(0.05, 0.0, 10.0, t, t)
-        u = sup.command(t, 0.05, 0.0, 0.05, 1.0)
+        u = sup.command(t, 0.05, 0.0, _r(0.05, 1.0))
     assert sup.mode == "running" and u == pytest.approx(full)
 
 
@@ -237,12 +247,12 @@ def test_the_sample_in_use_may_not_outlive_the_stale_limit(model, gains):
     """Even if arrival times look fresh (a wrong clock, a race), a sample whose stamp is older than
     delay + stale margin + timeout stops driving the slave."""
     sup = _sup(model, gains, delay_ms=100)
-    sup.command(1_000 * MS, 0.05, 0.0, 0.05, 0.0)
+    sup.command(1_000 * MS, 0.05, 0.0, _r(0.05, 0.0))
     sup.accept(0.05, 0.0, 0.0, 1_000 * MS, 1_100 * MS)
     sup._last_fresh_ns = 1_300 * MS  # as if it had just arrived
-    sup.command(1_249 * MS, 0.05, 0.0, 0.05, 0.0)
+    sup.command(1_249 * MS, 0.05, 0.0, _r(0.05, 0.0))
     assert sup.mode == "running"     # 249 ms old: within 100 + 50 + 100 ms
-    sup.command(1_251 * MS, 0.05, 0.0, 0.05, 0.0)
+    sup.command(1_251 * MS, 0.05, 0.0, _r(0.05, 0.0))
     assert sup.mode == "safe_hold"
 
 
@@ -250,7 +260,7 @@ def test_enable_is_refused_during_and_right_after_a_driver_fault(model, gains):
     sup = _sup(model, gains, delay_ms=0)
     t = 0
     sup.accept(0.05, 0.0, 0.0, t, t)
-    sup.command(t, 0.05, 0.0, 0.05, 0.0)
+    sup.command(t, 0.05, 0.0, _r(0.05, 0.0))
     sup.fault(t, 0.05, "driver: timeout")
     assert sup.mode == "safe_hold"
     t += PERIOD
@@ -261,20 +271,26 @@ def test_enable_is_refused_during_and_right_after_a_driver_fault(model, gains):
     sup.accept(0.05, 0.0, 0.0, t, t)
     assert sup.request_enable(t)      # healthy again for longer than the timeout
     sup.fault(t, 0.05, "driver: garbage")  # fails again before the enable is carried out
-    sup.command(t + PERIOD, 0.05, 0.0, 0.05, 0.0)
+    sup.command(t + PERIOD, 0.05, 0.0, _r(0.05, 0.0))
     assert sup.mode == "safe_hold"    # the pending enable was dropped
 
 
 def test_enable_needs_a_real_sample_not_the_start_up_grace(model, gains):
     sup = _sup(model, gains, delay_ms=100)
-    sup.command(0, 0.05, 0.0, 0.05, 0.0)
+    sup.command(0, 0.05, 0.0, _r(0.05, 0.0))
     sup.fault(PERIOD, 0.05, "driver: timeout")
     assert not sup.request_enable(200 * MS)  # within the grace, but no master sample ever came
 
 
 def test_supervisor_refuses_gains_its_ramp_cannot_handle(model, gains):
     with pytest.raises(ValueError, match="C_1 == C_s"):
-        SlaveSupervisor(dataclasses.replace(gains, c1=gains.cs * 2), model.safety, 0.1, 10.0)
+        _law("slave", dataclasses.replace(gains, c1=gains.cs * 2))
+    law = _law("slave", gains)
+    law.gains = dataclasses.replace(gains, c1=gains.cs * 2)
+    with pytest.raises(ValueError, match="C_1 == C_s"):
+        SlaveSupervisor(law, model.safety, 0.1, 10.0)
+    with pytest.raises(ValueError, match="the slave's supervisor needs the slave's law"):
+        SlaveSupervisor(_law("master", gains), model.safety, 0.1, 10.0)
 
 
 def test_one_class_per_role(model, gains) -> None:
@@ -282,14 +298,14 @@ def test_one_class_per_role(model, gains) -> None:
     re-enable (a request is counted and refused)."""
     from pneu_sim.control.safety import MasterSupervisor, Supervisor
 
-    args = (gains, model.safety, model.cylinder.stroke_m, model.force_gain_N_per_V)
-    assert type(supervisor_for("slave", *args)) is SlaveSupervisor
-    master = supervisor_for("master", *args)
+    args = (model.safety, model.cylinder.stroke_m, model.force_gain_N_per_V)
+    assert type(supervisor_for("slave", _law("slave", gains), *args)) is SlaveSupervisor
+    master = supervisor_for("master", _law("master", gains), *args)
     assert type(master) is MasterSupervisor and master.role == "master"
     with pytest.raises(ValueError, match="role must be master or slave"):
-        supervisor_for("operator", *args)
+        supervisor_for("operator", _law("master", gains), *args)
     with pytest.raises(TypeError, match="base"):
-        Supervisor(*args)
+        Supervisor(_law("master", gains), *args)
     master.fault(0, 0.05, "driver")
     assert master.mode == "safe_hold"
     assert master.request_enable(10**9) is False
@@ -306,26 +322,26 @@ def test_an_operators_hold_and_its_release(model, gains) -> None:
     for _ in range(50):  # teleoperating, fresh samples
         t += PERIOD
         slave.accept(0.06, 0.0, 1.0, t, t)
-        slave.command(t, 0.05, 0.5, 0.06, 1.0)
+        slave.command(t, 0.05, 0.5, _r(0.06, 1.0))
     assert slave.mode == "running"
     slave.hold(t, 0.05)
     assert (slave.mode, slave.state.reason) == ("safe_hold", DEACTIVATED)
     t += PERIOD
-    assert slave.command(t, 0.05, 0.5, 0.09, 50.0) == pytest.approx(0.0)  # held where it was, remote ignored
+    assert slave.command(t, 0.05, 0.5, _r(0.09, 50.0)) == pytest.approx(0.0)  # held where it was, remote ignored
     assert slave.release(t + 10 * slave._timeout_ns) is False  # no fresh sample for longer than the timeout
     slave.accept(0.06, 0.0, 1.0, t + PERIOD, t + PERIOD)
     assert slave.release(t + PERIOD) is True  # fresh: accepted, as a re-enable (no driver fault to wait out)
-    slave.command(t + 2 * PERIOD, 0.05, 0.5, 0.06, 1.0)
+    slave.command(t + 2 * PERIOD, 0.05, 0.5, _r(0.06, 1.0))
     assert slave.mode == "resuming"
 
     master = _sup(model, gains, role="master", delay_ms=0)
-    master.command(0, 0.05, 0.0, 0.05, 0.0)
+    master.command(0, 0.05, 0.0, _r(0.05, 0.0))
     master.hold(PERIOD, 0.05)
-    assert master.mode == "safe_hold" and master.command(2 * PERIOD, 0.05, 3.0, 0.07, 9.0) == 0.0  # valve at null
+    assert master.mode == "safe_hold" and master.command(2 * PERIOD, 0.05, 3.0, _r(0.07, 9.0)) == 0.0  # valve at null
     assert master.release(3 * PERIOD) and master.mode == "resuming"
     t = 3 * PERIOD
     master.accept(0.0505, 0.0, 0.2, t, t)
-    u_first = master.command(t + PERIOD, 0.05, 0.1, 0.0505, 0.2)
+    u_first = master.command(t + PERIOD, 0.05, 0.1, _r(0.0505, 0.2))
     from pneu_sim.control.four_channel import master_command
 
     alpha = PERIOD / (model.safety.fade_s * 1e9)  # one period of the fade
@@ -338,7 +354,7 @@ def test_an_operators_hold_and_its_release(model, gains) -> None:
     assert master.mode == "safe_hold" and master.state.reason == "driver" and master.release(t) is False
     # nor does it end a fault that came during an operator's hold: the hold becomes the fault's
     other = _sup(model, gains, role="master", delay_ms=0)
-    other.command(0, 0.05, 0.0, 0.05, 0.0)
+    other.command(0, 0.05, 0.0, _r(0.05, 0.0))
     other.hold(PERIOD, 0.05)
     other.fault(2 * PERIOD, 0.05, "driver")
     assert other.state.reason == "driver" and other.release(3 * PERIOD) is False and other.mode == "safe_hold"
@@ -350,27 +366,24 @@ def test_a_gain_change_is_ramped_in_without_a_step(model, role, arch) -> None:
     """set_gains moves the command linearly from the old law to the new over the ramp: per period by
     (u_new - u_old) / N exactly (the inputs held still), never in one step; then it is the new law."""
     from pneu_sim.config.loader import GainSet
-    from pneu_sim.control.four_channel import FourChannelGains
+    from pneu_sim.control.law import build_law
 
-    def preset(cy, cf):
-        return FourChannelGains.preset(arch, GainSet(cy, cf), model.valve.rated_input_V, model.force_gain_N_per_V)
-
-    old, new = preset(500.0, 0.5), preset(250.0, 1.0)
-    kw = dict(passivity=passivity_params(model), period_s=PERIOD / 1e9) if arch == "tdpa" else {}
-
-    def make(g):
-        return supervisor_for(role, g, model.safety, model.cylinder.stroke_m, model.force_gain_N_per_V, 0, **kw)
+    def make(cy, cf):
+        law = build_law(arch, role, model, GainSet(cy, cf))
+        return supervisor_for(role, law, model.safety, model.cylinder.stroke_m, model.force_gain_N_per_V, 0)
 
     # held inputs: 3 mm of position error, 2 N of force error, no motion (tdpa: no power, no damping)
     y, f, y_r, f_r = 0.050, 10.0, 0.053, 12.0
-    ramped, before, after = make(old), make(old), make(new)
+    ramped, before, after = make(500.0, 0.5), make(500.0, 0.5), make(250.0, 1.0)
+    old, new = ramped.gains, ramped.law.gains_for(GainSet(250.0, 1.0))
+    assert new == after.gains and old == before.gains
     t = 0
     for _ in range(20):
         t += PERIOD
         for s in (ramped, before, after):
             s.accept(y_r, 0.0, f_r, t, t)
-            s.command(t, y, f, y_r, f_r)
-    u_old, u_new = before.command(t, y, f, y_r, f_r), after.command(t, y, f, y_r, f_r)
+            s.command(t, y, f, _r(y_r, f_r))
+    u_old, u_new = before.command(t, y, f, _r(y_r, f_r)), after.command(t, y, f, _r(y_r, f_r))
     assert abs(u_new - u_old) > 0.2  # a step change would move the valve this much in one period
     n = 250  # 0.5 s of 2 ms periods
     ramped.set_gains(new, t, n * PERIOD)
@@ -379,12 +392,12 @@ def test_a_gain_change_is_ramped_in_without_a_step(model, role, arch) -> None:
     for _ in range(n + 5):
         t += PERIOD
         ramped.accept(y_r, 0.0, f_r, t, t)
-        us.append(ramped.command(t, y, f, y_r, f_r))
+        us.append(ramped.command(t, y, f, _r(y_r, f_r)))
     steps = np.diff([u_old, *us])
     assert_bound = abs(u_new - u_old) / n * (1 + 1e-9) + 1e-12
     assert np.max(np.abs(steps)) <= assert_bound
     np.testing.assert_allclose(steps[:n], (u_new - u_old) / n, rtol=1e-9, atol=1e-12)
     assert us[-1] == pytest.approx(u_new, rel=1e-12) and not ramped.ramping and ramped.gains == new
-    with pytest.raises(ValueError, match="saturation or architecture"):
+    with pytest.raises(ValueError, match="differ in saturation_V"):
         ramped.set_gains(dataclasses.replace(new, saturation_V=new.saturation_V / 2), t, 0)
     assert ramped.gains == new

@@ -20,9 +20,9 @@ from pneu_msgs_py import topics as T
 from pneu_msgs_py.msg import Header, JointState, Time
 from pneu_sim.analysis.bagdata import energy_arrays, passivity_observer, run_data_from_bag
 from pneu_sim.config.scenario import Scenario
-from pneu_sim.control.four_channel import FourChannelGains
+from pneu_sim.control.law import build_law
 from pneu_sim.control.safety import remote_from_joint_state, supervisor_for
-from pneu_sim.control.tdpa import PassivityParams, PassivityPort, passivity_params
+from pneu_sim.control.tdpa import PassivityParams, PassivityPort, Tdpa, passivity_params
 from pneu_sim.drivers.sides import ControlSide, Remote
 from pneu_sim.studies.rig_study import FAILURE_HOSE_M, FINGERTIP_FAILURE_DELAY_S, contact, scenario_run, with_grip
 from pneu_sim.studies.simulate import simulate
@@ -216,27 +216,30 @@ def test_tdpa_holds_what_4ch_cannot(model) -> None:
 
 
 def _side(model, role: str, architecture: str) -> ControlSide:
-    g = FourChannelGains.preset(architecture, model.gain_sets["exp"], 10.0, model.force_gain_N_per_V)
-    sup = supervisor_for(role, g, model.safety, model.cylinder.stroke_m, model.force_gain_N_per_V,
-                     passivity=passivity_params(model), period_s=T_S)
+    assert model.period_ns == T_S * 1e9
+    law = build_law(architecture, role, model, "exp")
+    sup = supervisor_for(role, law, model.safety, model.cylinder.stroke_m, model.force_gain_N_per_V)
     return ControlSide(role, sup, 0.04)
 
 
 def test_the_receiving_checks_accept_each_layout_only_in_its_mode(model) -> None:
     session = "s1"
     one = cdr.joint_state_serializer("master", session)(1_000_000, 0.04, 0.0, 1.0)
-    two = cdr.joint_state_energy_serializer("master", session)(1_000_000, 0.04, 0.0, 1.0, 0.25, 0.125)
+    two = cdr.joint_states_serializer(("master", "master_energy"), session)(1_000_000, (0.04, 0.25), (0.0, 0.0),
+                                                                            (1.0, 0.125))
+    assert two == cdr.serialize(JointState(Header(Time.from_ns(1_000_000), session), ["master", "master_energy"],
+                                           [0.04, 0.25], [0.0, 0.0], [1.0, 0.125]))
     s4, st = _side(model, "slave", "4ch"), _side(model, "slave", "tdpa")
     assert s4.receive_bytes(one, 2_000_000, session) and not s4.receive_bytes(two, 3_000_000, session)
     assert s4.supervisor.state.rejected["wrong_length"] == 1
-    assert st.receive_bytes(two, 2_000_000, session) and st.remote.energy_in_J == 0.25
+    assert st.receive_bytes(two, 2_000_000, session) and st.remote.extras == (0.25, 0.125)
     assert not st.receive_bytes(one, 3_000_000, session) and st.supervisor.state.rejected["wrong_length"] == 1
     msg = JointState(Header(Time.from_ns(5), session), ["master", "slave_energy"], [0.0, 0.0], [0.0, 0.0],
                      [0.0, 0.0])
-    assert remote_from_joint_state(msg, "master", session, energy=True) == "wrong_peer"
+    assert remote_from_joint_state(msg, "master", session, Tdpa.layout) == "wrong_peer"
     msg = JointState(Header(Time.from_ns(5), session), ["master", "master_energy"], [0.04, 0.5], [0.0, 0.0],
                      [1.0, 0.25])
-    assert remote_from_joint_state(msg, "master", session, energy=True) == (5, 0.04, 0.0, 1.0, 0.5, 0.25)
+    assert remote_from_joint_state(msg, "master", session, Tdpa.layout) == (5, 0.04, 0.0, 1.0, (0.5, 0.25))
     assert remote_from_joint_state(msg, "master", session) == "wrong_length"
 
 
@@ -254,9 +257,9 @@ def test_without_action_tdpa_is_the_4ch_law(model) -> None:
         for k, (y, f, yr, fr, v) in enumerate([(0.05, 2.0, 0.051, 1.5, 0.01), (0.07, -1.0, 0.06, 3.0, -0.02)]):
             now = (k + 1) * 2_000_000
             for side in (s4, st):
-                side.receive(Remote(now - 1_000_000, yr, 0.0, fr, 1e9, 0.0), now)
-            u4 = s4.supervisor.command(now, y, f, yr, fr)
-            ut = st.supervisor.command(now, y, f, yr, fr, v, 1e9)
+                side.receive(Remote(now - 1_000_000, yr, 0.0, fr, (1e9, 0.0) if side is st else ()), now)
+            u4 = s4.supervisor.command(now, y, f, s4.remote)
+            ut = st.supervisor.command(now, y, f, st.remote, v)
             assert ut == pytest.approx(u4, abs=1e-12)
 
 
@@ -307,7 +310,7 @@ def test_passivity_property_the_observer_never_stays_negative_once_the_controlle
     sc = Scenario(env, delay_s, gains="exp", architecture=arch, plant="rig", hose_m=hose_m, jitter_s=jitter_s,
                   loss=loss, seed=seed, duration_s=6.0)
     sim = Simulation(sc, m)
-    recs = {role: _record_observer(side.supervisor.port)
+    recs = {role: _record_observer(side.supervisor.law.port)
             for role, side in (("master", sim.master_side), ("slave", sim.slave_side))}
     sim.run()
     limit = 5 * passivity_params(m).damping_time_constant_s / T_S

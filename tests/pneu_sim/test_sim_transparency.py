@@ -11,7 +11,7 @@ from numpy.testing import assert_allclose
 from scipy import signal
 
 from pneu_sim.config.loader import load_model
-from pneu_sim.control.four_channel import controller_gains
+from pneu_sim.control.law import linear_gains as controller_gains
 from pneu_sim.studies.transparency import (
     Experiment,
     Multisine,

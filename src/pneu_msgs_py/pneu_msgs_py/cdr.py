@@ -27,7 +27,7 @@ Only the standard library is used.
 from __future__ import annotations
 
 import struct
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from typing import Any, Protocol
 
 from .msg import MSG_TYPES, Message
@@ -37,10 +37,10 @@ __all__ = [
     'ENCAPSULATION_CDR_LE',
     'deserialize',
     'fluid_pressure_serializer',
-    'joint_state_energy_reader',
-    'joint_state_energy_serializer',
     'joint_state_reader',
     'joint_state_serializer',
+    'joint_states_reader',
+    'joint_states_serializer',
     'serialize',
     'serialize_bool',
     'serialize_float64',
@@ -490,70 +490,76 @@ def joint_state_reader(name: str, frame_id: str = '') -> Callable[[bytes], tuple
     return read_one_joint
 
 
-def joint_state_energy_serializer(
-    name: str, frame_id: str = '', energy_name: str | None = None
-) -> Callable[[int, float, float, float, float, float], bytes]:
-    """Compile a serializer for the two-joint ``JointState`` of the ``tdpa`` architecture.
+def joint_states_serializer(
+    names: Sequence[str], frame_id: str = ''
+) -> Callable[[int, Sequence[float], Sequence[float], Sequence[float]], bytes]:
+    """Compile a serializer for a ``sensor_msgs/msg/JointState`` of the joints ``names`` (one or more).
 
-    ``name == [name, energy_name]`` (default ``name + '_energy'``),
-    ``position == [position, energy_in]``, ``velocity == [velocity, 0.0]``,
-    ``effort == [effort, energy_out]``: the device's sample and, as a second
-    joint, the energies of its passivity observer, in the same message so that
-    the channel relays them with the same delay.
+    The sides' samples: the device's joint first, then the joints a control law adds to carry its own values
+    with the same delay (``tdpa``: ``[role, role + '_energy']``, the passivity observer's energies).
 
     Returns
     -------
     callable
-        ``f(stamp_ns, position, velocity, effort, energy_in, energy_out) -> bytes``
-        (ns, m, m/s, N, J, J); the bytes equal ``serialize(JointState(...))``
-        of the same message.  Raises :class:`CdrError` if the stamp is outside
-        the int32 seconds range.
+        ``f(stamp_ns, positions, velocities, efforts) -> bytes``, one value per joint in each (ns; m, m/s, N for
+        the device's joint); the bytes equal ``serialize(JointState(...))`` of the same message.  Raises
+        :class:`CdrError` if the stamp is outside the int32 seconds range or an array has another length.
     """
-    second = name + '_energy' if energy_name is None else energy_name
-    mid = _joint_state_prefix(frame_id, (name, second))
-    # then (8-aligned): dd | I 4x dd | I 4x dd
-    st = struct.Struct(f'<4siI{len(mid)}sddI4xddI4xdd')
+    n = len(names)
+    if n < 1:
+        raise CdrError('a JointState serializer needs at least one joint')
+    mid = _joint_state_prefix(frame_id, tuple(names))
+    # then (8-aligned): n d | I 4x n d | I 4x n d
+    st = struct.Struct(f'<4siI{len(mid)}s{n}dI4x{n}dI4x{n}d')
     pack = st.pack
     hdr = ENCAPSULATION_CDR_LE
 
-    def serialize_two_joints(stamp_ns: int, position: float, velocity: float, effort: float,
-                             energy_in: float, energy_out: float) -> bytes:
+    def serialize_joints(stamp_ns: int, positions: Sequence[float], velocities: Sequence[float],
+                         efforts: Sequence[float]) -> bytes:
         sec, nanosec = divmod(stamp_ns, _NS_PER_S)
+        if not len(positions) == len(velocities) == len(efforts) == n:
+            raise CdrError(f'JointState fast path: {n} joints, got arrays of {len(positions)}, {len(velocities)}, '
+                           f'{len(efforts)}')
         try:
-            return pack(hdr, sec, nanosec, mid, position, energy_in, 2, velocity, 0.0, 2, effort, energy_out)
+            return pack(hdr, sec, nanosec, mid, *positions, n, *velocities, n, *efforts)
         except struct.error as exc:
             raise CdrError(f'JointState fast path: {exc} (stamp_ns={stamp_ns!r})') from None
 
-    return serialize_two_joints
+    return serialize_joints
 
 
-def joint_state_energy_reader(
-    name: str, frame_id: str = '', energy_name: str | None = None
-) -> Callable[[bytes], tuple[int, float, float, float, float, float] | None]:
-    """Compile a reader for the bytes :func:`joint_state_energy_serializer` makes (same names, frame_id).
+def joint_states_reader(
+    names: Sequence[str], frame_id: str = ''
+) -> Callable[[bytes], tuple[int, tuple[float, ...], tuple[float, ...], tuple[float, ...]] | None]:
+    """Compile a reader for the bytes :func:`joint_states_serializer` makes (same names and frame_id).
 
     Returns
     -------
     callable
-        ``f(data) -> (stamp_ns, position, velocity, effort, energy_in, energy_out)``
-        when `data` is exactly such a two-joint JointState (any stamp and
-        values, second velocity included, either CDR little-endian options),
-        else None: the caller then decodes with :func:`deserialize`.
+        ``f(data) -> (stamp_ns, positions, velocities, efforts)`` when `data` is exactly such a JointState (any
+        stamp and values, either CDR little-endian options), else None: the caller then decodes with
+        :func:`deserialize`, which says what is wrong.  One ``struct.unpack``.
     """
-    ser = joint_state_energy_serializer(name, frame_id, energy_name)
-    mid = ser(0, 0.0, 0.0, 0.0, 0.0, 0.0)[12:-64]  # after the stamp, before position[0] (dd I4x dd I4x dd: 64 bytes)
-    st = struct.Struct(f'<2s2siI{len(mid)}sddI4xddI4xdd')
+    n = len(names)
+    ser = joint_states_serializer(names, frame_id)
+    tail = 24 * n + 16  # n d | I 4x n d | I 4x n d after the prefix
+    mid = ser(0, (0.0,) * n, (0.0,) * n, (0.0,) * n)[12:-tail]
+    st = struct.Struct(f'<2s2siI{len(mid)}s{n}dI4x{n}dI4x{n}d')
     unpack, size = st.unpack, st.size
 
-    def read_two_joints(data: bytes) -> tuple[int, float, float, float, float, float] | None:
+    def read_joints(data: bytes) -> tuple[int, tuple[float, ...], tuple[float, ...], tuple[float, ...]] | None:
         if len(data) != size:
             return None
-        enc, _opt, sec, nanosec, m, position, e_in, n1, velocity, _v2, n2, effort, e_out = unpack(data)
-        if enc != b'\x00\x01' or m != mid or n1 != 2 or n2 != 2:
+        fields = unpack(data)
+        enc, _opt, sec, nanosec, m = fields[:5]
+        positions, n1 = fields[5:5 + n], fields[5 + n]
+        velocities, n2 = fields[6 + n:6 + 2 * n], fields[6 + 2 * n]
+        efforts = fields[7 + 2 * n:]
+        if enc != b'\x00\x01' or m != mid or n1 != n or n2 != n:
             return None
-        return sec * _NS_PER_S + nanosec, position, velocity, effort, e_in, e_out
+        return sec * _NS_PER_S + nanosec, positions, velocities, efforts
 
-    return read_two_joints
+    return read_joints
 
 
 _JS_FAST: dict[str, Callable[[int, float, float, float], bytes]] = {}

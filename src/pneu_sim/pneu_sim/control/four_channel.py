@@ -29,40 +29,25 @@ V/m and a force gain C_f in V/N):
 * ``dfr``: direct force reflection, the slave tracks the master's position
   (C_1 = C_s = C_y), the master is driven by the force error (C_2 = C_f,
   C_6 = C_f - 1/K_F), no position feedback on the master.
-* ``tdpa``: the ``4ch`` gains with the time-domain passivity observer and
-  controller on the channel at each side (:mod:`pneu_sim.control.tdpa`); the law
-  above plus a variable damping ``-C_f alpha v`` that the controller switches
-  on only when its observer finds the channel generating energy.  The
-  textbook time delay power network: what enters at a port is the other
-  side's to spend.
-* ``tdpa-er``: ``tdpa`` with energy reflection (Panzirsch, Ryu and Ferre,
-  Mechatronics 58, 2019): energy that enters at a port and comes back out of
-  the same port is not charged to the other side.
+
+Each is a :class:`FourChannel` law (:mod:`pneu_sim.control.law`) with its preset, named in
+:data:`pneu_sim.config.registry.ARCHITECTURES`; ``tdpa`` and ``tdpa-er``
+(:mod:`pneu_sim.control.tdpa`) run the ``4ch`` gains with a passivity
+controller on top.
 """
 from __future__ import annotations
 
-import math
-from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any
+from collections.abc import Callable
+from dataclasses import asdict, dataclass
+from typing import Any
 
 from pneu_sim.config.loader import GainSet
 from pneu_sim.config.registry import ARCHITECTURES as _REGISTRY
+from pneu_sim.control.law import ControlLaw, LawSetting, Remote, clamp
 from pneu_sim.model.params import InvalidField, finite, positive
-
-if TYPE_CHECKING:
-    from pneu_sim.config.loader import Model
 
 ARCHITECTURES = _REGISTRY.names
 """Architecture names known to the scenarios and the command lines (:data:`pneu_sim.config.registry.ARCHITECTURES`)."""
-
-PASSIVITY_ARCHITECTURES = ("tdpa", "tdpa-er")
-"""The architectures with the passivity observer and controller (:mod:`pneu_sim.control.tdpa`): the ``4ch`` law
-underneath (the linear models and the undamped comparisons use it)."""
-
-
-def law_of(architecture: str) -> str:
-    """The architecture whose linear law ``architecture`` runs: ``4ch`` for the passivity-controlled ones."""
-    return "4ch" if architecture in PASSIVITY_ARCHITECTURES else architecture
 
 
 @dataclass(frozen=True)
@@ -77,11 +62,6 @@ class FourChannelGains:
         Local position gains of master and slave, V/m.
     saturation_V : float
         Valve rated input; commands are clipped to +-this, V.
-    passivity : bool
-        Time-domain passivity control on the channel (``tdpa``, :mod:`pneu_sim.control.tdpa`).
-    energy_reflection : bool
-        With ``passivity``: a port's own input energy may cover output at the same port
-        (``tdpa-er``, :mod:`pneu_sim.control.tdpa`).
     """
 
     c1: float
@@ -93,19 +73,18 @@ class FourChannelGains:
     cm: float
     cs: float
     saturation_V: float
-    passivity: bool = False
-    energy_reflection: bool = False
+
+    FIXED = ("saturation_V",)
+    """What a gain ramp (:func:`pneu_sim.control.law.blend`) keeps: the valve's rated input."""
 
     def __post_init__(self) -> None:
         finite(self, "c1", "c2", "c3", "c4", "c5", "c6", "cm", "cs")
         positive(self, "saturation_V")
-        if self.energy_reflection and not self.passivity:
-            raise InvalidField("energy_reflection", "needs passivity")
 
     @classmethod
     def preset(cls, architecture: str, gains: GainSet, saturation_V: float,
                force_gain_N_per_V: float) -> FourChannelGains:
-        """Gains of ``architecture`` (:data:`ARCHITECTURES`) from a gain set.
+        """Gains of the preset ``architecture`` (:data:`PRESETS`) from a gain set.
 
         Parameters
         ----------
@@ -118,49 +97,29 @@ class FourChannelGains:
         """
         if not force_gain_N_per_V > 0.0:
             raise InvalidField("force_gain_N_per_V", "must be > 0")
+        if architecture not in PRESETS:
+            raise InvalidField("architecture", f"unknown {architecture!r}; choose one of {tuple(PRESETS)}")
         cy, cf = gains.position_gain_V_per_m, gains.force_gain_V_per_N
-        unit = 1.0 / force_gain_N_per_V
-        if architecture == "4ch":
-            return cls(cy, cf, cf, -cy, cf - unit, cf - unit, cy, cy, saturation_V)
-        if architecture in PASSIVITY_ARCHITECTURES:
-            return cls(cy, cf, cf, -cy, cf - unit, cf - unit, cy, cy, saturation_V, passivity=True,
-                       energy_reflection=architecture == "tdpa-er")
-        if architecture == "4ch-literal":
-            return cls(cy, cf, cf, -cy, cf - 1.0, cf - 1.0, cy, cy, saturation_V)
-        if architecture == "peb":
-            return cls(cy, 0.0, 0.0, -cy, 0.0, 0.0, cy, cy, saturation_V)
-        if architecture == "dfr":
-            return cls(cy, cf, 0.0, 0.0, 0.0, cf - unit, 0.0, cy, saturation_V)
-        raise InvalidField("architecture", f"unknown {architecture!r}; choose one of {ARCHITECTURES}")
+        return cls(*PRESETS[architecture](cy, cf, 1.0 / force_gain_N_per_V), saturation_V)
 
 
-def blend_gains(a: FourChannelGains, b: FourChannelGains, w: float) -> FourChannelGains:
-    """``(1 - w) a + w b`` channel by channel (``w`` in [0, 1]): a step of a gain ramp.
-
-    The ramp keeps every linear relation both ends share (``C_1 = C_s``, ``C_2 = C_3``, ``C_m = -C_4``), so a
-    ramp between two presets of one architecture is a valid set at each step.  ``a`` and ``b`` must have the
-    same saturation and flags.
-    """
-    if (a.saturation_V, a.passivity, a.energy_reflection) != (b.saturation_V, b.passivity, b.energy_reflection):
-        raise ValueError("blend_gains: the two sets differ in saturation or architecture")
-    if not 0.0 <= w <= 1.0:
-        raise ValueError(f"blend_gains: w must lie in [0, 1], got {w!r}")
-    if w == 1.0:
-        return b
-
-    def mix(x: float, y: float) -> float:
-        return x + w * (y - x)
-
-    return FourChannelGains(mix(a.c1, b.c1), mix(a.c2, b.c2), mix(a.c3, b.c3), mix(a.c4, b.c4), mix(a.c5, b.c5),
-                            mix(a.c6, b.c6), mix(a.cm, b.cm), mix(a.cs, b.cs), a.saturation_V, a.passivity,
-                            a.energy_reflection)
+Gains8 = tuple[float, float, float, float, float, float, float, float]
+PRESETS: dict[str, Callable[[float, float, float], Gains8]] = {
+    "4ch": lambda cy, cf, unit: (cy, cf, cf, -cy, cf - unit, cf - unit, cy, cy),
+    "4ch-literal": lambda cy, cf, unit: (cy, cf, cf, -cy, cf - 1.0, cf - 1.0, cy, cy),
+    "peb": lambda cy, cf, unit: (cy, 0.0, 0.0, -cy, 0.0, 0.0, cy, cy),
+    "dfr": lambda cy, cf, unit: (cy, cf, 0.0, 0.0, 0.0, cf - unit, 0.0, cy),
+}
+"""Each preset's ``(C_1, C_2, C_3, C_4, C_5, C_6, C_m, C_s)`` from ``C_y`` (V/m), ``C_f`` (V/N) and ``1/K_F``
+(V/N; module docstring)."""
 
 
-def _clip(u: float, limit: float) -> float:
-    """``u`` limited to ``±limit``; a non-finite ``u`` (a NaN or an infinity got through) gives 0 V, the null."""
-    if not math.isfinite(u):
-        return 0.0
-    return limit if u > limit else (-limit if u < -limit else u)
+def _master_u(g: FourChannelGains, y_m: float, f_h: float, y_s_remote: float, f_e_remote: float) -> float:
+    return -g.cm * y_m - g.c4 * y_s_remote - g.c2 * f_e_remote + g.c6 * f_h
+
+
+def _slave_u(g: FourChannelGains, y_s: float, f_e: float, y_m_remote: float, f_h_remote: float) -> float:
+    return -g.cs * y_s + g.c1 * y_m_remote + g.c3 * f_h_remote - g.c5 * f_e
 
 
 def master_command(g: FourChannelGains, y_m: float, f_h: float, y_s_remote: float,
@@ -177,8 +136,7 @@ def master_command(g: FourChannelGains, y_m: float, f_h: float, y_s_remote: floa
     y_s_remote, f_e_remote : float
         Latest slave position (m) and environment force (N) received.
     """
-    u = -g.cm * y_m - g.c4 * y_s_remote - g.c2 * f_e_remote + g.c6 * f_h
-    return _clip(u, g.saturation_V)
+    return clamp(_master_u(g, y_m, f_h, y_s_remote, f_e_remote), g.saturation_V)
 
 
 def slave_command(g: FourChannelGains, y_s: float, f_e: float, y_m_remote: float,
@@ -195,31 +153,70 @@ def slave_command(g: FourChannelGains, y_s: float, f_e: float, y_m_remote: float
     y_m_remote, f_h_remote : float
         Latest master position (m) and operator force (N) received.
     """
-    u = -g.cs * y_s + g.c1 * y_m_remote + g.c3 * f_h_remote - g.c5 * f_e
-    return _clip(u, g.saturation_V)
+    return clamp(_slave_u(g, y_s, f_e, y_m_remote, f_h_remote), g.saturation_V)
 
 
-def controller_gains(model: Model, architecture: str, gains: str) -> FourChannelGains:
-    """The gains of ``architecture`` with the gain set ``gains`` of ``model`` (its valve's rated input, its K_F).
+class FourChannel(ControlLaw):
+    """The 4-channel law of one preset (``4ch``, ``4ch-literal``, ``peb``, ``dfr``): Eq. (12) with static gains.
 
-    Raises
-    ------
-    ScenarioError
-        An unknown gain set (naming ``--gains``) or architecture (naming ``--arch``).
+    Below a coupling weight of 1 (the supervisor's fades and resume ramp) the other side's position is taken
+    that far from the anchor and its force that fraction of itself; on the slave, its own force term too (the
+    force terms fade in together: the resume ramp).
     """
-    _REGISTRY.entry(architecture)
-    return FourChannelGains.preset(architecture, model.gain_set(gains), model.valve.rated_input_V,
-                                   model.force_gain_N_per_V)
+
+    gains: FourChannelGains
+
+    def __init__(self, role: str, gains: FourChannelGains, name: str, preset: str) -> None:
+        self.check_gains(gains)
+        super().__init__(role, gains, name)
+        self.preset = preset
+        self._force_gain_N_per_V: float | None = None
+
+    @classmethod
+    def create(cls, setting: LawSetting, **options: Any) -> FourChannel:
+        preset = options.get("preset", setting.entry.name)
+        model = setting.model
+        law = cls(setting.role, FourChannelGains.preset(preset, setting.gain_set, model.valve.rated_input_V,
+                                                        model.force_gain_N_per_V), setting.entry.name, preset)
+        law._force_gain_N_per_V = model.force_gain_N_per_V
+        return law
+
+    def gains_for(self, gain_set: GainSet) -> FourChannelGains:
+        if self._force_gain_N_per_V is None:
+            raise ValueError("gains_for: a law built from its registry entry (create) knows its K_F")
+        return FourChannelGains.preset(self.preset, gain_set, self.gains.saturation_V, self._force_gain_N_per_V)
+
+    def check_gains(self, gains: FourChannelGains) -> None:
+        if gains.c1 != gains.cs:  # the resume ramp is jump-free only then (every preset has it)
+            raise ValueError("the supervisor's resume ramp needs C_1 == C_s")
+
+    @property
+    def saturation_V(self) -> float:
+        return float(self.gains.saturation_V)
+
+    @property
+    def hold_gain_V_per_m(self) -> float:
+        return float(self.gains.cs)
+
+    def master_command(self, y: float, v: float, f: float, remote: Remote, w: float, anchor_m: float) -> float:
+        g, y_r, f_r = self.gains, remote.position_m, remote.force_N
+        if w >= 1.0:
+            return _master_u(g, y, f, y_r, f_r)
+        return _master_u(g, y, f, anchor_m + w * (y_r - anchor_m), w * f_r)
+
+    def slave_command(self, y: float, v: float, f: float, remote: Remote, w: float, anchor_m: float) -> float:
+        g, y_r, f_r = self.gains, remote.position_m, remote.force_N
+        if w >= 1.0:
+            return _slave_u(g, y, f, y_r, f_r)
+        ref = anchor_m + w * (y_r - anchor_m)
+        return -g.cs * y + g.c1 * ref + w * (g.c3 * f_r - g.c5 * f)
+
+    def record(self) -> dict[str, Any]:
+        # the record's format: the flags the gains once carried, kept so that a bag reads as before
+        return {"controller": {**asdict(self.gains), "passivity": False, "energy_reflection": False}}
+
+    def linear(self) -> FourChannelGains:
+        return self.gains
 
 
-def law_record(model: Model, architecture: str, gains: str) -> dict[str, Any]:
-    """What the ``/scenario`` record holds of a scenario's law: its gains as ``controller`` and, with the
-    passivity controller, its ``passivity`` section (:func:`pneu_sim.config.record.scenario_yaml`'s ``law``)."""
-    from dataclasses import asdict
-
-    from pneu_sim.control.tdpa import passivity_params
-
-    record: dict[str, Any] = {"controller": asdict(controller_gains(model, architecture, gains))}
-    if architecture in PASSIVITY_ARCHITECTURES:
-        record["passivity"] = asdict(passivity_params(model))
-    return record
+__all__ = ["ARCHITECTURES", "PRESETS", "FourChannel", "FourChannelGains", "master_command", "slave_command"]

@@ -7,8 +7,9 @@ reach a valve:
 
 * ``malformed`` - bytes that do not decode as the topic's type;
 * ``wrong_length`` - a JointState whose name, position, velocity or effort
-  does not have exactly one element (with ``tdpa``: exactly two, the
-  device's joint and its energy joint, see :func:`remote_from_joint_state`);
+  does not have one element per joint of the law's layout (one, the
+  device's; with ``tdpa`` two, the device's and its energy joint: see
+  :func:`remote_from_joint_state`);
 * ``wrong_peer`` - a sample from another device or another session: the
   joint name must be the peer's role (``master`` or ``slave``) and
   ``header.frame_id`` the session id the orchestrator gave both nodes (a
@@ -58,8 +59,7 @@ from dataclasses import dataclass, field
 from typing import Any, ClassVar
 
 from pneu_sim.config.loader import SafetyParams
-from pneu_sim.control.four_channel import FourChannelGains, blend_gains, master_command, slave_command
-from pneu_sim.control.tdpa import PassivityParams, PassivityPort
+from pneu_sim.control.law import ControlLaw, Remote, SampleLayout, blend, clamp
 
 REJECT_REASONS = ("malformed", "wrong_length", "wrong_peer", "not_finite", "out_of_range", "future", "stale",
                   "out_of_order")
@@ -86,40 +86,33 @@ def check_sample(position_m: float, velocity_m_per_s: float, force_N: float, sta
     return None
 
 
-ENERGY_JOINT_SUFFIX = "_energy"
-"""With ``tdpa`` a side's JointState has a second joint, ``<role>_energy``: position = the
-energy the side has released to the other from what entered the channel at its port
-(``E_sent``, J), effort = the energy that left the channel at its port beyond what its own
-input covered (``E_out - E_reflected``, J), velocity 0 (see :mod:`pneu_sim.control.tdpa`).  The
-other side's observer is ``W = E_sent(received) - its own effort value``."""
+DEVICE_ONLY = SampleLayout()
+"""The layout of a law whose samples carry the device's joint only (the 4-channel law's)."""
 
 
-RemoteSample = tuple[int, float, float, float] | tuple[int, float, float, float, float, float]
-"""``(stamp_ns, position_m, velocity_m_per_s, effort_N)``, and with ``tdpa`` ``energy_in_J, energy_out_J``."""
-
-
-def remote_from_joint_state(msg: Any, peer: str, session: str, energy: bool = False) -> RemoteSample | str:
+def remote_from_joint_state(msg: Any, peer: str, session: str, layout: SampleLayout = DEVICE_ONLY) -> Remote | str:
     """The sample of a JointState from ``peer``, or a reason to reject it.
 
     ``msg`` is a :class:`pneu_msgs_py.msg.JointState`, read by its fields (this layer sits below the messages').
-
-    Without ``energy``: ``(stamp_ns, position, velocity, effort)`` of a
-    one-joint JointState.  With ``energy`` (the ``tdpa`` architecture):
-    ``(stamp_ns, position, velocity, effort, energy_in_J, energy_out_J)`` of
-    a two-joint one, names ``[peer, peer + "_energy"]``, the energies its
-    second joint's position and effort.  Any other layout is
-    ``"wrong_length"``; another joint name or session ``"wrong_peer"``.
+    Its joints must be the law's (``layout``, :class:`pneu_sim.control.law.SampleLayout`): named
+    ``layout.names(peer)`` (``[peer]`` for the 4-channel law, ``[peer, peer + "_energy"]`` for ``tdpa``), each
+    array that long; the first joint is the device's sample, the others carry the law's values
+    (:attr:`Remote.extras`).  Any other length is ``"wrong_length"``; another joint name or session
+    ``"wrong_peer"``.
     """
-    joints = 2 if energy else 1
+    names = layout.names(peer)
+    joints = len(names)
     if not (len(msg.name) == len(msg.position) == len(msg.velocity) == len(msg.effort) == joints):
         return "wrong_length"
-    if msg.name[0] != peer or msg.header.frame_id != session or (
-            energy and msg.name[1] != peer + ENERGY_JOINT_SUFFIX):
+    if msg.name[0] != peer or msg.header.frame_id != session or tuple(msg.name) != names:
         return "wrong_peer"
-    sample = (msg.header.stamp.to_ns(), float(msg.position[0]), float(msg.velocity[0]), float(msg.effort[0]))
-    if energy:
-        return (*sample, float(msg.position[1]), float(msg.effort[1]))
-    return sample
+    extras = [0.0] * len(layout.values)
+    for k, slots in enumerate(layout.slots(), start=1):
+        for array, index in zip((msg.position, msg.velocity, msg.effort), slots):
+            if index is not None:
+                extras[index] = float(array[k])
+    return Remote(msg.header.stamp.to_ns(), float(msg.position[0]), float(msg.velocity[0]), float(msg.effort[0]),
+                  tuple(extras))
 
 
 @dataclass
@@ -135,30 +128,17 @@ class SupervisorState:
     enable_refused: int = 0
 
 
-def _check_gains(gains: FourChannelGains) -> None:
-    if gains.c1 != gains.cs:  # the resume ramp is jump-free only then (every preset has it)
-        raise ValueError("the supervisor's resume ramp needs C_1 == C_s")
-    if gains.passivity and not (gains.c2 == gains.c3 > 0.0 and gains.cm == -gains.c4 == gains.c1):
-        raise ValueError("tdpa needs the 4-channel position-force gains (C_2 = C_3 > 0, C_m = -C_4 = C_1)")
-
-
-def _clamp(u: float, limit: float) -> float:
-    """``u`` limited to ``±limit``; 0 V (the valve's null) for a NaN or an infinity."""
-    if not math.isfinite(u):
-        return 0.0
-    return limit if u > limit else (-limit if u < -limit else u)
-
-
 class Supervisor:
-    """Watchdog, mode and the command law of one side in every mode: what both roles share.
+    """Watchdog and modes of one side: what both roles share; the law (:class:`pneu_sim.control.law.ControlLaw`)
+    computes the command in each mode from the coupling weight the mode gives it.
 
-    Use a role's class, :class:`SlaveSupervisor` or :class:`MasterSupervisor`
-    (or :func:`supervisor_for` with the role's name); each writes its own modes
-    and laws in :meth:`_command_4ch` and :meth:`_command_tdpa`.
+    Use a role's class, :class:`SlaveSupervisor` or :class:`MasterSupervisor` (or :func:`supervisor_for` with the
+    role's name); each writes its own modes in :meth:`_command`.
 
     Parameters
     ----------
-    gains : FourChannelGains
+    law : ControlLaw
+        The side's law (of this role).
     limits : SafetyParams
     stroke_m : float
         Cylinder stroke (for the position check), m.
@@ -167,39 +147,25 @@ class Supervisor:
     expected_delay_ns : int
         One-way delay the channel is configured for, ns: the stale limit, and
         the grace after the start before the first sample must have arrived.
-    passivity : PassivityParams, optional
-        Required when ``gains.passivity`` (``tdpa``): the passivity
-        controller's limits.
-    period_s : float, optional
-        Control period, s (required with ``passivity``).
-    velocity_noise_m_per_s : float, optional
-        RMS noise of the side's velocity reading, m/s (``tdpa``'s v_min).
     """
 
     role: ClassVar[str] = ""
     """``master`` or ``slave``: the joint name of this side's samples."""
 
-    def __init__(self, gains: FourChannelGains, limits: SafetyParams, stroke_m: float,
-                 force_gain_N_per_V: float, expected_delay_ns: int = 0, *,
-                 passivity: PassivityParams | None = None, period_s: float | None = None,
-                 velocity_noise_m_per_s: float = 0.0) -> None:
+    def __init__(self, law: ControlLaw, limits: SafetyParams, stroke_m: float, force_gain_N_per_V: float,
+                 expected_delay_ns: int = 0) -> None:
         if not self.role:
             raise TypeError("Supervisor is the roles' base: use SlaveSupervisor, MasterSupervisor or supervisor_for")
+        if law.role != self.role:
+            raise ValueError(f"the {self.role}'s supervisor needs the {self.role}'s law, got the {law.role}'s")
         if expected_delay_ns < 0:
             raise ValueError("expected_delay_ns must be >= 0")
-        _check_gains(gains)
-        self.port: PassivityPort | None = None
-        """The passivity observer/controller with ``tdpa`` (None otherwise)."""
-        if gains.passivity:
-            if passivity is None or period_s is None:
-                raise ValueError("tdpa needs the passivity parameters and the control period")
-            self.port = PassivityPort(passivity, period_s, force_gain_N_per_V * gains.saturation_V,
-                                      velocity_noise_m_per_s, energy_reflection=gains.energy_reflection)
-        self.gains = gains
+        law.check_gains(law.gains)
+        self.law = law
         self.limits = limits
         self.stroke_m = stroke_m
         self.expected_delay_ns = int(expected_delay_ns)
-        self.hold_limit_V = min(gains.saturation_V, limits.hold_force_limit_N / force_gain_N_per_V)
+        self.hold_limit_V = min(law.saturation_V, limits.hold_force_limit_N / force_gain_N_per_V)
         self.state = SupervisorState()
         self._timeout_ns = int(round(limits.timeout_s * NS_PER_S))
         self._last_fresh_ns: int | None = None  # written by the receiving thread only
@@ -207,32 +173,38 @@ class Supervisor:
         self._armed_ns: int | None = None       # first command: start of the start-up grace
         self._last_fault_ns: int | None = None
         self._hold_m = 0.0
-        self._ramp: tuple[FourChannelGains, FourChannelGains, int, int] | None = None
+        self._ramp: tuple[Any, Any, int, int] | None = None
 
-    def set_gains(self, gains: FourChannelGains, now_ns: int, ramp_ns: int) -> None:
-        """Change the gains while running, bumpless: from ``now_ns`` they move linearly from those in use to
-        ``gains`` over ``ramp_ns`` (:func:`pneu_sim.control.four_channel.blend_gains`), so a gain change
-        moves the command by at most ``|dC_y| |e_y| + |dC_f| |e_f|`` (the position and force errors the
-        changed gains multiply) spread over ``ramp_ns / period`` periods instead of in one.  A change during
-        a ramp starts from where that ramp is.
+    @property
+    def gains(self) -> Any:
+        """The law's gains in use (during a ramp, the ramp's current ones)."""
+        return self.law.gains
+
+    def set_gains(self, gains: Any, now_ns: int, ramp_ns: int) -> None:
+        """Change the law's gains while running, bumpless: from ``now_ns`` they move linearly from those in use to
+        ``gains`` over ``ramp_ns`` (:func:`pneu_sim.control.law.blend`), so a gain change moves the command by at
+        most ``|dC_y| |e_y| + |dC_f| |e_f|`` (the position and force errors the changed gains multiply) spread
+        over ``ramp_ns / period`` periods instead of in one.  A change during a ramp starts from where that
+        ramp is.
 
         Raises
         ------
         ValueError
-            ``gains`` of another architecture or saturation, or breaking what the modes need (C_1 = C_s;
-            with tdpa C_2 = C_3 > 0, C_m = -C_4 = C_1).
+            ``gains`` of another law or saturation, or that the law or the modes cannot run with
+            (:meth:`pneu_sim.control.law.ControlLaw.check_gains`: C_1 = C_s; with tdpa C_2 = C_3 > 0,
+            C_m = -C_4 = C_1).
         """
-        _check_gains(gains)
-        blend_gains(self.gains, gains, 1.0)  # same saturation and architecture
+        self.law.check_gains(gains)
+        blend(self.law.gains, gains, 1.0)  # the same law, the same saturation
         if ramp_ns < 0:
             raise ValueError("ramp_ns must be >= 0")
-        self._ramp = (self.gains, gains, int(now_ns), int(ramp_ns))
+        self._ramp = (self.law.gains, gains, int(now_ns), int(ramp_ns))
         self._ramped(now_ns)
 
     def _ramped(self, now_ns: int) -> None:
         old, new, t0, n = self._ramp  # type: ignore[misc]
         w = 1.0 if n == 0 else min(1.0, max(0.0, (now_ns - t0) / n))
-        self.gains = blend_gains(old, new, w)
+        self.law.gains = blend(old, new, w)
         if w >= 1.0:
             self._ramp = None
 
@@ -246,37 +218,16 @@ class Supervisor:
         return self._ramp is not None
 
     def status_values(self) -> dict[str, str]:
-        """Key/values for ``/{master,slave}/status``: ``mode`` first, then the reason and the counters.
-
-        With ``tdpa`` also the passivity observer's energies (``tdpa_energy_in_J``,
-        ``tdpa_energy_out_J``, ``tdpa_observer_J``, ``tdpa_dissipated_J``) and
-        the controller's counts (``tdpa_active_periods``, ``tdpa_limited_periods``).
-        """
+        """Key/values for ``/{master,slave}/status``: ``mode`` first, then the reason and the counters, then the
+        law's own (:meth:`pneu_sim.control.law.ControlLaw.status_values`; ``tdpa``: the passivity observer's
+        energies ``tdpa_energy_in_J``, ... and the controller's counts)."""
         s = self.state
         values = {"mode": s.mode, "mode_reason": s.reason, "mode_since_ns": str(s.entered_ns),
                   "mode_changes": str(s.transitions),
                   **{f"rejected_{k}": str(v) for k, v in s.rejected.items()},
                   "enable_requests": str(s.enable_requests), "enable_refused": str(s.enable_refused)}
-        if self.port is not None:
-            values.update(self.port.status_values())
+        values.update(self.law.status_values())
         return values
-
-    @property
-    def energy_in_J(self) -> float:
-        """Energy released to the other side from what entered the channel at this port (0 without ``tdpa``), J.
-
-        What the side sends with its samples: :attr:`pneu_sim.control.tdpa.PassivityPort.energy_sent_J`.
-        """
-        return self.port.energy_sent_J if self.port is not None else 0.0
-
-    @property
-    def energy_out_J(self) -> float:
-        """Energy that left the channel at this side's port beyond what its own input covered, J.
-
-        :attr:`pneu_sim.control.tdpa.PassivityPort.energy_debit_J` (0 without ``tdpa``):
-        the observer is the other side's :attr:`energy_in_J` minus this.
-        """
-        return self.port.energy_debit_J if self.port is not None else 0.0
 
     def _enter(self, mode: str, now_ns: int, reason: str = "") -> None:
         s = self.state
@@ -350,44 +301,17 @@ class Supervisor:
             return False  # the sample in use is too old, whatever the arrival times say
         return now_ns - last <= self._timeout_ns
 
-    def command(self, now_ns: int, position_m: float, force_N: float, remote_position_m: float,
-                remote_force_N: float, velocity_m_per_s: float = 0.0, remote_energy_in_J: float = 0.0) -> float:
-        """Valve input (V, saturated) in the current mode, after the watchdog's check at ``now_ns``.
-
-        ``velocity_m_per_s`` (the side's velocity reading) and
-        ``remote_energy_in_J`` (the other side's energy in its latest accepted
-        sample) are used by ``tdpa`` only.
-        """
+    def command(self, now_ns: int, position_m: float, force_N: float, remote: Remote,
+                velocity_m_per_s: float = 0.0) -> float:
+        """Valve input (V, limited) in the current mode, after the watchdog's check at ``now_ns``: the law's
+        command from the side's reading (position, force, velocity) and the other side's latest accepted
+        sample ``remote``, with the mode's coupling weight, limited by the mode."""
         if self._ramp is not None:
             self._ramped(now_ns)
-        fresh = self._fresh(now_ns)
-        if self.port is not None:
-            v, e_r = velocity_m_per_s, remote_energy_in_J
-            if not (math.isfinite(v) and math.isfinite(e_r)):
-                v, e_r = 0.0, self.port.energy_debit_J  # a bad reading: no power, no credit (W = 0)
-            return self._command_tdpa(self.port, now_ns, fresh, position_m, force_N, remote_position_m,
-                                      remote_force_N, v, e_r)
-        return self._command_4ch(now_ns, fresh, position_m, force_N, remote_position_m, remote_force_N)
+        return self._command(now_ns, self._fresh(now_ns), position_m, velocity_m_per_s, force_N, remote)
 
-    def _command_4ch(self, now_ns: int, fresh: bool, y: float, f: float, y_r: float, f_r: float) -> float:
-        """:meth:`command` of the 4-channel architectures (``4ch``, ``4ch-literal``, ``peb``, ``dfr``): the role's
-        modes and law."""
-        raise NotImplementedError
-
-    def _command_tdpa(self, port: PassivityPort, now_ns: int, fresh: bool, y: float, f: float, y_r: float,
-                      f_r: float, v: float, e_r: float) -> float:
-        """:meth:`command` of ``tdpa``: the same modes, the law in its force-reference form, the port's damping.
-
-        Each mode's law is written ``u = -+C_f F + local`` with ``F`` the force
-        reference (the remote terms over ``C_f = C_2 = C_3``); the port
-        books ``P = f_e v_s`` (slave) or ``-f_h v_m`` (master) and
-        the controller's ``alpha`` turns ``F`` into ``F -+ alpha v``.  Where a mode uses no
-        remote term (the slave's safe hold, the master's own fault) the port
-        sees no power.  The port power is the measured interaction's,
-        ``f_e v_s`` and ``-f_h v_m`` (the teleoperator's two ports:
-        :mod:`pneu_sim.control.tdpa`, "The port power").  Identical to :meth:`command` of ``4ch`` while the
-        controller does not act.  ``v`` and ``e_r`` are 0 and the own debit after a bad reading.
-        """
+    def _command(self, now_ns: int, fresh: bool, y: float, v: float, f: float, remote: Remote) -> float:
+        """:meth:`command` in the role's modes."""
         raise NotImplementedError
 
 
@@ -441,41 +365,22 @@ class SlaveSupervisor(Supervisor):
             self._enter("running", now_ns, "resumed")
         return beta
 
-    def _hold_command(self, y: float) -> float:
-        return _clamp(-self.gains.cs * (y - self._hold_m), self.hold_limit_V)
-
-    def _command_4ch(self, now_ns: int, fresh: bool, y: float, f: float, y_r: float, f_r: float) -> float:
-        g = self.gains
+    def _command(self, now_ns: int, fresh: bool, y: float, v: float, f: float, remote: Remote) -> float:
+        """Safe hold: the law idles and the slave holds where it entered (``-C_s (y - y_hold)``, limited to the
+        hold's force); resuming: the law with the weight ``beta`` (the master's position taken ``beta`` of the
+        way from the hold position, the force terms ``beta`` of themselves), limited by a ramp from the hold's
+        limit to the valve's; running: the law, at the valve's rated input."""
+        law = self.law
         self._update_mode(now_ns, fresh, y)
         if self.mode == "safe_hold":
-            return self._hold_command(y)
+            law.idle(v, remote)
+            return clamp(-law.hold_gain_V_per_m * (y - self._hold_m), self.hold_limit_V)
         if self.mode == "resuming":
             beta = self._resume_fraction(now_ns)
             if beta < 1.0:
-                ref = self._hold_m + beta * (y_r - self._hold_m)
-                u = -g.cs * y + g.c1 * ref + beta * (g.c3 * f_r - g.c5 * f)
-                return _clamp(u, self.hold_limit_V + beta * (g.saturation_V - self.hold_limit_V))
-        return slave_command(g, y, f, y_r, f_r)
-
-    def _command_tdpa(self, port: PassivityPort, now_ns: int, fresh: bool, y: float, f: float, y_r: float,
-                      f_r: float, v: float, e_r: float) -> float:
-        g = self.gains
-        cf = g.c3
-        self._update_mode(now_ns, fresh, y)
-        if self.mode == "safe_hold":
-            port.step(0.0, v, e_r)
-            return self._hold_command(y)
-        beta, limit = 1.0, g.saturation_V
-        ref = y_r
-        if self.mode == "resuming":
-            beta = self._resume_fraction(now_ns)
-            if beta < 1.0:
-                ref = self._hold_m + beta * (y_r - self._hold_m)
-                limit = self.hold_limit_V + beta * (g.saturation_V - self.hold_limit_V)
-        force_ref = (g.c1 * ref - g.cs * y) / cf + beta * f_r
-        alpha = port.step(f * v, v, e_r)
-        u = cf * (force_ref - alpha * v) - beta * g.c5 * f
-        return _clamp(u, limit)
+                limit = self.hold_limit_V + beta * (law.saturation_V - self.hold_limit_V)
+                return clamp(law.command(y, v, f, remote, beta, self._hold_m), limit)
+        return clamp(law.command(y, v, f, remote, 1.0, self._hold_m), law.saturation_V)
 
 
 class MasterSupervisor(Supervisor):
@@ -517,27 +422,15 @@ class MasterSupervisor(Supervisor):
         self._enter("resuming", now_ns, "activated")
         return True
 
-    def _command_4ch(self, now_ns: int, fresh: bool, y: float, f: float, y_r: float, f_r: float) -> float:
-        if self.mode == "safe_hold":  # its own driver failed, or an operator's hold
+    def _command(self, now_ns: int, fresh: bool, y: float, v: float, f: float, remote: Remote) -> float:
+        """Safe hold (its own driver failed, or an operator's hold): the law idles, the valve at null; else the
+        law with the fade's weight (the slave's position taken that far from the master's own, its force that
+        fraction of itself), at the valve's rated input."""
+        law = self.law
+        if self.mode == "safe_hold":
+            law.idle(v, remote)
             return 0.0
-        g = self.gains
-        a = self._fade(now_ns, fresh)
-        if a >= 1.0:
-            return master_command(g, y, f, y_r, f_r)
-        return master_command(g, y, f, y + a * (y_r - y), a * f_r)
-
-    def _command_tdpa(self, port: PassivityPort, now_ns: int, fresh: bool, y: float, f: float, y_r: float,
-                      f_r: float, v: float, e_r: float) -> float:
-        if self.mode == "safe_hold":  # its own driver failed, or an operator's hold
-            port.step(0.0, v, e_r)
-            return 0.0
-        g = self.gains
-        cf = g.c3
-        a = self._fade(now_ns, fresh)
-        y_s = y_r if a >= 1.0 else y + a * (y_r - y)
-        force_ref = (g.cm * y + g.c4 * y_s) / cf + (f_r if a >= 1.0 else a * f_r)
-        alpha = port.step(-f * v, v, e_r)
-        return _clamp(-cf * (force_ref + alpha * v) + g.c6 * f, g.saturation_V)
+        return clamp(law.command(y, v, f, remote, self._fade(now_ns, fresh), y), law.saturation_V)
 
 
 SUPERVISORS: dict[str, type[Supervisor]] = {"master": MasterSupervisor, "slave": SlaveSupervisor}

@@ -115,9 +115,12 @@ transmitted velocity.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from dataclasses import asdict, dataclass
+from typing import TYPE_CHECKING, Any
 
+from pneu_sim.config.loader import GainSet
+from pneu_sim.control.four_channel import FourChannelGains
+from pneu_sim.control.law import ControlLaw, ExtraJoint, LawSetting, Remote, SampleLayout
 from pneu_sim.model.params import positive
 
 if TYPE_CHECKING:
@@ -319,3 +322,106 @@ class PassivityPort:
                 "tdpa_damping_Ns_per_m": f"{self.damping_Ns_per_m:.6g}",
                 "tdpa_active_periods": str(self.active_periods),
                 "tdpa_limited_periods": str(self.limited_periods)}
+
+
+class Tdpa(ControlLaw):
+    """The ``4ch`` law with a passivity observer and controller on this side's port (module docstring):
+    ``tdpa``, with ``energy_reflection`` ``tdpa-er``.
+
+    Its samples carry a second joint, ``<role>_energy`` (:attr:`layout`): in its position the energy this side
+    released to the other from what entered at its port (``E_sent``, J), in its effort the output at its port not
+    covered by its own input (``E_out - E_reflected``, J).  The other side's observer is ``W = E_sent(received) -
+    its own effort value``.  Each command is written ``u = -+C_f F + local`` with ``F`` the force reference (the
+    remote terms over ``C_f = C_2 = C_3``); the port books ``P = f_e v_s`` (slave) or ``-f_h v_m`` (master) and
+    the controller's ``alpha`` turns ``F`` into ``F -+ alpha v``.  Where the supervisor couples nothing (the
+    slave's safe hold, the master's own fault: :meth:`idle`) the port sees no power.  Identical to ``4ch`` while
+    the controller does not act.  A non-finite velocity or received energy counts as no power and no credit
+    (``v = 0``, ``W = 0``).
+    """
+
+    gains: FourChannelGains
+
+    layout = SampleLayout((ExtraJoint("_energy", position="energy_in_J", effort="energy_out_J"),))
+    exact = False
+    underlying = "4ch"
+
+    def __init__(self, role: str, gains: FourChannelGains, name: str, port: PassivityPort,
+                 force_gain_N_per_V: float) -> None:
+        self.check_gains(gains)
+        super().__init__(role, gains, name)
+        self.port = port
+        self._force_gain_N_per_V = float(force_gain_N_per_V)
+
+    @classmethod
+    def create(cls, setting: LawSetting, **options: Any) -> Tdpa:
+        model = setting.model
+        gains = FourChannelGains.preset(cls.underlying, setting.gain_set, model.valve.rated_input_V,
+                                        model.force_gain_N_per_V)
+        port = PassivityPort(setting.params(PassivityParams), setting.period_s,
+                             model.force_gain_N_per_V * gains.saturation_V, setting.velocity_noise_m_per_s,
+                             energy_reflection=bool(options.get("energy_reflection", False)))
+        return cls(setting.role, gains, setting.entry.name, port, model.force_gain_N_per_V)
+
+    def gains_for(self, gain_set: GainSet) -> FourChannelGains:
+        return FourChannelGains.preset(self.underlying, gain_set, self.gains.saturation_V, self._force_gain_N_per_V)
+
+    def check_gains(self, gains: FourChannelGains) -> None:
+        if gains.c1 != gains.cs:
+            raise ValueError("the supervisor's resume ramp needs C_1 == C_s")
+        if not (gains.c2 == gains.c3 > 0.0 and gains.cm == -gains.c4 == gains.c1):
+            raise ValueError("tdpa needs the 4-channel position-force gains (C_2 = C_3 > 0, C_m = -C_4 = C_1)")
+
+    @property
+    def saturation_V(self) -> float:
+        return float(self.gains.saturation_V)
+
+    @property
+    def hold_gain_V_per_m(self) -> float:
+        return float(self.gains.cs)
+
+    def _inputs(self, v: float, remote: Remote) -> tuple[float, float]:
+        """The velocity and the other side's released energy the port books (a bad reading: none, no credit)."""
+        e_r = remote.extras[0] if remote.extras else 0.0
+        if not (math.isfinite(v) and math.isfinite(e_r)):
+            return 0.0, self.port.energy_debit_J
+        return v, e_r
+
+    def master_command(self, y: float, v: float, f: float, remote: Remote, w: float, anchor_m: float) -> float:
+        g = self.gains
+        v, e_r = self._inputs(v, remote)
+        y_r, f_r = remote.position_m, remote.force_N
+        y_s = y_r if w >= 1.0 else anchor_m + w * (y_r - anchor_m)
+        force_ref = (g.cm * y + g.c4 * y_s) / g.c3 + (f_r if w >= 1.0 else w * f_r)
+        alpha = self.port.step(-f * v, v, e_r)
+        return -g.c3 * (force_ref + alpha * v) + g.c6 * f
+
+    def slave_command(self, y: float, v: float, f: float, remote: Remote, w: float, anchor_m: float) -> float:
+        g = self.gains
+        v, e_r = self._inputs(v, remote)
+        y_r = remote.position_m
+        ref = y_r if w >= 1.0 else anchor_m + w * (y_r - anchor_m)
+        force_ref = (g.c1 * ref - g.cs * y) / g.c3 + w * remote.force_N
+        alpha = self.port.step(f * v, v, e_r)
+        return g.c3 * (force_ref - alpha * v) - w * g.c5 * f
+
+    def idle(self, v: float, remote: Remote) -> None:
+        v, e_r = self._inputs(v, remote)
+        self.port.step(0.0, v, e_r)
+
+    @property
+    def dissipated_J(self) -> float:
+        return float(self.port.dissipated_J)
+
+    def outgoing(self) -> tuple[float, ...]:
+        return (self.port.energy_sent_J, self.port.energy_debit_J)
+
+    def status_values(self) -> dict[str, str]:
+        return self.port.status_values()
+
+    def record(self) -> dict[str, Any]:
+        return {"controller": {**asdict(self.gains), "passivity": True,
+                               "energy_reflection": self.port.energy_reflection},
+                "passivity": asdict(self.port.params)}
+
+    def linear(self) -> FourChannelGains:
+        return self.gains

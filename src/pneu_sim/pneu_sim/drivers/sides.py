@@ -11,13 +11,13 @@ import dataclasses
 import math
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
 
 from pneu_msgs_py import cdr
 from pneu_msgs_py.msg import JointState
 from pneu_sim.config.loader import Model
 from pneu_sim.config.scenario import hand_motion
-from pneu_sim.control.safety import RemoteSample, Supervisor, remote_from_joint_state, supervisor_for
+from pneu_sim.control.law import Remote, SampleLayout, build_law
+from pneu_sim.control.safety import Supervisor, remote_from_joint_state, supervisor_for
 from pneu_sim.drivers.driver import DriverFault, Sensors
 from pneu_sim.drivers.sim_plant import SimulatedCylinder, simulated_cylinder
 from pneu_sim.model.rig import (
@@ -30,23 +30,6 @@ from pneu_sim.model.rig import (
 
 DRIVER_RETRY_S = 0.1
 """After a driver fault, the driver is tried again at most this often, s."""
-
-
-@dataclass(frozen=True)
-class Remote:
-    """A state sample of the other side as received: stamp (ns), position (m), velocity (m/s), force (N).
-
-    With ``tdpa`` it also carries the sender's passivity-observer energies:
-    ``energy_in_J`` entered the channel at its port, ``energy_out_J`` left it
-    there (J; 0 otherwise).
-    """
-
-    stamp_ns: int
-    position_m: float
-    velocity_m_per_s: float
-    force_N: float
-    energy_in_J: float = 0.0
-    energy_out_J: float = 0.0
 
 
 class ControlSide:
@@ -73,9 +56,10 @@ class ControlSide:
             raise ValueError(f"role must be one of {ROLES}")
         self.role = role
         self.supervisor = supervisor
-        self.energy = supervisor.port is not None
-        """``tdpa``: samples carry energies (two-joint JointState, :func:`pneu_sim.control.safety.remote_from_joint_state`)."""
-        self.remote = Remote(0, rest_position_m, 0.0, 0.0)
+        self.layout = supervisor.law.layout
+        """What the law's samples carry beyond the device's (:class:`pneu_sim.control.law.SampleLayout`)."""
+        self._extras = (0.0,) * len(self.layout.values)
+        self.remote = Remote(0, rest_position_m, 0.0, 0.0, self._extras)
         self.received = 0
         self.last_position_m = rest_position_m
         self._driver_retry_ns: int | None = None
@@ -83,7 +67,7 @@ class ControlSide:
         self._began_ns = 0
         self._applied_after_fault: float | None = None
         self._reader_session: str | None = None
-        self._reader: Callable[[bytes], RemoteSample | None] | None = None
+        self._reader: Callable[[bytes], Remote | None] | None = None
 
     @property
     def mode(self) -> str:
@@ -112,24 +96,25 @@ class ControlSide:
         self.received += 1
         return True
 
+    @property
+    def peer(self) -> str:
+        """The other side's role: the joint name of its samples."""
+        return "slave" if self.role == "master" else "master"
+
     def receive_bytes(self, data: bytes, now_ns: int, session: str) -> bool:
         """Offer the CDR bytes of a JointState as the middleware delivered them (the nodes' input path).
 
-        Bytes laid out exactly as the peer's serializer makes them (its name,
-        this session) are read in one ``struct.unpack``
-        (:func:`pneu_msgs_py.cdr.joint_state_reader`, with ``tdpa``
-        :func:`pneu_msgs_py.cdr.joint_state_energy_reader`); anything else goes
-        through the general decoder, which names what is wrong.
+        Bytes laid out exactly as the peer's serializer makes them (its joints, this session) are read in one
+        ``struct.unpack`` (:func:`sample_reader`); anything else goes through the general decoder, which names
+        what is wrong.
         """
         reader = self._reader
         if reader is None or session != self._reader_session:
-            peer = "slave" if self.role == "master" else "master"
-            reader = self._reader = (cdr.joint_state_energy_reader(peer, session) if self.energy
-                                     else cdr.joint_state_reader(peer, session))
+            reader = self._reader = sample_reader(self.layout, self.peer, session)
             self._reader_session = session
         got = reader(data)
         if got is not None:
-            return self.receive(Remote(*got), now_ns)
+            return self.receive(got, now_ns)
         try:
             msg = cdr.deserialize(data, JointState.ROS_TYPE)
         except (cdr.CdrError, ValueError, OverflowError):
@@ -139,64 +124,28 @@ class ControlSide:
 
     def receive_joint_state(self, msg, now_ns: int, session: str) -> bool:
         """Offer a decoded JointState from the other side (checked for its length and peer first)."""
-        peer = "slave" if self.role == "master" else "master"
-        got = remote_from_joint_state(msg, peer, session, self.energy)
+        got = remote_from_joint_state(msg, self.peer, session, self.layout)
         if isinstance(got, str):
             self.supervisor.reject(got)
             return False
-        return self.receive(Remote(*got), now_ns)
+        return self.receive(got, now_ns)
 
     def command(self, local: Sensors, now_ns: int) -> float:
         """Valve input (V, saturated) from the local sensors and the latest accepted remote sample."""
-        r = self.remote
         self.last_position_m = local.position_m
-        if self.energy:
-            return self.supervisor.command(now_ns, local.position_m, local.force_N, r.position_m, r.force_N,
-                                           local.velocity_m_per_s, r.energy_in_J)
-        return self.supervisor.command(now_ns, local.position_m, local.force_N, r.position_m, r.force_N)
-
-    @property
-    def energy_in_J(self) -> float:
-        """Energy that entered the channel at this side's port (``tdpa``; 0 otherwise), J: sent with each sample."""
-        return self.supervisor.energy_in_J
-
-    @property
-    def energy_out_J(self) -> float:
-        """Energy that left the channel at this side's port, net of the passivity controller (``tdpa``), J."""
-        return self.supervisor.energy_out_J
+        return self.supervisor.command(now_ns, local.position_m, local.force_N, self.remote, local.velocity_m_per_s)
 
     def sample(self, stamp_ns: int, s: Sensors) -> Remote:
-        """The state sample this side publishes for the reading ``s``, stamped ``stamp_ns``.
-
-        With ``tdpa`` it carries :attr:`energy_in_J` and :attr:`energy_out_J`
-        as they are when it is taken (before the period's command).
-        """
-        if self.energy:
-            return Remote(stamp_ns, s.position_m, s.velocity_m_per_s, s.force_N, self.energy_in_J,
-                          self.energy_out_J)
-        return Remote(stamp_ns, s.position_m, s.velocity_m_per_s, s.force_N)
+        """The state sample this side publishes for the reading ``s``, stamped ``stamp_ns``, with the values its
+        law adds (:meth:`pneu_sim.control.law.ControlLaw.outgoing`, ``tdpa``: its energies) as they are when it
+        is taken (before the period's command)."""
+        return Remote(stamp_ns, s.position_m, s.velocity_m_per_s, s.force_N, self.supervisor.law.outgoing())
 
     def sample_serializer(self, session: str = "") -> Callable[[Remote], bytes]:
-        """The CDR of this side's samples (``/<role>/state``, and the other side's ``/<peer>/<role>_state``).
-
-        One joint (:func:`pneu_msgs_py.cdr.joint_state_serializer`); with
-        ``tdpa`` two, the second carrying the sample's energies
-        (:func:`pneu_msgs_py.cdr.joint_state_energy_serializer`).  The one
-        choice of serializer, for the nodes and the in-process simulator.
-        """
-        if self.energy:
-            two = cdr.joint_state_energy_serializer(self.role, session)
-
-            def with_energy(r: Remote) -> bytes:
-                return two(r.stamp_ns, r.position_m, r.velocity_m_per_s, r.force_N, r.energy_in_J, r.energy_out_J)
-
-            return with_energy
-        one = cdr.joint_state_serializer(self.role, session)
-
-        def without(r: Remote) -> bytes:
-            return one(r.stamp_ns, r.position_m, r.velocity_m_per_s, r.force_N)
-
-        return without
+        """The CDR of this side's samples (``/<role>/state``, and the other side's ``/<peer>/<role>_state``):
+        :func:`sample_serializer` of the law's layout.  The one choice of serializer, for the nodes and the
+        in-process simulator."""
+        return sample_serializer(self.layout, self.role, session)
 
     def step(self, driver, now_ns: int, sim_t_ns: int,
              after_read: Callable[[Sensors], None] | None = None) -> tuple[Sensors | None, float | None]:
@@ -264,6 +213,62 @@ class ControlSide:
 
     def _retry_after_fault(self, now_ns: int) -> None:
         self._driver_retry_ns = now_ns + (self._clock_ns() - self._began_ns) + int(DRIVER_RETRY_S * 1e9)
+
+
+def sample_serializer(layout: SampleLayout, role: str, session: str = "") -> Callable[[Remote], bytes]:
+    """The CDR bytes of ``role``'s samples under a law's ``layout``: one joint, the device's
+    (:func:`pneu_msgs_py.cdr.joint_state_serializer`); with extra joints (``tdpa``) every joint, each extra one
+    carrying the law's values in the slots the layout names, 0 elsewhere
+    (:func:`pneu_msgs_py.cdr.joint_states_serializer`)."""
+    if not layout.joints:
+        one = cdr.joint_state_serializer(role, session)
+
+        def one_joint(r: Remote) -> bytes:
+            return one(r.stamp_ns, r.position_m, r.velocity_m_per_s, r.force_N)
+
+        return one_joint
+    many = cdr.joint_states_serializer(layout.names(role), session)
+    slots = layout.slots()
+
+    def joints(r: Remote) -> bytes:
+        x = r.extras
+        arrays = [[r.position_m], [r.velocity_m_per_s], [r.force_N]]
+        for joint in slots:
+            for array, index in zip(arrays, joint):
+                array.append(0.0 if index is None else x[index])
+        return many(r.stamp_ns, *arrays)
+
+    return joints
+
+
+def sample_reader(layout: SampleLayout, peer: str, session: str = "") -> Callable[[bytes], Remote | None]:
+    """The fast reader of ``peer``'s samples under ``layout`` (the inverse of :func:`sample_serializer`): a
+    :class:`~pneu_sim.control.law.Remote` for bytes laid out exactly so, None for anything else."""
+    if not layout.joints:
+        one = cdr.joint_state_reader(peer, session)
+
+        def one_joint(data: bytes) -> Remote | None:
+            got = one(data)
+            return None if got is None else Remote(*got)
+
+        return one_joint
+    many = cdr.joint_states_reader(layout.names(peer), session)
+    slots = layout.slots()
+    size = len(layout.values)
+
+    def joints(data: bytes) -> Remote | None:
+        got = many(data)
+        if got is None:
+            return None
+        stamp, positions, velocities, efforts = got
+        extras = [0.0] * size
+        for k, joint in enumerate(slots, start=1):
+            for array, index in zip((positions, velocities, efforts), joint):
+                if index is not None:
+                    extras[index] = array[k]
+        return Remote(stamp, positions[0], velocities[0], efforts[0], tuple(extras))
+
+    return joints
 
 
 def master_driver(model: Model, *, plant: str = "paper", hose_m: float | HoseLengths | None = None,
@@ -354,8 +359,6 @@ def build_side(model: Model, role: str, gains: str, architecture: str,
     """
     from pneu_sim.base.errors import ScenarioError
     from pneu_sim.config.registry import ARCHITECTURES, PLANTS
-    from pneu_sim.control.four_channel import FourChannelGains
-    from pneu_sim.control.tdpa import passivity_params
 
     if gains not in model.gain_sets:
         raise ScenarioError("gains", f"unknown gain set {gains!r}; choose one of {', '.join(sorted(model.gain_sets))}")
@@ -377,8 +380,6 @@ def build_side(model: Model, role: str, gains: str, architecture: str,
             raise ScenarioError("hose", problem)
     if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
         raise ScenarioError("seed", f"must be an integer >= 0, got {seed!r}")
-    g = FourChannelGains.preset(architecture, model.gain_sets[gains], model.valve.rated_input_V,
-                                model.force_gain_N_per_V)
     start, _reference = hand_motion(model, environment, motion)
     if driver is None and role == "master":
         driver = master_driver(model, plant=plant, hose_m=hose_m, seed=seed, supply_Pa=supply_Pa, motion=motion,
@@ -390,7 +391,7 @@ def build_side(model: Model, role: str, gains: str, architecture: str,
                               motion=motion)
     rest = start if rest_position_m is None else rest_position_m
     period_s = model.period_ns / 1e9
-    sup = supervisor_for(role, g, model.safety, model.cylinder.stroke_m, model.force_gain_N_per_V, expected_delay_ns,
-                     passivity=passivity_params(model) if g.passivity else None, period_s=period_s,
-                     velocity_noise_m_per_s=reading_velocity_noise(model, plant, period_s))
+    law = build_law(architecture, role, model, gains, velocity_noise_m_per_s=reading_velocity_noise(model, plant, period_s),
+                    flag="arch")
+    sup = supervisor_for(role, law, model.safety, model.cylinder.stroke_m, model.force_gain_N_per_V, expected_delay_ns)
     return driver, ControlSide(role, sup, rest, attempt_clock_ns=attempt_clock_ns)

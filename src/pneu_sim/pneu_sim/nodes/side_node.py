@@ -35,7 +35,6 @@ from pneu_msgs_py.parameters import ParamSpec
 from pneu_sim.base.errors import ScenarioError
 from pneu_sim.config.loader import GainSet, load_model
 from pneu_sim.config.node_params import declarations, side_scenario
-from pneu_sim.control.four_channel import FourChannelGains
 from pneu_sim.control.safety import DEACTIVATED
 from pneu_sim.drivers.sides import build_side, open_driver
 
@@ -81,7 +80,6 @@ class SideNode(NodeProcess):
             driver=open_driver(p.str("driver"), p.float("driver_timeout_s"), model.valve.rated_input_V),
             plant=scenario.plant, hose_m=scenario.hose_m, seed=scenario.seed, supply_Pa=scenario.supply_Pa,
             motion=scenario.motion)
-        self._model, self._arch = model, scenario.architecture
         gain_set = model.gain_sets[scenario.gains]
         self._gain_ramp_ns = int(round(p.float("gain_ramp_s") * 1e9))
         self._gains = {"position_gain_V_per_m": gain_set.position_gain_V_per_m,
@@ -92,7 +90,7 @@ class SideNode(NodeProcess):
                     raise NodeArgumentError(f"{self.name}: parameter {name}: -1 (the gain set's) or a gain > 0, "
                                             f"got {p.float(name)!r}")
                 self._gains[name] = p.float(name)
-        self.side.supervisor.set_gains(self._preset(self._gains), 0, 0)
+        self.side.supervisor.set_gains(self._law_gains(self._gains), 0, 0)
         for name, value in self._gains.items():  # what is in use, for ros2 param get and dump
             node.set_parameter(name, value)
         self.driver.warm_up()
@@ -199,9 +197,9 @@ class SideNode(NodeProcess):
             if self.trace:
                 self.trace.save()
 
-    def _preset(self, gains: dict[str, float]):
-        return FourChannelGains.preset(self._arch, GainSet(gains["position_gain_V_per_m"], gains["force_gain_V_per_N"]),
-                                       self._model.valve.rated_input_V, self._model.force_gain_N_per_V)
+    def _law_gains(self, gains: dict[str, float]) -> object:
+        """The side's law's gains for a gain set of these two values (:meth:`ControlLaw.gains_for`)."""
+        return self.side.supervisor.law.gains_for(GainSet(gains["position_gain_V_per_m"], gains["force_gain_V_per_N"]))
 
     def _set_live(self, name: str, value) -> str | None:
         """``ros2 param set`` of a gain while running: ramped in from the next period (None), or why not."""
@@ -211,7 +209,7 @@ class SideNode(NodeProcess):
             return "a gain must be > 0 (-1 is only a start value: the gain set's)"
         wanted = {**self._gains, name: float(value)}
         try:
-            gains = self._preset(wanted)
+            gains = self._law_gains(wanted)
             self.side.supervisor.set_gains(gains, time.time_ns(), self._gain_ramp_ns)
         except ValueError as exc:
             return str(exc)

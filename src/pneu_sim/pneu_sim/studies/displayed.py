@@ -60,11 +60,13 @@ import numpy as np
 
 from pneu_sim.base.cli import check_writable, json_safe, parse_delays, run_command
 from pneu_sim.base.errors import ScenarioError
-from pneu_sim.control.four_channel import ARCHITECTURES
+from pneu_sim.config.registry import ARCHITECTURES
+from pneu_sim.control.law import law_class
 
 DELAYS_S = (0.0, 0.01, 0.025, 0.05, 0.1, 0.2, 0.5)
 """One-way delays of the table, s."""
-ARCHITECTURES_COMPARED = ("4ch", "tdpa", "tdpa-er")
+ARCHITECTURES_COMPARED = ("4ch", *(a for a in ARCHITECTURES if law_class(a).underlying == "4ch"))
+"""The 4-channel law and every registered law built on it (``tdpa``, ``tdpa-er``): what the table compares."""
 ENVIRONMENTS = ("stiff", "soft")
 GRIPS = ("hand", "fingertip")
 """``hand``: Eq. (17)'s operator (``hand.yaml``); ``fingertip``: :data:`pneu_sim.studies.rig_study.FINGERTIP`."""
@@ -218,7 +220,7 @@ def displayed_impedance(model: Model, environment: str, delay_s: float, *, archi
 
     run, sim = probe_run(model, environment, delay_s, architecture=architecture, gains=gains, plant=plant,
                          hose_m=hose_m)
-    ports = {role: side.supervisor.port for role, side in (("master", sim.master_side), ("slave", sim.slave_side))}
+    laws = {role: side.supervisor.law for role, side in (("master", sim.master_side), ("slave", sim.slave_side))}
     env = model.environments[environment]
     ze = environment_impedance(env, PROBE_HZ)
     t0 = int(min(run.master.stamp_ns[0], run.slave.stamp_ns[0]))
@@ -233,7 +235,7 @@ def displayed_impedance(model: Model, environment: str, delay_s: float, *, archi
                                                      env.damping_Ns_per_m},
            "in_contact": in_contact, "displayed": None, "slave": None, "stiffness_ratio": None,
            "damping_ratio": None, "force_tracking_rms_N": None, "reason": None,
-           "dissipated_J": {r: (None if p is None else p.dissipated_J) for r, p in ports.items()}}
+           "dissipated_J": {r: law.dissipated_J for r, law in laws.items()}}
     try:
         out["displayed"] = impedance_at(tm, run.master.force_N, run.master.position_m, PROBE_HZ, start, used,
                                         MIN_AMPLITUDE_M)
@@ -344,7 +346,7 @@ def command(argv: list[str] | None) -> int:
     from pneu_sim.model.rig import check_hose
 
     delays = tuple(parse_delays(args.delays))
-    archs = _names(args.arch, "--arch", ARCHITECTURES)
+    archs = _names(args.arch, "--arch", ARCHITECTURES.names)
     envs = _names(args.env, "--env", ENVIRONMENTS)
     grips = _names(args.grip, "--grip", GRIPS)
     why = check_hose(args.hose)

@@ -27,10 +27,10 @@ from pneu_sim.config.loader import Model
 
 def _radius(model: Model, environment: str, gains: str, architecture: str, delay_s: float, plant: str,
             hose_m: Any) -> float:
-    from pneu_sim.control.four_channel import law_of
+    from pneu_sim.control.law import linear_name
     from pneu_sim.studies.stability import dominant_mode
 
-    return dominant_mode(model, environment, gains, law_of(architecture), delay_s, plant=plant,
+    return dominant_mode(model, environment, gains, linear_name(architecture), delay_s, plant=plant,
                          hose_m=hose_m)["spectral_radius"]
 
 

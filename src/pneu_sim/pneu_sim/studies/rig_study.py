@@ -173,8 +173,7 @@ def scenario_run(model: Model, environment: str, delay_s: float, *, architecture
     drift = float(np.mean(run.master.position_m[last] - run.slave.position_m[last])) * 1e3
     dissipated = {}
     for role, side in (("master", sim.master_side), ("slave", sim.slave_side)):
-        port = side.supervisor.port
-        dissipated[role] = None if port is None else port.dissipated_J
+        dissipated[role] = side.supervisor.law.dissipated_J
     return {"verdict": m["stability"]["verdict"], "sustained": m["stability"]["sustained"],
             "phase": m["stability"]["phase"], "oscillation": M.oscillation_text(M.observation(m["stability"])),
             "phases": {k: {"verdict": p["verdict"], "reason": p["reason"], "growth_per_s": p["growth_per_s"],

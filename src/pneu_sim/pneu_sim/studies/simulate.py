@@ -52,7 +52,7 @@ from pneu_sim.config.loader import Model, load_model
 from pneu_sim.config.record import scenario_yaml
 from pneu_sim.config.scenario import Scenario, add_arguments, default_bag_dir, scenario_from_args
 from pneu_sim.control.delay import ChannelParams, DelayLine
-from pneu_sim.control.four_channel import law_record
+from pneu_sim.control.law import law_record
 from pneu_sim.drivers.driver import Sensors
 from pneu_sim.drivers.sides import ControlSide, Remote, build_side
 from pneu_sim.drivers.sim_plant import SimulatedCylinder

@@ -62,7 +62,7 @@ from pneu_sim.config.scenario import (  # noqa: F401  (the press-hold motion's p
     Scenario,
     press_points,
 )
-from pneu_sim.control.four_channel import PASSIVITY_ARCHITECTURES, controller_gains, law_of
+from pneu_sim.control.law import law_class, linear_gains, linear_name
 
 
 def _side(model: Model, y_m: float, load: tuple[float, float, float], sensor: str):
@@ -126,10 +126,10 @@ def closed_loop(model: Model, environment: str, gains: str, architecture: str, d
 
     if delay_samples < 0:
         raise ValueError("delay_samples must be >= 0")
-    if architecture in PASSIVITY_ARCHITECTURES:
+    if not law_class(architecture).exact:
         raise ScenarioError("--arch", f"{architecture} switches its damping by the energy it observes: no linear model "
                             "(the simulator sweep covers it)")
-    g = controller_gains(model, Scenario(environment, 0.0, gains=gains, architecture=architecture).architecture, gains)
+    g = linear_gains(model, Scenario(environment, 0.0, gains=gains, architecture=architecture).architecture, gains)
     h, e = model.hand, model.environments[environment]
     if e.is_free:
         raise ScenarioError("--env", "the contact analysis needs soft or stiff")
@@ -448,7 +448,7 @@ def predicted_and_observed(model: Model, environment: str, gains: str, architect
     observes): its prediction is that of the ``4ch`` law it adds to, marked
     ``predicted_for: 4ch``.
     """
-    law = law_of(architecture)
+    law = linear_name(architecture)
     row = dominant_mode(model, environment, gains, law, delay_s, plant=plant, hose_m=hose_m)
     row["predicted_for"] = law
     row.update({k: v for k, v in observe(model, environment, gains, delay_s, architecture=architecture,
@@ -531,7 +531,7 @@ def force_gain_sweep_result(model: Model, environment: str, delay_s: float, posi
     ``force_gains``), the critical C_f bisected on the linear model here."""
     def radius(cf: float) -> float:
         m, name = with_force_gain(model, position_gain_V_per_m, cf)
-        return dominant_mode(m, environment, name, law_of(architecture), delay_s)["spectral_radius"]
+        return dominant_mode(m, environment, name, linear_name(architecture), delay_s)["spectral_radius"]
 
     rows = [{"force_gain_V_per_N": cf, **r} for cf, r in zip(force_gains, rows)]
     b = _boundaries(rows, list(force_gains))
@@ -578,7 +578,7 @@ def contact_stability(model: Model, environment: str, gains: str, delays: list[f
         result = delay_sweep(model, environment, gains, delays, architecture=architecture, plant=plant,
                              hose_m=hose_m, progress=progress)
     else:
-        law = law_of(architecture)
+        law = linear_name(architecture)
         result = {"environment": environment, "gains": gains, "architecture": architecture, "plant": plant,
                   "hose_m": hose_m, "delays_s": delays,
                   "rows": [dominant_mode(model, environment, gains, law, d, plant=plant, hose_m=hose_m)
@@ -631,7 +631,7 @@ def command(argv: list[str] | None) -> int:
             raise ScenarioError("--hose", f"not a number: {args.hose!r}") from None
     model = load_model(args.params_dir)
     scenario = Scenario(args.env, 0.0, gains=args.gains, architecture=args.arch, plant=args.plant, hose_m=hose)
-    controller_gains(model, scenario.architecture, scenario.gains)
+    linear_gains(model, scenario.architecture, scenario.gains)
 
     def progress(fraction: float) -> None:  # on stderr, with --json too
         print(f"simulated {100 * fraction:5.1f} % of the sweep", file=sys.stderr, flush=True)
@@ -653,7 +653,7 @@ def command(argv: list[str] | None) -> int:
     print(f"contact with the {args.env} environment, gains {args.gains}, {args.arch}, plant {args.plant}"
           + ("" if hose is None else f", hoses {hose:g} m"))
     print(f"  sampled-data model ({1e9 / model.period_ns:g} Hz, linearized at contact"
-          + (", the 4ch law without the passivity controller" if args.arch in PASSIVITY_ARCHITECTURES else "")
+          + (", the 4ch law without the passivity controller" if not law_class(args.arch).exact else "")
           + ("" if args.plant == "paper" and not _hosed(model, hose) else
              "; the kernel's equations with hoses and leakage, friction left out") + "):")
     for r in result["rows"]:

@@ -414,9 +414,9 @@ class Comparison:
 def compare(model: Model, gains: str, delay_s: float, *, architecture: str = "4ch", rig: Rig = Rig()) -> Comparison:
     """Identify H on the simulator and compute both predictions at the same lines."""
     from pneu_sim.config.scenario import Scenario
-    from pneu_sim.control.four_channel import controller_gains
+    from pneu_sim.control.law import linear_gains
 
-    fg = controller_gains(model, Scenario("free", delay_s, gains=gains, architecture=architecture).architecture, gains)
+    fg = linear_gains(model, Scenario("free", delay_s, gains=gains, architecture=architecture).architecture, gains)
     free, locked, exc = run_experiments(model, gains, delay_s, architecture=architecture, rig=rig)
     ident = identify_hybrid(free, locked, exc, rig.periods)
     f = ident.frequencies_Hz

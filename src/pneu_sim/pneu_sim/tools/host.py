@@ -48,7 +48,7 @@ from pneu_sim.config.loader import load_model
 from pneu_sim.config.node_params import on_both_hosts
 from pneu_sim.config.record import scenario_yaml
 from pneu_sim.config.scenario import Scenario, add_arguments, default_bag_dir, scenario_from_args
-from pneu_sim.control.four_channel import law_record
+from pneu_sim.control.law import law_record
 from pneu_sim.tools.orchestrate import DEFAULT_RT_PRIORITY, EXIT_TIMEOUT_S, RunError, node_commands
 
 ROLES = ("slave", "master")

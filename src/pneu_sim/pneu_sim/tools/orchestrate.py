@@ -57,7 +57,7 @@ from pneu_sim.base.errors import PneuError, ScenarioError
 from pneu_sim.config.loader import load_model
 from pneu_sim.config.record import scenario_yaml
 from pneu_sim.config.scenario import Scenario, add_arguments, default_bag_dir, scenario_from_args
-from pneu_sim.control.four_channel import law_record
+from pneu_sim.control.law import law_record
 from pneu_sim.model.params import read_parameter_file
 from pneu_sim.tools import coordination as C
 
