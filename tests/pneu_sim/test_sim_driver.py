@@ -5,6 +5,7 @@ import time
 
 import pytest
 
+from pneu_sim.config.scenario import Scenario
 from pneu_sim.drivers.driver import DriverFault, SerialBoardDriver, checksum, frame, unframe
 from pneu_sim.drivers.sides import Remote, build_side, open_driver
 from pneu_sim.drivers.sim_board import SimBoard
@@ -75,7 +76,7 @@ def test_driver_fault_puts_the_slave_in_safe_hold(model, fault, word):
         # 0.2 s as the other board tests: a 10 ms deadline faulted a healthy board at period 11 while the
         # suite's other worker loaded the host (the fault must come from the board, not from the host)
         drv = SerialBoardDriver(board.port, timeout_s=0.2)
-        _d, side = build_side(model, "slave", "exp", "4ch", "stiff", driver=drv)
+        _d, side = build_side(model, "slave", Scenario("stiff", 0.0, gains="exp"), driver=drv)
         assert _loop(side, drv, 50) is None and side.mode == "running"  # healthy board: teleoperation
         k = _loop(side, drv, 50, fault_at=0, board=board)
         assert k == 0, k  # the very period the board failed
@@ -106,7 +107,7 @@ def test_one_lost_reply_is_one_fault_then_the_driver_works_again(model):
 def test_after_a_driver_fault_the_valve_is_at_null_and_re_enable_waits_for_a_healthy_driver(model):
     with SimBoard(_cyl(model), fault="garbage", fault_after_s=1e9) as board:
         drv = SerialBoardDriver(board.port, timeout_s=0.01)
-        _d, side = build_side(model, "slave", "exp", "4ch", "stiff", driver=drv)
+        _d, side = build_side(model, "slave", Scenario("stiff", 0.0, gains="exp"), driver=drv)
         t = time.time_ns()
         side.receive(Remote(t, 0.04, 0.0, 0.0), t)
         side.step(drv, t, 0)
@@ -136,7 +137,7 @@ def test_a_dead_board_costs_its_timeout_once_per_retry_interval_not_every_period
 
     with SimBoard(_cyl(model), fault="silent", fault_after_s=1e9) as board:
         drv = SerialBoardDriver(board.port, timeout_s=0.02)
-        _d, side = build_side(model, "slave", "sim", "4ch", "stiff", driver=drv)
+        _d, side = build_side(model, "slave", Scenario("stiff", 0.0), driver=drv)
         board.inject()
         blocked, t0 = 0, time.monotonic()
         while time.monotonic() - t0 < 0.5:

@@ -195,7 +195,7 @@ def test_a_hose_too_narrow_for_the_substep_is_refused(model, gas, tmp_path) -> N
                         "--params-dir", str(d)], capture_output=True, text=True)
     assert r.returncode == 2
     lines_ = r.stderr.strip().splitlines()
-    assert len(lines_) == 1 and "argument hose" in lines_[0] and "wider hose" in lines_[0], r.stderr
+    assert len(lines_) == 1 and "argument --hose" in lines_[0] and "wider hose" in lines_[0], r.stderr
     text = (d / "lines.yaml").read_text()
     (d / "lines.yaml").write_text(text.replace("length_m: 0.0                     # no hose (MRI: 5.0)",
                                                "length_m: 5.0", 1))

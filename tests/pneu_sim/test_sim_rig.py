@@ -33,11 +33,10 @@ from paper_fingerprint import (
 )
 
 from pneu_sim.base.errors import ScenarioError
-from pneu_sim.config.record import scenario_yaml
 from pneu_sim.config.scenario import Scenario
-from pneu_sim.control.law import law_record
-from pneu_sim.drivers.sides import build_side
-from pneu_sim.drivers.sim_plant import SimulatedCylinder, cylinder_options
+from pneu_sim.drivers.plants import plant_for
+from pneu_sim.drivers.sides import build_side, run_record
+from pneu_sim.drivers.sim_plant import SimulatedCylinder
 from pneu_sim.model import kernel, leakage, lines
 from pneu_sim.model.friction import FrictionParams
 
@@ -167,7 +166,7 @@ def test_pure_python_kernel_matches_numba_with_the_rig() -> None:
 def test_the_kernels_hose_is_the_validated_line_model(model, length_m: float) -> None:
     """Valve step, rod held by stiction: chamber P follows :func:`line_reference.simulate_line` (checked against the
     method of characteristics in test_sim_lines) to rounding, and stays put for the travel time L / c."""
-    opts = cylinder_options(model, "paper", length_m, "slave", 0)
+    opts = plant_for(model, Scenario("stiff", 0.0, hose_m=length_m)).cylinder_options("slave")
     held = FrictionParams(1e6, 1e6, 5e-3, 2.0, 0.0, 1.0)  # breakaway far above any gas force: the rod never moves
     cyl = SimulatedCylinder(model.cylinder, model.valve, 0.05, substeps=model.substeps, friction=held, **opts)
     x0 = cyl.state
@@ -240,11 +239,11 @@ def test_leakage_in_the_kernel_drains_closed_chambers_at_the_expected_rate(model
 
 
 def test_rig_sensors_on_the_read_side(model) -> None:
-    opts = cylinder_options(model, "rig", None, "slave", 7)
+    opts = plant_for(model, Scenario("stiff", 0.0, plant="rig", seed=7)).cylinder_options("slave")
     a = SimulatedCylinder(model.cylinder, model.valve, 0.04, substeps=model.substeps, **opts)
     b = SimulatedCylinder(model.cylinder, model.valve, 0.04, substeps=model.substeps, **opts)
     other = SimulatedCylinder(model.cylinder, model.valve, 0.04, substeps=model.substeps,
-                              **cylinder_options(model, "rig", None, "master", 7))
+                              **plant_for(model, Scenario("stiff", 0.0, plant="rig", seed=7)).cylinder_options("master"))
     sp = model.rig.sensors
     ra = [a.read(k * PERIOD_NS) for k in range(50)]
     assert a.read(49 * PERIOD_NS) is ra[-1]  # the same instant is one sample
@@ -258,21 +257,20 @@ def test_rig_sensors_on_the_read_side(model) -> None:
 
 
 def test_build_side_takes_the_plant_and_the_hose(model) -> None:
-    drv, side = build_side(model, "slave", "exp", "4ch", "stiff", plant="rig", hose_m=5.0, seed=3)
+    drv, side = build_side(model, "slave", Scenario("stiff", 0.0, gains="exp", plant="rig", hose_m=5.0, seed=3))
     assert drv.line_segments[0] > 0 and drv._sensors is not None and drv._rig[kernel.R_FRICTION] == 1.0
-    drv, side = build_side(model, "master", "exp", "tdpa")
+    drv, side = build_side(model, "master", Scenario("stiff", 0.0, gains="exp", architecture="tdpa"))
     assert drv.line_segments == (0, 0) and drv._sensors is None and side.layout.joints
-    for kwargs, arg in (({"plant": "lab"}, "plant"), ({"hose_m": -1.0}, "hose"), ({"seed": -2}, "seed")):
-        with pytest.raises(ScenarioError, match=f"argument {arg}"):
-            build_side(model, "slave", "exp", "4ch", "stiff", **kwargs)
+    with pytest.raises(ScenarioError, match="argument --gains"):
+        build_side(model, "slave", Scenario("stiff", 0.0, gains="lab"))
 
 
 def test_scenario_names_and_records_the_plant(model) -> None:
     sc = Scenario("stiff", 0.1, gains="exp", plant="rig", hose_m=5.0)
     assert "plant rig, hose 5 m" in sc.describe()
-    doc = scenario_yaml(sc, model, law_record(model, sc.architecture, sc.gains))
+    doc = run_record(sc, model)
     assert "friction:" in doc and "length_m: 5.0" in doc
-    assert "friction:" not in scenario_yaml(Scenario("stiff", 0.1), model, law_record(model, "4ch", "sim"))
+    assert "friction:" not in run_record(Scenario("stiff", 0.1), model)
     with pytest.raises(ScenarioError, match="--plant"):
         Scenario("stiff", 0.1, plant="lab")
     with pytest.raises(ScenarioError, match="--hose"):
@@ -332,7 +330,7 @@ def test_hoses_per_side_reach_each_side_only(model) -> None:
     assert sim.master.line_segments == (0, 0) and sim.slave.line_segments == (five, five) and five > 0
     both = Simulation(Scenario("stiff", 0.1, hose_m=2.0, hose_master_m=5.0, duration_s=0.1), model)
     assert both.master.line_segments == (five, five) and 0 < both.slave.line_segments[0] < five
-    doc = scenario_yaml(sc, model, law_record(model, sc.architecture, sc.gains))
+    doc = run_record(sc, model)
     import yaml
 
     recorded = yaml.safe_load(doc)["model"]["lines"]
@@ -413,7 +411,7 @@ def test_another_supply_refits_the_valve_as_the_files_were(model) -> None:
     assert "supply 300000 Pa" in sc.describe()
     import yaml
 
-    record = yaml.safe_load(scenario_yaml(sc, model, law_record(model, sc.architecture, sc.gains)))
+    record = yaml.safe_load(run_record(sc, model))
     assert record["model"]["plant"]["supply_pressure_Pa"] == 3e5
     cmds = {c.name: c.cmd for c in node_commands(sc, "params", Path("bag"), Path("scenario.yaml"))}
     assert "supply_Pa:=300000.0" in cmds["pneu_master"] and "supply_Pa:=300000.0" in cmds["pneu_slave"]

@@ -247,15 +247,15 @@ def test_a_driver_fault_in_process_takes_the_nodes_path(model, tmp_path: Path) -
     the run is the same twice."""
     from pneu_msgs_py import topics as T
     from pneu_msgs_py.bag import BagReader, BagWriter
-    from pneu_sim.drivers.sides import DRIVER_RETRY_S, master_driver, slave_driver
+    from pneu_sim.drivers.sides import DRIVER_RETRY_S, side_driver
     from pneu_sim.studies.simulate import Simulation
 
     sc = Scenario("stiff", 0.01, duration_s=2.0)
     period = model.period_ns
     runs = []
     for name in ("a", "b"):
-        slave = _FailingReads(slave_driver(model, "stiff"), 1_000_000_000, 1_030_000_000)
-        sim = Simulation(sc, model, drivers=(master_driver(model), slave))
+        slave = _FailingReads(side_driver(model, "slave", sc), 1_000_000_000, 1_030_000_000)
+        sim = Simulation(sc, model, drivers=(side_driver(model, "master", sc), slave))
         with BagWriter(tmp_path / name) as bag:
             data = sim.run(bag)
         runs.append((sim, slave, data))

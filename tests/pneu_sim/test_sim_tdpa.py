@@ -138,10 +138,11 @@ def test_the_observer_never_stays_negative_after_the_controller_acts(model, tdpa
     a = energy_arrays(bag, T.MASTER_STATE if role == "master" else T.SLAVE_STATE)
     order = np.argsort(a.device.stamp_ns, kind="stable")
     v = a.device.velocity[order][:-1]
-    from pneu_sim.drivers.sides import reading_velocity_noise
+    from pneu_sim.drivers.plants import plant_for
 
     p = passivity_params(model)
-    v_min = max(p.min_speed_m_per_s, p.velocity_noise_multiple * reading_velocity_noise(model, "rig", T_S))
+    noise = plant_for(model, Scenario("stiff", 0.0, plant="rig")).velocity_noise_m_per_s(T_S)
+    v_min = max(p.min_speed_m_per_s, p.velocity_noise_multiple * noise)
     assert v_min == pytest.approx(10 * 0.675e-3, rel=0.01)  # the rig's velocity noise, params/rig.yaml
     can_act = np.abs(v) >= v_min
     limit = 5 * passivity_params(model).damping_time_constant_s / T_S

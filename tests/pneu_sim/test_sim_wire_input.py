@@ -11,6 +11,7 @@ from hypothesis import strategies as st
 
 from pneu_msgs_py import cdr
 from pneu_msgs_py.msg import Header, JointState, Time
+from pneu_sim.config.scenario import Scenario
 from pneu_sim.control.safety import check_sample
 from pneu_sim.drivers.driver import Sensors
 from pneu_sim.drivers.sides import build_side
@@ -43,7 +44,7 @@ def joint_states(draw):
 
 @pytest.fixture
 def slave_side(model):
-    _driver, side = build_side(model, "slave", "sim", "4ch", "stiff", expected_delay_ns=100_000_000)
+    _driver, side = build_side(model, "slave", Scenario("stiff", 0.1))
     return side
 
 

@@ -4,7 +4,7 @@
 
 Each period it takes the ``/master/slave_state`` samples that arrived, reads
 the master's driver (the simulated cylinder with the operator's hand,
-:func:`pneu_sim.drivers.sides.master_driver`), publishes ``/master/state`` (stamped
+:func:`pneu_sim.drivers.sides.side_driver`), publishes ``/master/state`` (stamped
 with the time the sample was taken), the chamber pressures and the valve
 input actually applied, and computes that input from its sensors and the
 latest accepted slave sample.  Physics and control live in :mod:`pneu_sim`;

@@ -4,7 +4,7 @@
 
 Each period it takes the ``/slave/master_state`` samples that arrived, reads
 the slave's driver (the simulated cylinder in front of its environment,
-:func:`pneu_sim.drivers.sides.slave_driver`), publishes ``/slave/state`` (stamped with
+:func:`pneu_sim.drivers.sides.side_driver`), publishes ``/slave/state`` (stamped with
 the time the sample was taken), the chamber pressures, the valve input
 actually applied and ``/slave/contact``, and computes that input from its
 sensors and the latest accepted master sample.  Physics and control live in

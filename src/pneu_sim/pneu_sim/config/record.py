@@ -12,11 +12,12 @@ from pneu_sim.config.scenario import Scenario
 from pneu_sim.model.rig import ROLES, hoses
 
 
-def scenario_yaml(scenario: Scenario, model: Model, law: Mapping[str, Any]) -> str:
+def scenario_yaml(scenario: Scenario, model: Model, parts: Mapping[str, Any]) -> str:
     """The scenario and every parameter, as the YAML published on ``/scenario``.
 
-    ``law`` is what the scenario's control law records of itself (:meth:`pneu_sim.control.law.ControlLaw.record`:
-    its gains as ``controller`` and its own parameter section), merged into ``model``.
+    ``parts`` is what the scenario's control law and plant record of themselves, merged into ``model``
+    (:meth:`pneu_sim.control.law.ControlLaw.record`: its gains as ``controller`` and its own parameter section;
+    :meth:`pneu_sim.drivers.plants.Plant.record`: the rig's parameters): :func:`pneu_sim.drivers.sides.run_record`.
     """
     cylinder, valve = model.plant_parts(scenario.supply_Pa)
     doc: dict[str, Any] = {
@@ -30,8 +31,7 @@ def scenario_yaml(scenario: Scenario, model: Model, law: Mapping[str, Any]) -> s
             "substeps": model.substeps,
             "safety": asdict(model.safety),
             "lines": {role: asdict(hoses(model.lines, scenario.side_hose_m(role))) for role in ROLES},
-            **law,
-            **({"rig": asdict(model.rig)} if scenario.plant == "rig" else {}),
+            **parts,
         },
     }
     return yaml.safe_dump(doc, sort_keys=True)

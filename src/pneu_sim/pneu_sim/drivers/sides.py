@@ -15,17 +15,15 @@ from collections.abc import Callable
 from pneu_msgs_py import cdr
 from pneu_msgs_py.msg import JointState
 from pneu_sim.config.loader import Model
-from pneu_sim.config.scenario import hand_motion
-from pneu_sim.control.law import Remote, SampleLayout, build_law
+from pneu_sim.config.record import scenario_yaml
+from pneu_sim.config.scenario import Scenario, hand_motion
+from pneu_sim.control.law import Remote, SampleLayout, build_law, law_record
 from pneu_sim.control.safety import Supervisor, remote_from_joint_state, supervisor_for
 from pneu_sim.drivers.driver import DriverFault, Sensors
+from pneu_sim.drivers.plants import plant_for
 from pneu_sim.drivers.sim_plant import SimulatedCylinder, simulated_cylinder
 from pneu_sim.model.rig import (
     ROLES,
-    HoseLengths,
-    check_hose,
-    check_supply,
-    side_hose,
 )
 
 DRIVER_RETRY_S = 0.1
@@ -271,26 +269,14 @@ def sample_reader(layout: SampleLayout, peer: str, session: str = "") -> Callabl
     return joints
 
 
-def master_driver(model: Model, *, plant: str = "paper", hose_m: float | HoseLengths | None = None,
-                  seed: int = 0, supply_Pa: float | None = None, motion: str = "cycle",
-                  environment: str | None = None) -> SimulatedCylinder:
-    """Simulated master cylinder with the operator's hand on its rod.
-
-    ``plant``, ``hose_m``, ``seed``, ``supply_Pa``, ``motion`` and ``environment`` (the obstacle a
-    ``press-hold`` motion presses on) as in :func:`build_side`.
-    """
-    start, reference = hand_motion(model, environment, motion)
-    return simulated_cylinder(model, "master", start, plant=plant, hose_m=hose_m, seed=seed,
-                              supply_Pa=supply_Pa, hand=model.hand, reference=reference)
-
-
-def slave_driver(model: Model, environment: str, *, plant: str = "paper",
-                 hose_m: float | HoseLengths | None = None,
-                 seed: int = 0, supply_Pa: float | None = None, motion: str = "cycle") -> SimulatedCylinder:
-    """Simulated slave cylinder in front of the named environment (``plant``, ... as in :func:`build_side`)."""
-    start, _reference = hand_motion(model, environment, motion)
-    return simulated_cylinder(model, "slave", start, plant=plant, hose_m=hose_m, seed=seed,
-                              supply_Pa=supply_Pa, environment=model.environments[environment])
+def side_driver(model: Model, role: str, scenario: Scenario) -> SimulatedCylinder:
+    """The simulated cylinder of side ``role`` in ``scenario``: the master with the operator's hand on its rod,
+    the slave in front of the scenario's environment, both where its motion starts, of its plant (with its hoses,
+    supply and, on the rig, the sensors' noise drawn from its seed: :mod:`pneu_sim.drivers.plants`)."""
+    start, reference = hand_motion(model, scenario.environment, scenario.motion)
+    if role == "master":
+        return simulated_cylinder(model, "master", start, scenario, hand=model.hand, reference=reference)
+    return simulated_cylinder(model, "slave", start, scenario, environment=model.environments[scenario.environment])
 
 
 def open_driver(spec: str, timeout_s: float = 0.005, saturation_V: float = 10.0):
@@ -319,79 +305,49 @@ def open_driver(spec: str, timeout_s: float = 0.005, saturation_V: float = 10.0)
     raise ScenarioError("driver", f"{spec!r}: choose sim or serial:PORT")
 
 
-def reading_velocity_noise(model: Model, plant: str, period_s: float) -> float:
-    """RMS noise of the velocity the controller reads, m/s: the rig's sensors' with ``plant=rig``
-    (:func:`pneu_sim.model.rig_sensors.velocity_noise_m_per_s`), 0 with the paper's exact readings."""
-    from pneu_sim.model.rig_sensors import velocity_noise_m_per_s
+def run_record(scenario: Scenario, model: Model) -> str:
+    """The ``/scenario`` record of a run (:func:`pneu_sim.config.record.scenario_yaml`): the scenario, the model,
+    and what its law and its plant record of themselves (the law's gains and parameter section, the rig's
+    parameters).  Checks the architecture and the gain set on the way (the commands call it before anything
+    starts)."""
+    parts = {**law_record(model, scenario.architecture, scenario.gains), **plant_for(model, scenario).record()}
+    return scenario_yaml(scenario, model, parts)
 
-    return velocity_noise_m_per_s(model.rig.sensors, period_s) if plant == "rig" else 0.0
 
-
-def build_side(model: Model, role: str, gains: str, architecture: str,
-               environment: str | None = None, *, driver: SimulatedCylinder | None = None,
-               rest_position_m: float | None = None, expected_delay_ns: int = 0,
-               plant: str = "paper", hose_m: float | HoseLengths | None = None,
-               seed: int = 0, supply_Pa: float | None = None, motion: str = "cycle",
+def build_side(model: Model, role: str, scenario: Scenario, *, driver: SimulatedCylinder | None = None,
+               rest_position_m: float | None = None, expected_delay_ns: int | None = None,
                attempt_clock_ns: Callable[[], int] = time.monotonic_ns) -> tuple[SimulatedCylinder, ControlSide]:
-    """The simulated driver and the controller side of ``role``, as a node or the simulator runs them.
+    """The simulated driver and the controller side of ``role`` in ``scenario``, as a node or the simulator runs
+    them: the driver :func:`side_driver` makes, the law the scenario names (``architecture``, ``gains``;
+    :func:`pneu_sim.control.law.build_law`, with the velocity noise of its plant) under the side's supervisor.
 
-    ``driver`` replaces the scenario's simulated cylinder (a test rig's, with
-    its own load); ``rest_position_m`` (default: the start of ``motion``) is where the
-    controller takes the other side before its first sample; ``expected_delay_ns`` the one-way delay
-    the channel is set to (the supervisor's stale limit and start-up grace).
-
-    ``plant`` (``paper`` or ``rig``, :mod:`pneu_sim.model.rig`), ``hose_m`` (the
-    hoses' length, m, of both sides or per side as a
-    :class:`pneu_sim.model.rig.HoseLengths`; None: ``lines.yaml``'s) and ``seed`` (the scenario's:
-    the rig's sensor noise of ``role`` is drawn from a stream derived from
-    it) and ``supply_Pa`` (Pa absolute, the valve refitted at it,
-    :meth:`pneu_sim.config.loader.Model.plant_parts`; None: ``plant.yaml``'s) choose the
-    simulated cylinder; they are ignored when ``driver`` is given.  ``motion``
-    (:data:`pneu_sim.config.scenario.MOTIONS`) is the operator's: both sides start where it starts
-    (:func:`pneu_sim.config.scenario.hand_motion`; ``press-hold`` presses on ``environment``, which the
-    master then needs too).
-``attempt_clock_ns`` as in :class:`ControlSide`.
+    ``driver`` replaces the scenario's simulated cylinder (a test rig's, with its own load); ``rest_position_m``
+    (default: the start of the scenario's motion) is where the controller takes the other side before its first
+    sample; ``expected_delay_ns`` (default: the scenario's) the one-way delay the channel is set to (the
+    supervisor's stale limit and start-up grace).  ``attempt_clock_ns`` as in :class:`ControlSide`.
 
     Raises
     ------
     pneu_sim.base.errors.ScenarioError
-        Unknown gain set, architecture or plant, or a bad hose length (naming the argument).
+        An unknown gain set (naming ``--gains``), or a hose too long for the model's integration step (naming
+        ``--hose``).
     """
     from pneu_sim.base.errors import ScenarioError
-    from pneu_sim.config.registry import ARCHITECTURES, PLANTS
+    from pneu_sim.model.lines import loss_rate_problem
 
-    if gains not in model.gain_sets:
-        raise ScenarioError("gains", f"unknown gain set {gains!r}; choose one of {', '.join(sorted(model.gain_sets))}")
-    ARCHITECTURES.entry(architecture, "arch")
-    PLANTS.entry(plant, "plant")
-    problem = check_hose(hose_m)
-    if problem:
-        raise ScenarioError("hose", problem)
-    problem = check_supply(supply_Pa)
-    if problem:
-        raise ScenarioError("supply", problem)
-    length = side_hose(hose_m, role)
+    length = scenario.side_hose_m(role)
     if length is not None and length > 0.0:
-        from pneu_sim.model.lines import loss_rate_problem
-
         line = dataclasses.replace(model.lines.p, length_m=float(length))
         problem = loss_rate_problem(line, model.lines.gas, model.cylinder, model.period_ns / 1e9 / model.substeps)
         if problem:
-            raise ScenarioError("hose", problem)
-    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
-        raise ScenarioError("seed", f"must be an integer >= 0, got {seed!r}")
-    start, _reference = hand_motion(model, environment, motion)
-    if driver is None and role == "master":
-        driver = master_driver(model, plant=plant, hose_m=hose_m, seed=seed, supply_Pa=supply_Pa, motion=motion,
-                               environment=environment)
-    elif driver is None:
-        if environment is None:
-            raise ValueError("the slave needs an environment")
-        driver = slave_driver(model, environment, plant=plant, hose_m=hose_m, seed=seed, supply_Pa=supply_Pa,
-                              motion=motion)
-    rest = start if rest_position_m is None else rest_position_m
+            raise ScenarioError("--hose", problem)
     period_s = model.period_ns / 1e9
-    law = build_law(architecture, role, model, gains, velocity_noise_m_per_s=reading_velocity_noise(model, plant, period_s),
-                    flag="arch")
-    sup = supervisor_for(role, law, model.safety, model.cylinder.stroke_m, model.force_gain_N_per_V, expected_delay_ns)
+    noise = plant_for(model, scenario).velocity_noise_m_per_s(period_s)
+    law = build_law(scenario.architecture, role, model, scenario.gains, velocity_noise_m_per_s=noise)
+    start, _reference = hand_motion(model, scenario.environment, scenario.motion)
+    if driver is None:
+        driver = side_driver(model, role, scenario)
+    delay = scenario.expected_delay_ns if expected_delay_ns is None else expected_delay_ns
+    sup = supervisor_for(role, law, model.safety, model.cylinder.stroke_m, model.force_gain_N_per_V, delay)
+    rest = start if rest_position_m is None else rest_position_m
     return driver, ControlSide(role, sup, rest, attempt_clock_ns=attempt_clock_ns)

@@ -20,11 +20,12 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from pneu_sim.drivers.driver import Sensors
+from pneu_sim.drivers.plants import plant_for
 from pneu_sim.model import kernel
 from pneu_sim.model.environment import EnvironmentParams
 from pneu_sim.model.friction import FrictionParams
@@ -39,7 +40,7 @@ from pneu_sim.model.valve import ValvePolynomial, balance_pressure
 
 if TYPE_CHECKING:
     from pneu_sim.config.loader import Model
-    from pneu_sim.model.rig import HoseLengths
+    from pneu_sim.config.scenario import Scenario
 
 NS_PER_S = 1_000_000_000
 
@@ -254,54 +255,20 @@ class SimulatedCylinder:
                                            self._poly, self._load, self._env, self._rig, self._work)
 
 
-def simulated_cylinder(model: Model, role: str, start_m: float, *, plant: str = "paper",
-                       hose_m: float | HoseLengths | None = None, seed: int = 0, supply_Pa: float | None = None,
+def simulated_cylinder(model: Model, role: str, start_m: float, scenario: Scenario, *,
                        hand: HandParams | None = None, reference: Reference | None = None,
                        environment: EnvironmentParams | None = None) -> SimulatedCylinder:
-    """The simulated cylinder of ``role`` in a scenario: the one place one is assembled from a model.
+    """The simulated cylinder of ``role`` in ``scenario``: the one place one is assembled from a model.
 
-    The model's cylinder and valve characteristic at ``supply_Pa``
-    (:meth:`pneu_sim.config.loader.Model.plant_parts`), its substeps, the
-    ``plant``'s options for ``role`` (hoses ``hose_m``, and for ``rig`` friction,
-    leakage, valve dynamics and sensors drawing from ``seed``:
-    :func:`cylinder_options`), and its load:
+    The model's cylinder and valve characteristic at the scenario's supply
+    (:meth:`pneu_sim.config.loader.Model.plant_parts`), its substeps, the scenario's plant's options for
+    ``role`` (its hoses, and for ``rig`` friction, leakage, valve dynamics and sensors drawing from the
+    scenario's seed: :meth:`pneu_sim.drivers.plants.Plant.cylinder_options`), and its load:
     ``hand`` and ``reference``, or ``environment`` (as :class:`SimulatedCylinder`).
     (Test rigs with their own loads, the transparency experiment's for one,
     construct :class:`SimulatedCylinder` themselves.)
     """
-    return SimulatedCylinder(*model.plant_parts(supply_Pa), start_m, substeps=model.substeps,
+    return SimulatedCylinder(*model.plant_parts(scenario.supply_Pa), start_m, substeps=model.substeps,
                              hand=hand, reference=reference, environment=environment,
-                             **cylinder_options(model, plant, hose_m, role, seed))
+                             **plant_for(model, scenario).cylinder_options(role))
 
-
-def cylinder_options(model: Model, plant: str, hose_m: float | HoseLengths | None, role: str,
-                     seed: int) -> dict[str, Any]:
-    """Keyword arguments of :class:`SimulatedCylinder` for a plant of ``model``.
-
-    Parameters
-    ----------
-    model : Model
-    plant : str
-        A name of :data:`pneu_sim.config.registry.PLANTS`: ``paper`` or ``rig``.
-    hose_m : float or HoseLengths, optional
-        The hoses' length, m, on both sides or per side (None: ``lines.yaml``'s).
-    role : str
-        ``master`` or ``slave``: which noise stream the sensors draw from.
-    seed : int
-        The scenario's seed.
-
-    Raises
-    ------
-    ScenarioError
-        An unknown plant (naming ``--plant``).
-    """
-    from pneu_sim.config.registry import PLANTS
-    from pneu_sim.model.rig import SENSOR_SEED_KEYS, hoses, side_hose
-
-    PLANTS.entry(plant)
-    opts: dict[str, Any] = {"lines": hoses(model.lines, side_hose(hose_m, role)), "period_s": model.period_ns / 1e9}
-    if plant == "rig":
-        opts.update(friction=model.rig.friction, leakage=model.rig.leakage, sensors=model.rig.sensors,
-                    valve_dynamics=model.rig.valve,
-                    seed=np.random.SeedSequence(seed, spawn_key=(SENSOR_SEED_KEYS[role],)))
-    return opts

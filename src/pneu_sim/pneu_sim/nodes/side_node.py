@@ -75,11 +75,8 @@ class SideNode(NodeProcess):
         except ScenarioError as exc:
             raise NodeArgumentError(f"{self.name}: parameter {exc.argument}: {exc.reason}") from None
         self.driver, self.side = build_side(
-            model, self.role, scenario.gains, scenario.architecture, scenario.environment,
-            expected_delay_ns=int(round(p.float("expected_delay_s") * 1e9)),
-            driver=open_driver(p.str("driver"), p.float("driver_timeout_s"), model.valve.rated_input_V),
-            plant=scenario.plant, hose_m=scenario.hose_m, seed=scenario.seed, supply_Pa=scenario.supply_Pa,
-            motion=scenario.motion)
+            model, self.role, scenario, expected_delay_ns=int(round(p.float("expected_delay_s") * 1e9)),
+            driver=open_driver(p.str("driver"), p.float("driver_timeout_s"), model.valve.rated_input_V))
         gain_set = model.gain_sets[scenario.gains]
         self._gain_ramp_ns = int(round(p.float("gain_ramp_s") * 1e9))
         self._gains = {"position_gain_V_per_m": gain_set.position_gain_V_per_m,

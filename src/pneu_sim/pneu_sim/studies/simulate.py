@@ -49,12 +49,10 @@ from pneu_sim.analysis.plots import plot_run
 from pneu_sim.base.cli import check_writable, run_command
 from pneu_sim.base.errors import ScenarioError
 from pneu_sim.config.loader import Model, load_model
-from pneu_sim.config.record import scenario_yaml
 from pneu_sim.config.scenario import Scenario, add_arguments, default_bag_dir, scenario_from_args
 from pneu_sim.control.delay import ChannelParams, DelayLine
-from pneu_sim.control.law import law_record
 from pneu_sim.drivers.driver import Sensors
-from pneu_sim.drivers.sides import ControlSide, Remote, build_side
+from pneu_sim.drivers.sides import ControlSide, Remote, build_side, run_record
 from pneu_sim.drivers.sim_plant import SimulatedCylinder
 
 STATUS_PERIOD_S = 0.1  # 10 Hz diagnostics (every round(0.1 s / period) ticks)
@@ -145,16 +143,10 @@ class Simulation:
         self.scenario = scenario
         self.model = model
         dm, ds = drivers if drivers is not None else (None, None)
-        expected = scenario.expected_delay_ns
-        plant = {"plant": scenario.plant, "hose_m": scenario.hoses, "seed": scenario.seed, "supply_Pa": scenario.supply_Pa,
-                 "motion": scenario.motion, "attempt_clock_ns": _no_time}
-        self.master, self.master_side = build_side(model, "master", scenario.gains, scenario.architecture,
-                                                   scenario.environment, driver=dm, rest_position_m=rest_position_m,
-                                                   expected_delay_ns=expected, **plant)
-        self.slave, self.slave_side = build_side(model, "slave", scenario.gains, scenario.architecture,
-                                                 scenario.environment, driver=ds,
-                                                 rest_position_m=rest_position_m, expected_delay_ns=expected,
-                                                 **plant)
+        self.master, self.master_side = build_side(model, "master", scenario, driver=dm,
+                                                   rest_position_m=rest_position_m, attempt_clock_ns=_no_time)
+        self.slave, self.slave_side = build_side(model, "slave", scenario, driver=ds,
+                                                 rest_position_m=rest_position_m, attempt_clock_ns=_no_time)
         self.mode_log: list[tuple[int, str, str]] = []  # (t_ns, role, mode) at each change
         rng_ms, rng_sm = (np.random.default_rng(s) for s in np.random.SeedSequence(scenario.seed).spawn(2))
         self.to_slave: DelayLine[Remote] = DelayLine(ChannelParams.of(scenario), rng_ms)
@@ -184,8 +176,7 @@ class Simulation:
             fp = cdr.fluid_pressure_serializer()
             f64, b8 = cdr.serialize_float64, cdr.serialize_bool
             write = bag.write  # type: ignore[attr-defined]
-            law = law_record(self.model, self.scenario.architecture, self.scenario.gains)
-            write(T.SCENARIO, 0, cdr.serialize_string(scenario_yaml(self.scenario, self.model, law)))
+            write(T.SCENARIO, 0, cdr.serialize_string(run_record(self.scenario, self.model)))
         counts[T.SCENARIO] += 1
         every = max(1, n // 100)
         status_every = max(1, int(round(STATUS_PERIOD_S * 1e9 / period)))
@@ -335,7 +326,7 @@ def command(argv: list[str] | None) -> int:
     args = parser.parse_args(argv)
     scenario = scenario_from_args(args)
     model = load_model(args.params_dir)
-    law_record(model, scenario.architecture, scenario.gains)  # validates --gains before anything is written
+    run_record(scenario, model)  # validates --gains before anything is written
     out = None if args.no_bag else (args.out if args.out is not None else default_bag_dir(scenario, "sim_"))
     if out is not None and out.exists():
         raise ScenarioError("--out", f"{out} exists; choose a new directory")

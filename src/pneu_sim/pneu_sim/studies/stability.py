@@ -63,6 +63,7 @@ from pneu_sim.config.scenario import (  # noqa: F401  (the press-hold motion's p
     press_points,
 )
 from pneu_sim.control.law import law_class, linear_gains, linear_name
+from pneu_sim.drivers.plants import Plant, plant_for
 
 
 def _side(model: Model, y_m: float, load: tuple[float, float, float], sensor: str):
@@ -98,12 +99,18 @@ def _rig_sides(model: Model, environment: str, plant: str, hose_m: float | None)
     e = model.environments[environment]
     y = e.contact_position_m
     start = model.hand.start_m
-    master = simulated_cylinder(model, "master", start, plant=plant, hose_m=hose_m, hand=model.hand,
+    scenario = Scenario(environment, 0.0, plant=plant, hose_m=hose_m)
+    master = simulated_cylinder(model, "master", start, scenario, hand=model.hand,
                                 reference=lambda t: (y, 0.0))
-    slave = simulated_cylinder(model, "slave", start, plant=plant, hose_m=hose_m, environment=e)
+    slave = simulated_cylinder(model, "slave", start, scenario, environment=e)
     lm = linearize_kernel(master, y, sensor="load")
     ls = linearize_kernel(slave, y, contact=True, sensor="env")
     return (lm.A, lm.B, lm.position_row, lm.force_row), (ls.A, ls.B, ls.position_row, ls.force_row)
+
+
+def _plant(model: Model, plant: str) -> Plant:
+    """The plant named ``plant`` (what its linear model is made of does not depend on the rest of a scenario)."""
+    return plant_for(model, Scenario("stiff", 0.0, plant=plant))
 
 
 def _hosed(model: Model, hose_m) -> bool:
@@ -133,7 +140,7 @@ def closed_loop(model: Model, environment: str, gains: str, architecture: str, d
     h, e = model.hand, model.environments[environment]
     if e.is_free:
         raise ScenarioError("--env", "the contact analysis needs soft or stiff")
-    if plant == "paper" and not _hosed(model, hose_m):
+    if _plant(model, plant).analytic and not _hosed(model, hose_m):
         side_m = _side(model, e.contact_position_m, (h.mass_kg, h.damping_Ns_per_m, h.stiffness_N_per_m), "hand")
         side_s = _side(model, e.contact_position_m, (e.mass_kg, e.damping_Ns_per_m, e.stiffness_N_per_m), "env")
     else:
@@ -145,7 +152,7 @@ def closed_loop(model: Model, environment: str, gains: str, architecture: str, d
     ps, gs = discretize(as_, bs, period)
     nm, ns = am.shape[0], as_.shape[0]
     d = delay_samples
-    io = 1 if plant == "rig" and model.rig.valve.io_delay_periods == 1 else 0
+    io = 1 if _plant(model, plant).io_delay_periods == 1 else 0
     n0 = nm + ns
     n = n0 + 4 * d + 2 * io
 
@@ -404,10 +411,8 @@ def contact_run(model: Model, environment: str, gains: str, delay_s: float, *, a
     if reference is None:  # the scenario's own press and hold, as a node graph runs it
         sim = Simulation(scenario, model)
     else:
-        drivers = (simulated_cylinder(model, "master", y0, plant=plant, hose_m=hose_m, seed=seed, hand=model.hand,
-                                      reference=reference),
-                   simulated_cylinder(model, "slave", y0, plant=plant, hose_m=hose_m, seed=seed,
-                                      environment=model.environments[environment]))
+        drivers = (simulated_cylinder(model, "master", y0, scenario, hand=model.hand, reference=reference),
+                   simulated_cylinder(model, "slave", y0, scenario, environment=model.environments[environment]))
         sim = Simulation(scenario, model, drivers=drivers, rest_position_m=y0)
     return sim.run(), sim
 
@@ -654,7 +659,7 @@ def command(argv: list[str] | None) -> int:
           + ("" if hose is None else f", hoses {hose:g} m"))
     print(f"  sampled-data model ({1e9 / model.period_ns:g} Hz, linearized at contact"
           + (", the 4ch law without the passivity controller" if not law_class(args.arch).exact else "")
-          + ("" if args.plant == "paper" and not _hosed(model, hose) else
+          + ("" if _plant(model, args.plant).analytic and not _hosed(model, hose) else
              "; the kernel's equations with hoses and leakage, friction left out") + "):")
     for r in result["rows"]:
         line = (f"    delay {r['delay_s']:g} s ({r['delay_samples']} periods): spectral radius "

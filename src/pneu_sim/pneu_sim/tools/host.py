@@ -46,9 +46,8 @@ from pneu_sim.base.cli import check_writable, run_command
 from pneu_sim.base.errors import ScenarioError
 from pneu_sim.config.loader import load_model
 from pneu_sim.config.node_params import on_both_hosts
-from pneu_sim.config.record import scenario_yaml
 from pneu_sim.config.scenario import Scenario, add_arguments, default_bag_dir, scenario_from_args
-from pneu_sim.control.law import law_record
+from pneu_sim.drivers.sides import run_record
 from pneu_sim.tools.orchestrate import DEFAULT_RT_PRIORITY, EXIT_TIMEOUT_S, RunError, node_commands
 
 ROLES = ("slave", "master")
@@ -209,7 +208,7 @@ def run_host(role: str, scenario: Scenario, model: Any, *, session: str, interfa
         profile = Path(tmp) / "fastdds.xml"
         profile.write_text(profile_xml(interface, peers))
         scen_file = Path(tmp) / "scenario.yaml"
-        scen_file.write_text(scenario_yaml(scenario, model, law_record(model, scenario.architecture, scenario.gains)))
+        scen_file.write_text(run_record(scenario, model))
         env = host_environment(domain, profile)
         run = HostRun(role, scenario, model.source, session, env, bag, scen_file, rt_priority, driver,
                       driver_timeout_s, wait_s, progress)
@@ -306,7 +305,7 @@ def command(argv: list[str] | None) -> int:
         raise ScenarioError("--session", "must not be empty")
     scenario = scenario_from_args(args)
     model = load_model(args.params_dir)
-    law_record(model, scenario.architecture, scenario.gains)
+    run_record(scenario, model)
     from pneu_sim.tools.coordination import check_rmw
 
     check_rmw()

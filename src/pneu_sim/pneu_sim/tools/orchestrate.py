@@ -55,9 +55,8 @@ from pneu_sim.analysis import metrics as M
 from pneu_sim.base.cli import check_writable, run_command
 from pneu_sim.base.errors import PneuError, ScenarioError
 from pneu_sim.config.loader import load_model
-from pneu_sim.config.record import scenario_yaml
 from pneu_sim.config.scenario import Scenario, add_arguments, default_bag_dir, scenario_from_args
-from pneu_sim.control.law import law_record
+from pneu_sim.drivers.sides import run_record
 from pneu_sim.model.params import read_parameter_file
 from pneu_sim.tools import coordination as C
 
@@ -364,8 +363,7 @@ class Orchestrator:
         self.bag.parent.mkdir(parents=True, exist_ok=True)
         with tempfile.TemporaryDirectory(prefix="pneu_orch_") as tmp:
             scen_file = Path(tmp) / "scenario.yaml"
-            law = law_record(model, self.scenario.architecture, self.scenario.gains)
-            scen_file.write_text(scenario_yaml(self.scenario, model, law))
+            scen_file.write_text(run_record(self.scenario, model))
             self.children = node_commands(self.scenario, self.params_dir, self.bag, scen_file, self.rt_priority,
                                           self.session, self.drivers, self.driver_timeout_s, start="lifecycle")
             nodes = [c.name for c in self.children]
@@ -582,7 +580,7 @@ def command(argv: list[str] | None) -> int:
             raise ScenarioError("--allow-exit", f"{name!r}: only pneu_channel and pneu_recorder may be allowed to exit")
     scenario = scenario_from_args(args)
     model = load_model(args.params_dir)
-    law_record(model, scenario.architecture, scenario.gains)
+    run_record(scenario, model)
     C.check_rmw()
     teleop = Path(model.source) / "teleop.yaml"
     for node in ("pneu_recorder", "pneu_channel", "pneu_slave", "pneu_master"):
