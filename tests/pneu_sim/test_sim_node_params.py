@@ -15,7 +15,7 @@ import pytest
 import yaml
 
 from pneu_sim.base.errors import ScenarioError
-from pneu_sim.config.node_params import NODES, node_parameters, scenario_from_launch
+from pneu_sim.config.node_params import NODES, node_parameters, scenario_from_launch, scenario_params
 from pneu_sim.config.scenario import Scenario
 from pneu_sim.tools.orchestrate import node_commands
 
@@ -164,15 +164,12 @@ def test_launch_file_and_orchestrator_give_the_same_parameters(monkeypatch, tmp_
         assert launched[side]["session"] == (session or launched["pneu_slave"]["session"])  # '': a new one
 
 
-EXPECTED_KEYS = {
-    "pneu_channel": {"delay_s", "jitter_s", "loss", "order", "seed", "start", "duration_s", "rt_priority",
-                     "outage_start_s", "outage_length_s"},
-    "pneu_slave": {"params_dir", "gains", "arch", "duration_s", "expected_delay_s", "session", "start", "plant",
-                   "seed", "supply_Pa", "hose_m", "environment", "rt_priority", "driver", "motion"},
-    "pneu_master": {"params_dir", "gains", "arch", "duration_s", "expected_delay_s", "session", "start", "plant",
-                    "seed", "supply_Pa", "hose_m", "rt_priority", "driver", "motion", "environment"},
-}
-"""What the launch file gives each node: the scenario's parameters (the channel's outage length 0: none)."""
+RUN_KEYS = {"pneu_channel": {"start", "rt_priority"},
+            "pneu_slave": {"params_dir", "session", "start", "rt_priority", "driver"},
+            "pneu_master": {"params_dir", "session", "start", "rt_priority", "driver"}}
+"""What the launch file gives each node besides the scenario's parameters: the run's own."""
+EXPECTED_KEYS = {node: {p.name for _f, _o, p in scenario_params(node)} | RUN_KEYS[node] for node in NODES}
+"""What the launch file gives each node: every scenario parameter the table sends it, and the run's own."""
 
 
 def test_launch_gives_each_node_its_parameters_and_runs_until_stopped_with_duration_0(monkeypatch) -> None:
