@@ -28,6 +28,8 @@ pneu_master:
     supply_Pa: -1.0
     # the operator's intended motion (simulated plant): cycle (hand.yaml's push to the obstacle and back) or press-hold (both sides start at rest 5 mm before the environment's obstacle, the hand presses with 3 N and holds)
     motion: cycle
+    # the rig sensors' noise (position, force) times this, in [0, 100] (simulated rig plant; 1: rig.yaml's)
+    sensor_noise: 1.0
     # auto: when the peers are matched (after 30 s anyway); stdin: READY / START <t0_ns> (the orchestrator); lifecycle: when a lifecycle client activates it, at start_at_ns
     start: auto
     # start:=lifecycle: the run starts at this wall-clock time, ns (0: at activation; -1: at the time set next: a coordinator arms every node, then gives them one start)
@@ -70,6 +72,8 @@ pneu_slave:
     supply_Pa: -1.0
     # the operator's intended motion (simulated plant): cycle (hand.yaml's push to the obstacle and back) or press-hold (both sides start at rest 5 mm before the environment's obstacle, the hand presses with 3 N and holds)
     motion: cycle
+    # the rig sensors' noise (position, force) times this, in [0, 100] (simulated rig plant; 1: rig.yaml's)
+    sensor_noise: 1.0
     # auto: when the peers are matched (after 30 s anyway); stdin: READY / START <t0_ns> (the orchestrator); lifecycle: when a lifecycle client activates it, at start_at_ns
     start: auto
     # start:=lifecycle: the run starts at this wall-clock time, ns (0: at activation; -1: at the time set next: a coordinator arms every node, then gives them one start)

@@ -125,7 +125,8 @@ def test_registries_give_the_choices_and_resolve_nothing_at_import() -> None:
 
 BAD = {"environment": "mud", "delay_s": 11.0, "jitter_s": -1.0, "loss": 1.0, "gains": None, "architecture": "wave",
        "duration_s": 0.0, "seed": -1, "order": "lifo", "outage": (1.0, 0.0), "enable_at": None, "plant": "bench",
-       "hose_m": 51.0, "hose_master_m": -2.0, "hose_slave_m": 99.0, "supply_Pa": 1.0, "motion": "wave"}
+       "hose_m": 51.0, "hose_master_m": -2.0, "hose_slave_m": 99.0, "supply_Pa": 1.0, "motion": "wave",
+       "sensor_noise": -0.5}
 """A refused value of each field (None: checked elsewhere: a gain set by the model, re-enables by the duration)."""
 
 
@@ -163,4 +164,5 @@ def test_scenario_fields_are_unchanged_for_the_record() -> None:
     """The bag's ``/scenario`` record is ``asdict(scenario)``: the table keeps the fields' names and order."""
     assert [f.name for f in dataclasses.fields(Scenario)] == [
         "environment", "delay_s", "jitter_s", "loss", "gains", "architecture", "duration_s", "seed", "order",
-        "outage", "enable_at", "plant", "hose_m", "hose_master_m", "hose_slave_m", "supply_Pa", "motion"]
+        "outage", "enable_at", "plant", "hose_m", "hose_master_m", "hose_slave_m", "supply_Pa", "motion",
+        "sensor_noise"]

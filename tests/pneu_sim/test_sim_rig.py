@@ -256,6 +256,56 @@ def test_rig_sensors_on_the_read_side(model) -> None:
     assert ra[0].velocity_m_per_s == 0.0 and a.state[kernel.V] == 0.0
 
 
+def _at_rest(model, scale: float, role: str = "slave", n: int = 2000) -> tuple[np.ndarray, np.ndarray]:
+    """Position (m) and force (N) readings of a rig cylinder at rest, the sensors' noise times ``scale``."""
+    opts = plant_for(model, Scenario("stiff", 0.0, plant="rig", seed=11, sensor_noise=scale)).cylinder_options(role)
+    cyl = SimulatedCylinder(model.cylinder, model.valve, 0.04, substeps=model.substeps, **opts)
+    readings = [cyl.read(k * PERIOD_NS) for k in range(n)]
+    return np.array([r.position_m for r in readings]), np.array([r.force_N for r in readings])
+
+
+def test_sensor_noise_scales_the_rig_sensors_on_both_sides(model) -> None:
+    """``--sensor-noise``: the readings' spread at rest is the scaled Gaussian noise with the ADC's quantization
+    (sqrt((k sigma)^2 + q^2 / 12), the position reading's; sampling error of a standard deviation from 2000
+    samples about 1.6 %: 6 % allowed), 0 is exact but for the code the rest position falls in; tdpa's v_min
+    follows the scaled velocity noise; both nodes receive it and read it back."""
+    from pneu_sim.config.node_params import declarations, node_parameters, side_scenario
+    from pneu_sim.model.rig_sensors import velocity_noise_m_per_s
+
+    sp = model.rig.sensors
+    q = sp.position_step_m
+    for scale in (1.0, 3.0):
+        y, f = _at_rest(model, scale)
+        expected = math.sqrt((scale * sp.position_noise_m) ** 2 + q ** 2 / 12)
+        assert np.std(y) == pytest.approx(expected, rel=0.06)
+        assert np.std(f) == pytest.approx(scale * sp.force_noise_N, rel=0.06)
+    y0, f0 = _at_rest(model, 0.0)
+    assert np.ptp(y0) == 0.0 and np.ptp(f0) == 0.0  # no noise: one code each
+    sc = Scenario("stiff", 0.1, plant="rig", architecture="tdpa", sensor_noise=3.0)
+    scaled = dataclasses.replace(sp, position_noise_m=3.0 * sp.position_noise_m, force_noise_N=3.0 * sp.force_noise_N)
+    period_s = model.period_ns / 1e9
+    _drv, side = build_side(model, "slave", sc)
+    p = side.supervisor.law.port.params
+    assert side.supervisor.law.port.min_speed_m_per_s == pytest.approx(
+        max(p.min_speed_m_per_s, p.velocity_noise_multiple * velocity_noise_m_per_s(scaled, period_s)), rel=1e-12)
+    assert "sensor noise x3" in sc.describe()
+    assert yaml_load(run_record(sc, model))["model"]["rig"]["sensors"]["force_noise_N"] == 3.0 * sp.force_noise_N
+    params = node_parameters(sc, params_dir="/p")
+    for role in ("master", "slave"):
+        node = f"pneu_{role}"
+        assert params[node]["sensor_noise"] == 3.0
+        values = {spec.name: spec.default for spec in declarations(node)} | params[node]
+        assert side_scenario(values, role).sensor_noise == 3.0
+    with pytest.raises(ScenarioError, match="argument --sensor-noise: the paper plant's sensors are exact"):
+        Scenario("stiff", 0.1, sensor_noise=2.0)
+
+
+def yaml_load(text: str):
+    import yaml
+
+    return yaml.safe_load(text)
+
+
 def test_build_side_takes_the_plant_and_the_hose(model) -> None:
     drv, side = build_side(model, "slave", Scenario("stiff", 0.0, gains="exp", plant="rig", hose_m=5.0, seed=3))
     assert drv.line_segments[0] > 0 and drv._sensors is not None and drv._rig[kernel.R_FRICTION] == 1.0

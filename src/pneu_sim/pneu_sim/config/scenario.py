@@ -97,6 +97,17 @@ def _sci(x: float) -> str:
     return f"{float(mantissa):g}e{int(exponent)}"
 
 
+MAX_NOISE_SCALE = 100.0
+"""The largest scale of the rig sensors' noise a scenario may ask for."""
+
+
+def _noise_scale_check(value: Any) -> str | None:
+    if not (isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
+            and 0.0 <= value <= MAX_NOISE_SCALE):
+        return f"must be in [0, {MAX_NOISE_SCALE:g}], got {value!r}"
+    return None
+
+
 def _delay_check(value: Any) -> str | None:
     return finite_seconds(value) or (f"{value} s is longer than {MAX_DELAY_S:g} s" if value > MAX_DELAY_S else None)
 
@@ -181,6 +192,9 @@ class Scenario:
     motion : str
         The operator's intended motion, one of :data:`MOTIONS` (``press-hold``
         needs the soft or stiff environment).
+    sensor_noise : float
+        The rig sensors' noise (the standard deviations of ``params/rig.yaml``'s
+        position and force noise) times this; ``plant="rig"`` only.
     """
 
     environment: str = option(
@@ -301,6 +315,16 @@ class Scenario:
         params=(_side_param("motion", "cycle", "the operator's intended motion (simulated plant): cycle (hand.yaml's "
                             "push to the obstacle and back) or press-hold (both sides start at rest 5 mm before the "
                             "environment's obstacle, the hand presses with 3 N and holds)", choices=MOTIONS),))
+    sensor_noise: float = option(
+        1.0, flag="--sensor-noise", metavar="SCALE", text_default="1", check=_noise_scale_check,
+        help=f"scale of the rig sensors' noise, in [0, {MAX_NOISE_SCALE:g}] (0: none; 1: params/rig.yaml's; "
+             "--plant rig)",
+        doc=f"the rig's sensor noise (position and force; `params/rig.yaml`'s standard deviations) times this, in "
+            f"[0, {MAX_NOISE_SCALE:g}]: how the controllers fare with better or worse sensors (`--plant rig` only; "
+            "the quantization stays)",
+        params=(_side_param("sensor_noise", 1.0, f"the rig sensors' noise (position, force) times this, in "
+                            f"[0, {MAX_NOISE_SCALE:g}] (simulated rig plant; 1: rig.yaml's)", low=0.0,
+                            high=MAX_NOISE_SCALE),))
 
     def __post_init__(self) -> None:
         for f, opt in options(Scenario):
@@ -311,6 +335,8 @@ class Scenario:
             raise ScenarioError("--enable-at", f"each time must be in [0, duration], got {self.enable_at!r}")
         if self.motion == "press-hold" and self.environment == "free":
             raise ScenarioError("--motion", "press-hold needs an obstacle: soft or stiff")
+        if self.sensor_noise != 1.0 and self.plant != "rig":
+            raise ScenarioError("--sensor-noise", f"the {self.plant} plant's sensors are exact: needs --plant rig")
 
     @property
     def hoses(self) -> float | HoseLengths | None:
@@ -341,7 +367,8 @@ class Scenario:
                 + ("" if not self.enable_at else f", enable at {','.join(f'{t:g}' for t in self.enable_at)} s")
                 + f", plant {self.plant}" + self._describe_hoses()
                 + ("" if self.supply_Pa is None else f", supply {self.supply_Pa:g} Pa")
-                + ("" if self.motion == "cycle" else f", motion {self.motion}"))
+                + ("" if self.motion == "cycle" else f", motion {self.motion}")
+                + ("" if self.sensor_noise == 1.0 else f", sensor noise x{self.sensor_noise:g}"))
 
     @property
     def delay_ns(self) -> int:

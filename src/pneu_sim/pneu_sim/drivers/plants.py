@@ -9,6 +9,7 @@ every difference between plants is here; a new plant is one subclass and one reg
 """
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import asdict
 from typing import TYPE_CHECKING, Any, ClassVar
 
@@ -16,7 +17,7 @@ import numpy as np
 
 from pneu_sim.config.registry import PLANTS
 from pneu_sim.config.scenario import Scenario
-from pneu_sim.model.rig import SENSOR_SEED_KEYS, hoses
+from pneu_sim.model.rig import SENSOR_SEED_KEYS, RigParams, hoses
 
 if TYPE_CHECKING:
     from pneu_sim.config.loader import Model
@@ -73,12 +74,22 @@ class PaperPlant(Plant):
 
 class RigPlant(Plant):
     """The real rig: the paper's model with the friction, leakage, sensors and spool lag of ``params/rig.yaml``
-    (:mod:`pneu_sim.model.rig`)."""
+    (:mod:`pneu_sim.model.rig`), its sensors' noise scaled by the scenario's ``sensor_noise``."""
+
+    @property
+    def rig(self) -> RigParams:
+        """``rig.yaml``'s parameters, the sensors' noise (position, force) times the scenario's ``sensor_noise``."""
+        rig, scale = self.model.rig, self.scenario.sensor_noise
+        if scale == 1.0:
+            return rig
+        s = rig.sensors
+        sensors = dataclasses.replace(s, position_noise_m=s.position_noise_m * scale, force_noise_N=s.force_noise_N * scale)
+        return dataclasses.replace(rig, sensors=sensors)
 
     def cylinder_options(self, role: str) -> dict[str, Any]:
         """The paper plant's, with the rig's friction, leakage, spool lag and sensors, the sensors' noise of
         ``role`` drawn from a stream of the scenario's seed."""
-        rig = self.model.rig
+        rig = self.rig
         seed = np.random.SeedSequence(self.scenario.seed, spawn_key=(SENSOR_SEED_KEYS[role],))
         return {**super().cylinder_options(role), "friction": rig.friction, "leakage": rig.leakage,
                 "sensors": rig.sensors, "valve_dynamics": rig.valve, "seed": seed}
@@ -87,14 +98,14 @@ class RigPlant(Plant):
         """The rig's sensors' (:func:`pneu_sim.model.rig_sensors.velocity_noise_m_per_s`), m/s."""
         from pneu_sim.model.rig_sensors import velocity_noise_m_per_s
 
-        return velocity_noise_m_per_s(self.model.rig.sensors, period_s)
+        return velocity_noise_m_per_s(self.rig.sensors, period_s)
 
     @property
     def io_delay_periods(self) -> int:
         return int(self.model.rig.valve.io_delay_periods)
 
     def record(self) -> dict[str, Any]:
-        return {"rig": asdict(self.model.rig)}
+        return {"rig": asdict(self.rig)}
 
 
 def plant_for(model: Model, scenario: Scenario) -> Plant:
