@@ -99,3 +99,30 @@ def parse_delays(text: str, argument: str = "--delays") -> list[float]:
     if delays != sorted(delays) or len(set(delays)) != len(delays):
         raise ScenarioError(argument, "give increasing delays")
     return delays
+
+
+def integer_in(flag: str, text: object, lo: int, hi: int) -> int:
+    """``text`` as an integer in ``[lo, hi]``; a ScenarioError naming ``flag`` otherwise (exit 2, one line)."""
+    from pneu_sim.base.errors import ScenarioError
+
+    try:
+        value = int(str(text))
+    except ValueError:
+        raise ScenarioError(flag, f"not an integer: {text!r}") from None
+    if not lo <= value <= hi:
+        raise ScenarioError(flag, f"must be in [{lo:g}, {hi:g}], got {value}")
+    return value
+
+
+def number_in(flag: str, text: object, lo: float, hi: float, unit: str = "") -> float:
+    """``text`` as a finite number in ``[lo, hi]`` (``unit`` after the range in the message: ``" s"``); a
+    ScenarioError naming ``flag`` otherwise."""
+    from pneu_sim.base.errors import ScenarioError
+
+    try:
+        value = float(str(text))
+    except ValueError:
+        raise ScenarioError(flag, f"not a number: {text!r}") from None
+    if not lo <= value <= hi:  # a NaN fails too
+        raise ScenarioError(flag, f"must be in [{lo:g}, {hi:g}]{unit}, got {value!r}")
+    return value

@@ -166,20 +166,19 @@ class FourChannel(ControlLaw):
 
     gains: FourChannelGains
 
-    def __init__(self, role: str, gains: FourChannelGains, name: str, preset: str) -> None:
+    def __init__(self, role: str, gains: FourChannelGains, name: str, preset: str,
+                 force_gain_N_per_V: float | None = None) -> None:
         self.check_gains(gains)
         super().__init__(role, gains, name)
         self.preset = preset
-        self._force_gain_N_per_V: float | None = None
+        self._force_gain_N_per_V = force_gain_N_per_V
 
     @classmethod
     def create(cls, setting: LawSetting, **options: Any) -> FourChannel:
         preset = options.get("preset", setting.entry.name)
         model = setting.model
-        law = cls(setting.role, FourChannelGains.preset(preset, setting.gain_set, model.valve.rated_input_V,
-                                                        model.force_gain_N_per_V), setting.entry.name, preset)
-        law._force_gain_N_per_V = model.force_gain_N_per_V
-        return law
+        gains = FourChannelGains.preset(preset, setting.gain_set, model.valve.rated_input_V, model.force_gain_N_per_V)
+        return cls(setting.role, gains, setting.entry.name, preset, model.force_gain_N_per_V)
 
     def gains_for(self, gain_set: GainSet) -> FourChannelGains:
         if self._force_gain_N_per_V is None:

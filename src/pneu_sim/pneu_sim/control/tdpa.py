@@ -118,9 +118,8 @@ import math
 from dataclasses import asdict, dataclass
 from typing import TYPE_CHECKING, Any
 
-from pneu_sim.config.loader import GainSet
-from pneu_sim.control.four_channel import FourChannelGains
-from pneu_sim.control.law import ControlLaw, ExtraJoint, LawSetting, Remote, SampleLayout
+from pneu_sim.control.four_channel import FourChannel, FourChannelGains
+from pneu_sim.control.law import ExtraJoint, LawSetting, Remote, SampleLayout
 from pneu_sim.model.params import positive
 
 if TYPE_CHECKING:
@@ -324,7 +323,7 @@ class PassivityPort:
                 "tdpa_limited_periods": str(self.limited_periods)}
 
 
-class Tdpa(ControlLaw):
+class Tdpa(FourChannel):
     """The ``4ch`` law with a passivity observer and controller on this side's port (module docstring):
     ``tdpa``, with ``energy_reflection`` ``tdpa-er``.
 
@@ -339,18 +338,14 @@ class Tdpa(ControlLaw):
     (``v = 0``, ``W = 0``).
     """
 
-    gains: FourChannelGains
-
     layout = SampleLayout((ExtraJoint("_energy", position="energy_in_J", effort="energy_out_J"),))
     exact = False
     underlying = "4ch"
 
     def __init__(self, role: str, gains: FourChannelGains, name: str, port: PassivityPort,
                  force_gain_N_per_V: float) -> None:
-        self.check_gains(gains)
-        super().__init__(role, gains, name)
+        super().__init__(role, gains, name, self.underlying, force_gain_N_per_V)
         self.port = port
-        self._force_gain_N_per_V = float(force_gain_N_per_V)
 
     @classmethod
     def create(cls, setting: LawSetting, **options: Any) -> Tdpa:
@@ -362,22 +357,10 @@ class Tdpa(ControlLaw):
                              energy_reflection=bool(options.get("energy_reflection", False)))
         return cls(setting.role, gains, setting.entry.name, port, model.force_gain_N_per_V)
 
-    def gains_for(self, gain_set: GainSet) -> FourChannelGains:
-        return FourChannelGains.preset(self.underlying, gain_set, self.gains.saturation_V, self._force_gain_N_per_V)
-
     def check_gains(self, gains: FourChannelGains) -> None:
-        if gains.c1 != gains.cs:
-            raise ValueError("the supervisor's resume ramp needs C_1 == C_s")
+        super().check_gains(gains)
         if not (gains.c2 == gains.c3 > 0.0 and gains.cm == -gains.c4 == gains.c1):
             raise ValueError("tdpa needs the 4-channel position-force gains (C_2 = C_3 > 0, C_m = -C_4 = C_1)")
-
-    @property
-    def saturation_V(self) -> float:
-        return float(self.gains.saturation_V)
-
-    @property
-    def hold_gain_V_per_m(self) -> float:
-        return float(self.gains.cs)
 
     def _inputs(self, v: float, remote: Remote) -> tuple[float, float]:
         """The velocity and the other side's released energy the port books (a bad reading: none, no credit)."""
@@ -422,6 +405,3 @@ class Tdpa(ControlLaw):
         return {"controller": {**asdict(self.gains), "passivity": True,
                                "energy_reflection": self.port.energy_reflection},
                 "passivity": asdict(self.port.params)}
-
-    def linear(self) -> FourChannelGains:
-        return self.gains

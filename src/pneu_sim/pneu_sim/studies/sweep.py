@@ -43,7 +43,7 @@ import time
 from pathlib import Path
 from typing import Any
 
-from pneu_sim.base.cli import run_command
+from pneu_sim.base.cli import integer_in, run_command
 from pneu_sim.base.errors import ScenarioError
 
 AXES = ("environment", "delay_s", "architecture", "gains", "grip", "hose_slave_m", "plant", "force_gain_V_per_N",
@@ -471,14 +471,7 @@ def command(argv: list[str] | None) -> int:
         raise ScenarioError("--out", f"{args.out} is not a directory")
     if args.scheduler and args.scheduler_file:
         raise ScenarioError("--scheduler", "give --scheduler or --scheduler-file, not both")
-    workers = None
-    if args.workers is not None:
-        try:
-            workers = int(args.workers)
-        except ValueError:
-            raise ScenarioError("--workers", f"not an integer: {args.workers!r}") from None
-        if not 1 <= workers <= 512:
-            raise ScenarioError("--workers", f"must be in [1, 512], got {workers}")
+    workers = None if args.workers is None else integer_in("--workers", args.workers, 1, 512)
     if args.plot is not None:
         from pneu_sim.base.cli import check_writable
 

@@ -42,7 +42,7 @@ import time
 from pathlib import Path
 from typing import Any
 
-from pneu_sim.base.cli import check_writable, run_command
+from pneu_sim.base.cli import check_writable, integer_in, number_in, run_command
 from pneu_sim.base.errors import ScenarioError
 from pneu_sim.config.loader import load_model
 from pneu_sim.config.node_params import on_both_hosts
@@ -288,17 +288,11 @@ def command(argv: list[str] | None) -> int:
     peers = _addresses("--peers", args.peers)
     if interface[0] not in peers:
         raise ScenarioError("--peers", f"must include this host's --interface {interface[0]}")
-    numbers: dict[str, Any] = {}
-    for flag, text, kind, lo, hi in (("--domain-id", args.domain_id, int, 0, 230), ("--rt-priority", args.rt_priority,
-                                     int, 0, 96), ("--driver-timeout", args.driver_timeout, float, 1e-4, 1.0),
-                                     ("--wait", args.wait, float, 1.0, 3600.0)):
-        try:
-            value = kind(text)
-        except ValueError:
-            raise ScenarioError(flag, f"not {'an integer' if kind is int else 'a number'}: {text!r}") from None
-        if not lo <= value <= hi:
-            raise ScenarioError(flag, f"must be in [{lo:g}, {hi:g}], got {value!r}")
-        numbers[flag] = value
+    numbers: dict[str, Any] = {
+        "--domain-id": integer_in("--domain-id", args.domain_id, 0, 230),
+        "--rt-priority": integer_in("--rt-priority", args.rt_priority, 0, 96),
+        "--driver-timeout": number_in("--driver-timeout", args.driver_timeout, 1e-4, 1.0),
+        "--wait": number_in("--wait", args.wait, 1.0, 3600.0)}
     if args.driver != "sim" and not (args.driver.startswith("serial:") and len(args.driver) > 7):
         raise ScenarioError("--driver", f"{args.driver!r}: choose sim or serial:PORT")
     if not args.session.strip():

@@ -52,7 +52,7 @@ from pathlib import Path
 
 from pneu_msgs_py.node_runtime import TEARDOWN_TIMEOUT_MARK, TEARDOWN_TIMEOUT_S, param_arg
 from pneu_sim.analysis import metrics as M
-from pneu_sim.base.cli import check_writable, run_command
+from pneu_sim.base.cli import check_writable, integer_in, number_in, run_command
 from pneu_sim.base.errors import PneuError, ScenarioError
 from pneu_sim.config.loader import load_model
 from pneu_sim.config.scenario import Scenario, add_arguments, default_bag_dir, scenario_from_args
@@ -553,20 +553,10 @@ def command(argv: list[str] | None) -> int:
                         help="run the scenario N times (graph runs differ from run to run): the medians and "
                              "spreads of the metrics; the bags in --out/run_1 ... run_N")
     args = parser.parse_args(argv)
-    try:
-        repeat = int(args.repeat)
-    except ValueError:
-        raise ScenarioError("--repeat", f"not an integer: {args.repeat!r}") from None
-    if not 1 <= repeat <= 100:
-        raise ScenarioError("--repeat", f"must be in [1, 100], got {repeat}")
+    repeat = integer_in("--repeat", args.repeat, 1, 100)
     if repeat > 1 and (args.plot is not None or args.live is not None):
         raise ScenarioError("--plot" if args.plot is not None else "--live", "not with --repeat")
-    try:
-        driver_timeout = float(args.driver_timeout)
-    except ValueError:
-        raise ScenarioError("--driver-timeout", f"not a number: {args.driver_timeout!r}") from None
-    if not 1e-4 <= driver_timeout <= 1.0:
-        raise ScenarioError("--driver-timeout", f"must be in [0.0001, 1] s, got {driver_timeout!r}")
+    driver_timeout = number_in("--driver-timeout", args.driver_timeout, 1e-4, 1.0, " s")
     drivers = {}
     for role in ("slave", "master"):
         spec = getattr(args, f"{role}_driver")
@@ -585,21 +575,8 @@ def command(argv: list[str] | None) -> int:
     teleop = Path(model.source) / "teleop.yaml"
     for node in ("pneu_recorder", "pneu_channel", "pneu_slave", "pneu_master"):
         read_parameter_file(teleop, node)  # the nodes' defaults: refuse a missing or broken file now
-    if args.domain_id is not None:
-        try:
-            domain = int(args.domain_id)
-        except ValueError:
-            raise ScenarioError("--domain-id", f"not an integer: {args.domain_id!r}") from None
-        if not 0 <= domain <= 230:
-            raise ScenarioError("--domain-id", f"must be in [0, 230], got {domain}")
-    else:
-        domain = free_domain()
-    try:
-        rt_priority = int(args.rt_priority)
-    except ValueError:
-        raise ScenarioError("--rt-priority", f"not an integer: {args.rt_priority!r}") from None
-    if not 0 <= rt_priority <= 96:
-        raise ScenarioError("--rt-priority", f"must be in [0, 96], got {rt_priority}")
+    domain = free_domain() if args.domain_id is None else integer_in("--domain-id", args.domain_id, 0, 230)
+    rt_priority = integer_in("--rt-priority", args.rt_priority, 0, 96)
     bag = args.out if args.out is not None else default_bag_dir(scenario)
     if bag.exists():
         raise ScenarioError("--out", f"{bag} exists; choose a new directory")

@@ -42,7 +42,7 @@ from typing import Any
 
 import numpy as np
 
-from pneu_sim.base.cli import run_command
+from pneu_sim.base.cli import integer_in, number_in, run_command
 from pneu_sim.base.errors import ScenarioError
 from pneu_sim.config.loader import load_model
 
@@ -268,21 +268,12 @@ def command(argv: list[str] | None) -> int:
     parser.add_argument("--json", action="store_true", help="print the figures and the verdict as one JSON object")
     args = parser.parse_args(argv)
     interface = _ipv4("--interface", args.interface)
-    try:
-        domain = int(args.domain_id)
-    except ValueError:
-        raise ScenarioError("--domain-id", f"not an integer: {args.domain_id!r}") from None
-    if not 0 <= domain <= 230:
-        raise ScenarioError("--domain-id", f"must be in [0, 230], got {domain}")
-    try:
-        duration = float(args.duration if args.duration is not None else (0 if args.serve else 10))
-    except ValueError:
-        raise ScenarioError("--duration", f"not a number: {args.duration!r}") from None
+    domain = integer_in("--domain-id", args.domain_id, 0, 230)
+    duration_text = args.duration if args.duration is not None else (0 if args.serve else 10)
     if args.serve == (args.peer is not None):
         raise ScenarioError("--serve/--peer", "give one: --serve on one host, --peer ADDR on the other")
     if args.serve:
-        if not 0.0 <= duration <= 86400.0:
-            raise ScenarioError("--duration", f"must be in [0, 86400] s, got {duration!r}")
+        duration = number_in("--duration", duration_text, 0.0, 86400.0, " s")
         peers = [_ipv4("--peers", a) for a in (args.peers or interface).split(",") if a.strip()]
         if interface not in peers:
             raise ScenarioError("--peers", f"must include this host's --interface {interface}")
@@ -291,16 +282,10 @@ def command(argv: list[str] | None) -> int:
             print(json.dumps({"answered": n}))
         return 0
     peer = _ipv4("--peer", args.peer)
-    if not 1.0 <= duration <= 3600.0:
-        raise ScenarioError("--duration", f"must be in [1, 3600] s, got {duration!r}")
+    duration = number_in("--duration", duration_text, 1.0, 3600.0, " s")
     model = load_model(args.params_dir)
     if args.expected_delay is not None:
-        try:
-            expected = float(args.expected_delay)
-        except ValueError:
-            raise ScenarioError("--expected-delay", f"not a number: {args.expected_delay!r}") from None
-        if not 0.0 <= expected <= 60.0:
-            raise ScenarioError("--expected-delay", f"must be in [0, 60] s, got {expected!r}")
+        expected = number_in("--expected-delay", args.expected_delay, 0.0, 60.0, " s")
     else:
         from pneu_sim.model.params import read_parameter_file
 
