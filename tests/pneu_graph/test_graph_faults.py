@@ -6,11 +6,10 @@ import os
 import signal
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import pytest
-from graph_procs import wait_nodes
+from graph_procs import wait_nodes, wait_progress
 
 from pneu_sim.analysis.bagdata import mode_timeline, safe_hold_summary
 from pneu_sim.config.loader import load_model
@@ -56,20 +55,6 @@ def test_cut_link_holds_the_slave_and_re_enable_resumes(tmp_path: Path, limits) 
     assert result["scenario"]["outage"] == [2.0, 1.5]
 
 
-def _under_way(proc: subprocess.Popen, timeout_s: float = 90.0) -> list[str]:
-    """Read the orchestrator's stderr until its first progress line (START sent); the lines read."""
-    seen: list[str] = []
-    end = time.monotonic() + timeout_s
-    while time.monotonic() < end:
-        line = proc.stderr.readline()
-        if not line:
-            break
-        seen.append(line)
-        if line.startswith("running "):
-            return seen
-    raise AssertionError(f"the run did not start: {''.join(seen)[-2000:]}")
-
-
 def test_killed_channel_holds_the_slave(tmp_path: Path, limits) -> None:
     timeout_ms, period_ms = limits
     bag = tmp_path / "bag"
@@ -79,8 +64,7 @@ def test_killed_channel_holds_the_slave(tmp_path: Path, limits) -> None:
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
         channel = wait_nodes(proc.pid, ("pneu_channel",))["pneu_channel"]
-        _under_way(proc)
-        time.sleep(4.0)  # into contact
+        wait_progress(proc.stderr, 50.0)  # 4 s of the 8 s run: into contact
         os.kill(channel, signal.SIGKILL)
         out, err = proc.communicate(timeout=120)
     finally:
@@ -108,8 +92,7 @@ def test_slave_on_a_serial_board_holds_when_the_board_goes_silent(tmp_path: Path
         proc = subprocess.Popen([sys.executable, "-m", "pneu_sim.orchestrate", "stiff", "0.1", "--duration", "7",
                                  "--slave-driver", f"serial:{port}", "--driver-timeout", "0.05", "--out", str(bag)],
                                 stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-        _under_way(proc)
-        time.sleep(3.0)
+        wait_progress(proc.stderr, 40.0)  # 3 s of the 7 s run at least: teleoperating on the board
         board.send_signal(signal.SIGUSR1)  # the board stops answering
         out, err = proc.communicate(timeout=120)
     finally:

@@ -10,7 +10,7 @@ import time
 from pathlib import Path
 
 import pytest
-from graph_procs import alive, cmdline, descendants, wait_nodes
+from graph_procs import cmdline, descendants, wait_gone, wait_line, wait_nodes, wait_progress
 
 
 def _start(tmp_path: Path, *args: str) -> subprocess.Popen:
@@ -22,7 +22,7 @@ def test_node_death_is_reported_and_leaves_no_orphans(tmp_path: Path) -> None:
     proc = _start(tmp_path, "stiff", "0.1", "--duration", "20")
     try:
         nodes = wait_nodes(proc.pid, ("pneu_slave", "pneu_master", "pneu_channel"))
-        time.sleep(4.0)  # discovery done, run under way
+        wait_progress(proc.stderr, 0.0)  # discovery done, run under way
         every = descendants(proc.pid)
         os.kill(nodes["pneu_slave"], signal.SIGKILL)
         out, err = proc.communicate(timeout=30)
@@ -31,8 +31,8 @@ def test_node_death_is_reported_and_leaves_no_orphans(tmp_path: Path) -> None:
             proc.kill()
     assert proc.returncode == 1
     assert "pneu_slave" in err and "exited" in err
-    time.sleep(0.5)
-    assert not alive(every), [cmdline(p) for p in alive(every)]
+    left = wait_gone(every)
+    assert not left, [cmdline(p) for p in left]
 
 
 @pytest.mark.parametrize("sig, code", [(signal.SIGINT, 130), (signal.SIGTERM, 130)])
@@ -41,7 +41,7 @@ def test_interrupt_stops_everything(tmp_path: Path, sig: int, code: int) -> None
     proc = _start(tmp_path, "soft", "0", "--duration", "20")
     try:
         wait_nodes(proc.pid, ("pneu_slave", "pneu_master", "pneu_channel"))
-        time.sleep(3.0)
+        wait_progress(proc.stderr, 0.0)  # the run under way
         every = descendants(proc.pid)
         proc.send_signal(sig)
         _, err = proc.communicate(timeout=30)
@@ -50,8 +50,7 @@ def test_interrupt_stops_everything(tmp_path: Path, sig: int, code: int) -> None
             proc.kill()
     assert proc.returncode == code
     assert "terminate called" not in err and "core dumped" not in err
-    time.sleep(0.5)
-    assert not alive(every)
+    assert not wait_gone(every)
 
 
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
@@ -68,7 +67,8 @@ def test_a_node_stopped_by_a_signal_exits_cleanly(tmp_path: Path, module: str, s
     proc = subprocess.Popen([sys.executable, "-m", module, "--ros-args", *extra], stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True, env=env)
     try:
-        time.sleep(4.0)  # up, waiting for peers that never come (or, the recorder, recording)
+        # up, waiting for peers that never come (or, the recorder, recording)
+        wait_line(proc.stderr, lambda line: "waiting for its peers" in line or "recording to" in line)
         assert proc.poll() is None
         proc.send_signal(sig)
         out, err = proc.communicate(timeout=20)

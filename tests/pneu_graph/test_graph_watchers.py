@@ -39,6 +39,7 @@ import time
 from pathlib import Path
 
 import pytest
+from graph_procs import wait_progress
 
 WATCHER = Path(__file__).with_name("watcher.py")
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
@@ -162,7 +163,7 @@ def test_watchers_do_not_disturb_the_run(tmp_path: Path, unobserved: dict, case:
             for w in watchers:
                 os.killpg(w.pid, signal.SIGSTOP)
         if case == "killed":
-            time.sleep(4.0)  # into the run (discovery, start)
+            wait_progress(run.stderr, 20.0)  # into the run: discovery, the start, 2 s of it
             for w in watchers:
                 os.killpg(w.pid, signal.SIGKILL)
         watched = _result(run)

@@ -407,6 +407,8 @@ class StartGate:
                 time.sleep(0.01)
             return None
         t_end = time.monotonic() + self._timeout
+        if self.mode == 'auto' and not self._ready():
+            log(self._node, f'waiting for its peers (start:=auto: at most {self._timeout:g} s)')
         while not stop.is_set() and not self._ready():
             if self.mode == 'auto' and time.monotonic() > t_end:
                 break

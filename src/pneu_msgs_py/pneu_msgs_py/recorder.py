@@ -35,6 +35,7 @@ from .node_runtime import (
     NodeProcess,
     Parameters,
     StdinCommands,
+    log,
     node_main,
     say,
     set_priorities,
@@ -106,6 +107,7 @@ class RecorderNode(NodeProcess):
     def run(self) -> int:
         bag = BagWriter(self.path)
         bag.open()
+        log(self.name, f"recording to {self.path}")
         if self.start_mode != "lifecycle":
             self.started()  # it records from its start: active at once (lifecycle: a client activates it)
         try:
