@@ -30,7 +30,7 @@ import os
 from collections.abc import Iterable, Iterator, Mapping
 from pathlib import Path
 from types import TracebackType
-from typing import TYPE_CHECKING, Any, NamedTuple
+from typing import TYPE_CHECKING, Any, Literal, NamedTuple, cast
 
 import numpy as np
 from rosbags.interfaces import Qos, QosDurability, QosHistory, QosLiveliness, QosReliability, QosTime
@@ -54,7 +54,7 @@ __all__ = [
     'rosbags_qos',
 ]
 
-BAG_VERSION = 9
+BAG_VERSION: Literal[9] = 9
 """rosbag2 metadata version written (the one ROS 2 Jazzy writes)."""
 
 # rmw's "infinite" duration as rosbag2 (Jazzy) writes it into metadata.yaml.
@@ -204,7 +204,7 @@ class BagWriter:
         except BaseException:
             writer.abort()
             raise
-        storage = writer.storage
+        storage: Any = writer.storage  # rosbags' McapWriter: what flush() uses is not in its declared type
         if not (callable(getattr(storage, 'close_chunk', None)) and hasattr(storage, 'chunk')
                 and hasattr(storage, 'bio')):  # what flush() relies on
             writer.abort()
@@ -251,7 +251,7 @@ class BagWriter:
         writer = self._writer
         if writer is None:
             raise RuntimeError(f'bag {self.path} is not open')
-        writer.write(conn, t, data)
+        writer.write(conn, t, cast(bytes, data))  # bytes, bytearray or memoryview: written as they are
 
     def flush(self) -> None:
         """Close the MCAP chunk being filled, if it holds a message, and hand the file's bytes to the OS.
@@ -274,7 +274,7 @@ class BagWriter:
         writer = self._writer
         if writer is None:
             raise RuntimeError(f'bag {self.path} is not open')
-        storage = writer.storage
+        storage: Any = writer.storage
         # rosbags' McapWriter: `chunk` is the pending chunk (its `msgs`: message offsets per channel),
         # `close_chunk()` writes it out with its message indexes, `bio` is the buffered file.
         if storage.chunk.msgs:
@@ -310,7 +310,7 @@ class BagTopic(NamedTuple):
     """A topic of a bag: its ROS 2 type name and its number of messages."""
 
     ros_type: str
-    count: int
+    count: int  # type: ignore[assignment]  # the field's name (users read .count) shadows tuple.count
 
 
 class BagReader:
@@ -502,7 +502,7 @@ def read_arrays(
             elif isinstance(msg, FluidPressure):
                 rows[topic].append((log_time, msg.header.stamp.to_ns(), msg.fluid_pressure))
             else:
-                rows[topic].append((log_time, msg.data))  # type: ignore[union-attr]
+                rows[topic].append((log_time, msg.data))
     out: dict[str, JointStateArrays | ScalarArrays] = {}
     for topic in wanted:
         ros_type = info[topic].ros_type

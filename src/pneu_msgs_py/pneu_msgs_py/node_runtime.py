@@ -17,6 +17,7 @@
 """
 from __future__ import annotations
 
+import builtins
 import gc
 import json
 import math
@@ -129,14 +130,16 @@ class Parameters:
                 raise NodeArgumentError(f'{self.node}: parameter {name}: {v!r} not one of {", ".join(options)}')
         return v
 
-    def float(self, name: str, lo: float | None = None, hi: float | None = None) -> float:
+    def float(self, name: builtins.str, lo: builtins.float | None = None,
+              hi: builtins.float | None = None) -> builtins.float:
         lo, hi = self._range(name, lo, hi, -math.inf, math.inf)
         v = self._get(name)
         if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or not lo <= v <= hi:
             raise NodeArgumentError(f'{self.node}: parameter {name}: expected a number in [{lo}, {hi}], got {v!r}')
         return float(v)
 
-    def int(self, name: str, lo: int | None = None, hi: int | None = None) -> int:
+    def int(self, name: builtins.str, lo: builtins.int | None = None,
+            hi: builtins.int | None = None) -> builtins.int:
         lo, hi = self._range(name, lo, hi, -(2 ** 63), 2 ** 63 - 1)
         v = self._get(name)
         if isinstance(v, bool) or not isinstance(v, int) or not lo <= v <= hi:
@@ -497,6 +500,7 @@ class Samples:
                 i += 1
             if i == 2:
                 break
+        assert self.max_ns is not None  # n > 0 samples: a largest one
         return out[0], out[1], self.max_ns / 1e6
 
     def recent_ms(self) -> tuple[float, float, float] | None:
@@ -566,12 +570,12 @@ class DelayStats:
     def add(self, delay_ns: int) -> None:
         self._s.add(delay_ns)
 
-    def summary_ms(self, recent: bool = False) -> dict[str, float]:
+    def summary_ms(self, recent: bool = False) -> dict[str, float | None]:
         """The whole run's figures, or (``recent``) those of the last 500 samples (no mean)."""
         got = self._s.recent_ms() if recent else self._s.summary_ms()
         if got is None:
             return {}
-        mean = {} if recent else {'delay_mean_ms': self._s.mean_ms()}
+        mean: dict[str, float | None] = {} if recent else {'delay_mean_ms': self._s.mean_ms()}
         return {**mean, 'delay_p50_ms': got[0], 'delay_p99_ms': got[1], 'delay_max_ms': got[2],
                 'delay_samples': self._s.n}
 
@@ -791,7 +795,7 @@ def node_main(factory: Callable[[list[str]], Any], label: str, argv: list[str] |
     faulthandler.register(signal.SIGUSR1, all_threads=True)  # on demand: where is it stuck?
     try:
         node = factory(argv)
-    except (NodeArgumentError, MiddlewareError, *errors) as exc:
+    except (NodeArgumentError, MiddlewareError) + tuple(errors) as exc:
         print(f'error: {label}: {exc}' if not str(exc).startswith(label) else f'error: {exc}', file=sys.stderr)
         sys.exit(2)
 

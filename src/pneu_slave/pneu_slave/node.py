@@ -33,6 +33,7 @@ import time
 
 from pneu_msgs_py import cdr
 from pneu_msgs_py import topics as T
+from pneu_msgs_py.msg import String
 from pneu_msgs_py.node_runtime import Parameters, log, node_main
 from pneu_sim.base.errors import PneuError
 from pneu_sim.nodes.side_node import SideNode
@@ -83,10 +84,13 @@ class SlaveNode(SideNode):
     def _on_enable(self, data: bytes) -> None:
         """A re-enable on the topic counts only if it names this run's session."""
         try:
-            session = cdr.deserialize(data, T.TOPICS[T.SLAVE_ENABLE].ros_type).data
+            msg = cdr.deserialize(data, T.TOPICS[T.SLAVE_ENABLE].ros_type)
         except cdr.CdrError:
+            msg = None
+        if not isinstance(msg, String):  # the topic's type: anything else is malformed
             log(self.name, "malformed /slave/enable ignored", "warning")
             return
+        session = msg.data
         why = self._wrong_session(session)
         if why is None:
             self._enable_requested.set()

@@ -42,7 +42,7 @@ A run counts as *unstable* in persistent contact when
 """
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
     from pneu_sim.config.loader import Model
@@ -125,7 +125,7 @@ def rig_variant(model: Model, *, friction: float = 1.0, leakage: bool = True, se
     return dataclasses.replace(model, rig=dataclasses.replace(rig, friction=f, leakage=lk, sensors=sn))
 
 
-def with_gains(model: Model, position_gain_V_per_m: float, force_gain_V_per_N: float) -> tuple[object, str]:
+def with_gains(model: Model, position_gain_V_per_m: float, force_gain_V_per_N: float) -> tuple[Model, str]:
     """``(model, name)`` with an extra gain set ``name`` holding these gains."""
     from pneu_sim.config.loader import GainSet
 
@@ -195,8 +195,9 @@ def failure_check(model: Model, progress: Progress = _quiet) -> dict:
     rows = []
     for env in ("stiff", "soft"):
         for d in (0.1, 0.0):
-            r = {"environment": env, "delay_s": d, "scenario": scenario_run(model, env, d, hose_m=FAILURE_HOSE_M),
-                 "contact": contact(model, env, "exp", d, hose_m=FAILURE_HOSE_M)}
+            r: dict[str, Any] = {"environment": env, "delay_s": d,
+                                 "scenario": scenario_run(model, env, d, hose_m=FAILURE_HOSE_M),
+                                 "contact": contact(model, env, "exp", d, hose_m=FAILURE_HOSE_M)}
             rows.append(r)
             progress(f"failure check {env} {d:g} s: {r['scenario']['verdict']}, contact {r['contact']['observed']}")
     reproduced = any(r["contact"]["observed"] == "unstable" or r["scenario"]["sustained"]
@@ -207,7 +208,7 @@ def failure_check(model: Model, progress: Progress = _quiet) -> dict:
 
 # --- 2. which effects ----------------------------------------------------------------------------
 
-EFFECTS = (
+EFFECTS: tuple[tuple[str, str, Any, dict[str, Any]], ...] = (  # hoses: a length, per side, or None
     ("paper model", "paper", None, {}),
     ("+ friction", "rig", None, {"leakage": False, "sensors": False}),
     ("+ leakage", "rig", None, {"friction": 0.0, "sensors": False}),
@@ -320,7 +321,7 @@ def force_gain_boundary(model: Model, environment: str = "stiff", hoses=FORCE_GA
     return rows
 
 
-def valve_variants(model: Model) -> tuple[tuple[str, object], ...]:
+def valve_variants(model: Model) -> tuple[tuple[str, Model], ...]:
     """``(label, model)`` of :func:`valve_effect`: the static valve (the paper's); with ``rig.yaml``'s spool
     lag, the lag itself, the same valve as fast both ways as it closes (the linear model takes the lag as
     linear with the opening time constant, the slower: these two bracket it); and ``rig.yaml``'s valve
@@ -496,7 +497,8 @@ def summary_cells(rows: list[dict], architecture: str) -> dict:
     return {"cells": len(mine), "stable": len(ok), "task_done": len(task)}
 
 
-STUDY_PARTS = (  # (key, function, keyword arguments of one piece), longest first; a key's pieces concatenate
+STUDY_PARTS: tuple[tuple[str, str, dict[str, Any]], ...] = (  # (key, function, keyword arguments of one piece),
+    # longest first; a key's pieces concatenate
     ("boundary", "boundary", {"environments": ("stiff",)}),
     ("boundary", "boundary", {"environments": ("soft",)}),
     ("controllers", "controllers", {"environments": ("stiff",)}),
@@ -515,7 +517,7 @@ STUDY_PARTS = (  # (key, function, keyword arguments of one piece), longest firs
 )
 """The study in independent pieces (:func:`submit_study`); concatenated in the order of their functions'
 default arguments, they are exactly what one call of each function gives."""
-QUICK = {"boundary": {"frictions": (0.0, 1.0)}, "controllers": {"hoses": (0.0, 5.0)},
+QUICK: dict[str, dict[str, Any]] = {"boundary": {"frictions": (0.0, 1.0)}, "controllers": {"hoses": (0.0, 5.0)},
          "grip": {"delays": (0.0, 0.1, FINGERTIP_FAILURE_DELAY_S)}, "valve": {"gains": (0.5, 0.6, 0.7, 1.0, 1.5, 2.0, 3.0, 3.5)}}
 """``quick``: fewer grid points in the longest pieces (the report's ``--quick``; the same functions and rows,
 fewer of them: friction x10, the 10 m hoses of the controllers table and the fingertip grip at 0.5 s left

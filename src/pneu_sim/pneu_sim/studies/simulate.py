@@ -213,7 +213,7 @@ class Simulation:
                 for rel, topic, data in out:
                     write(topic, rel, data)
                 for r in (m, s):
-                    if r.reading is not None:
+                    if r.reading is not None and r.published is not None:  # a reading: its sample was taken
                         write(r.topics.state, t, r.serialize(r.published))
                         write(r.topics.pressure_p, t, fp(t, r.reading.pressure_p_Pa))
                         write(r.topics.pressure_n, t, fp(t, r.reading.pressure_n_Pa))
@@ -339,7 +339,7 @@ def command(argv: list[str] | None) -> int:
     t0 = time.perf_counter()
     if args.plot is not None:
         check_writable("--plot", args.plot, ".png")
-    if args.out is not None and not args.no_bag:
+    if out is not None and args.out is not None:
         check_writable("--out", out)  # the default bags/ directory is created when missing
     result = simulate(scenario, model, out, progress if show else None, args.plot)
     wall = time.perf_counter() - t0

@@ -413,6 +413,7 @@ class Orchestrator:
                         c.send("STOP")
                     if not self._wait_exit(c, EXIT_TIMEOUT_S):
                         continue
+                    assert c.proc is not None  # started
                     if c.proc.returncode != 0 and c.teardown_dump is not None:
                         # its run is complete and reported; its middleware's teardown hung and it said where
                         self.stuck[c.name] = c.teardown_dump
@@ -428,8 +429,9 @@ class Orchestrator:
                     c.stop()
         out = {c.name: dict(c.result) for c in self.children}
         for name, r in out.items():
-            if cpu0.get(name) is not None and cpu1.get(name) is not None and wall > 0:
-                r["cpu_fraction"] = (cpu1[name] - cpu0[name]) / wall  # of one core, during the run
+            before, after = cpu0.get(name), cpu1.get(name)
+            if before is not None and after is not None and wall > 0:
+                r["cpu_fraction"] = (after - before) / wall  # of one core, during the run
         return out
 
     def _wait_exit(self, c: Child, timeout_s: float) -> bool:
@@ -440,6 +442,7 @@ class Orchestrator:
         killed; the run's results stand, and the node is listed under
         ``stuck_at_exit`` with the last lines it wrote.
         """
+        assert c.proc is not None  # started
         try:
             c.proc.wait(timeout_s)
             return True
