@@ -94,3 +94,13 @@ def pytest_xdist_make_scheduler(config: pytest.Config, log):
             return "tests/pneu_graph" if path.startswith("tests/pneu_graph/") else path
 
     return GraphApart(config, log)
+
+
+@pytest.fixture()
+def params_copy(tmp_path: Path) -> Path:
+    """A writable copy of params/ (for the tests that break a file), in the test's own directory."""
+    import shutil
+
+    dst = tmp_path / "params"
+    shutil.copytree(params_dir(), dst)
+    return dst

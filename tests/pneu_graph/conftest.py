@@ -4,7 +4,6 @@ from __future__ import annotations
 import json
 import subprocess
 import sys
-from pathlib import Path
 
 import pytest
 from graph_scenarios import SCENARIOS
@@ -46,14 +45,3 @@ def graph_runs(tmp_path_factory: pytest.TempPathFactory) -> dict[tuple[str, str]
         out[(env, delay)] = {"graph": graph, "sim": json.loads(sim.stdout), "bag": bag}
     return out
 
-
-@pytest.fixture()
-def params_copy(tmp_path: Path) -> Path:
-    """A writable copy of params/."""
-    import shutil
-
-    from pneu_sim.model.params import params_dir
-
-    dst = tmp_path / "params"
-    shutil.copytree(params_dir(), dst)
-    return dst

@@ -290,7 +290,14 @@ def test_wait_returns_on_wake_and_on_timeout(nodes) -> None:
 
 
 def test_close_is_idempotent(domain) -> None:
+    """close() destroys the node and shuts its context down; a second close() finds nothing to do, raises
+    nothing, and leaves the node's logger unregistered."""
+    from pneu_msgs_py.middleware import node_logger
+
     n = create_node("pneu_c", [])
+    assert node_logger("pneu_c") is not None and n._context.ok()
     n.close()
+    assert n._node is None and not n._context.ok() and node_logger("pneu_c") is None
     n.close()
+    assert n._node is None and not n._context.ok()
     n.wake()  # a late signal handler must not crash

@@ -37,6 +37,7 @@ import time
 
 import numpy as np
 
+from pneu_msgs_py import cdr
 from pneu_msgs_py import topics as T
 from pneu_msgs_py.middleware import publish_report
 from pneu_msgs_py.node_runtime import (
@@ -57,7 +58,6 @@ from pneu_sim.config.node_params import declarations
 from pneu_sim.control.delay import ChannelParams, DelayLine
 from pneu_sim.model.params import InvalidField
 
-_STAMP = struct.Struct("<iI")  # header.stamp right after the 4-byte encapsulation header
 STATUS_PERIOD_S = 0.1
 MAX_WAIT_S = 0.02
 """Longest single wait, s (a stop request is noticed within it)."""
@@ -68,9 +68,11 @@ CHANGEABLE = ("delay_s", "jitter_s", "loss")
 
 
 def stamp_ns(data: bytes) -> int:
-    """``header.stamp`` (ns) of a CDR-serialized stamped message."""
-    sec, nsec = _STAMP.unpack_from(data, 4)
-    return sec * 1_000_000_000 + nsec
+    """``header.stamp`` (ns) of a CDR-serialized stamped message (:func:`pneu_msgs_py.cdr.header_stamp_ns`)."""
+    stamp = cdr.header_stamp_ns(data)
+    if stamp is None:
+        raise struct.error(f"{len(data)} bytes hold no header stamp")
+    return stamp
 
 
 class _Direction:

@@ -37,6 +37,7 @@ __all__ = [
     'ENCAPSULATION_CDR_LE',
     'deserialize',
     'fluid_pressure_serializer',
+    'header_stamp_ns',
     'joint_state_reader',
     'joint_state_serializer',
     'joint_states_reader',
@@ -560,6 +561,19 @@ def joint_states_reader(
         return sec * _NS_PER_S + nanosec, positions, velocities, efforts
 
     return read_joints
+
+
+_HEADER_STAMP = struct.Struct('<iI')
+
+
+def header_stamp_ns(data: bytes) -> int | None:
+    """``header.stamp`` (ns) of the CDR bytes of a stamped message (``std_msgs/Header`` first, right after the
+    4-byte encapsulation header), read without decoding the rest; None for bytes too short to hold one."""
+    try:
+        sec, nanosec = _HEADER_STAMP.unpack_from(data, 4)
+    except struct.error:
+        return None
+    return sec * _NS_PER_S + nanosec
 
 
 _JS_FAST: dict[str, Callable[[int, float, float, float], bytes]] = {}

@@ -32,13 +32,10 @@ How it holds 500 Hz on two slow cores (BENCHMARKS.md, ``bench/bench_graph.py``):
   (``SignalHandlerOptions.NO``): :func:`pneu_msgs_py.node_runtime.node_main`
   turns SIGINT and SIGTERM into a clean stop, and :meth:`Node.close` destroys
   the node, then shuts its context down, in the thread that used them, with
-  no other thread inside rclpy.  (The earlier rclpy backend spun a
-  ``SingleThreadedExecutor`` in a daemon thread and destroyed the node and
-  the context while that thread was still in ``spin``; the process then exited
-  with it inside rcl/Fast DDS, and teardown aborted, ``terminate called
-  without an active exception`` (-6), or crashed (-11): 2 of 3 ``stiff 0.1``
-  runs on 2026-12-16, always in the channel.  Joining that thread before the
-  teardown made 8 of 8 runs clean; this module has no such thread.)
+  no other thread inside rclpy: a thread still inside rcl/Fast DDS while the
+  context goes down aborts the teardown (``terminate called without an active
+  exception``; ``tests/pneu_graph/test_graph_processes.py`` stops every node
+  with a signal and checks for it).
 
 rclpy comes from the pinned PyPI wheels of ROS 2 Jazzy (``requirements-ros.txt``)
 or from a sourced ``/opt/ros/jazzy``; the RMW is whatever

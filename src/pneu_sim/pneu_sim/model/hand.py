@@ -79,18 +79,6 @@ class IntendedMotion:
         return (self._y0 + self._a * (1.0 - math.cos(w * t_s)),
                 self._a * w * math.sin(w * t_s))
 
-    def first_reach(self, position_m: float) -> float | None:
-        """Earliest time (s) at which ``y_h`` reaches ``position_m``, or None."""
-        if self._a == 0.0 or self._w == 0.0:
-            return 0.0 if self._y0 >= position_m else None
-        c = 1.0 - (position_m - self._y0) / self._a
-        if c > 1.0:
-            return 0.0
-        if c < -1.0:
-            return None
-        return math.acos(c) / self._w
-
-
 
 class PressAndHold:
     """``y_h(t)``: from ``start_m`` to ``target_m`` by a half cosine over ``rise_s``, then held.

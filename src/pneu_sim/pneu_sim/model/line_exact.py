@@ -380,12 +380,6 @@ def open_flow_ratio(s: complex | np.ndarray, tube: TubeAir) -> complex | np.ndar
     return _out(1.0 / (zl * _sinhc(gl)))
 
 
-def open_input_admittance(s: complex | np.ndarray, tube: TubeAir) -> complex | np.ndarray:
-    """q_0 / p_0 = 1 / (Z_c tanh(Gamma L)) of an open line, kg / (Pa s)."""
-    _, gl, zl = _parts(s, tube)
-    return _out(1.0 / (zl * _tanhc(gl)))
-
-
 def volume_pressure_ratio(s: complex | np.ndarray, tube: TubeAir, volume_m3: float,
                           polytropic_index: float) -> complex | np.ndarray:
     """p_L / p_0 of a line closed by a rigid volume (a chamber, piston held), dimensionless.

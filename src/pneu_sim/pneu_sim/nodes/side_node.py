@@ -11,7 +11,6 @@ plant.  One Python thread does all of it (:func:`pneu_msgs_py.node_runtime.perio
 """
 from __future__ import annotations
 
-import struct
 import time
 from pathlib import Path
 
@@ -37,8 +36,6 @@ from pneu_sim.config.loader import GainSet, load_model
 from pneu_sim.config.node_params import declarations, side_scenario
 from pneu_sim.control.safety import DEACTIVATED
 from pneu_sim.drivers.sides import build_side, open_driver
-
-_STAMP = struct.Struct("<iI")  # header.stamp right after the 4-byte CDR encapsulation header
 
 
 class SideNode(NodeProcess):
@@ -173,11 +170,8 @@ class SideNode(NodeProcess):
         keep = []
         for item in pending:
             data, received_ns = item
-            try:
-                sec, nanosec = _STAMP.unpack_from(data, 4)
-            except struct.error:  # malformed: the side rejects it, now
-                sec, nanosec = 0, 0
-            if sec * 1_000_000_000 + nanosec > cutoff:
+            stamp = cdr.header_stamp_ns(data)  # None: malformed, the side rejects it now
+            if stamp is not None and stamp > cutoff:
                 keep.append(item)
             elif side.receive_bytes(data, received_ns, session):
                 delays.add(received_ns - side.remote.stamp_ns)

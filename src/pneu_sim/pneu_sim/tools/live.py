@@ -33,7 +33,6 @@ from __future__ import annotations
 
 import argparse
 import os
-import struct
 import sys
 import threading
 import time
@@ -54,15 +53,6 @@ BACKLOG = 256
 DELAY_TOPICS = {"/slave/master_state": "/live/delay_master_to_slave_ms",
                 "/master/slave_state": "/live/delay_slave_to_master_ms"}
 LAYOUT = Path(__file__).resolve().parents[2] / "foxglove" / "pneu_teleop.json"
-_STAMP = struct.Struct("<iI")
-
-
-def _stamp_ns(data: bytes) -> int | None:
-    try:
-        sec, nsec = _STAMP.unpack_from(data, 4)
-    except struct.error:
-        return None
-    return sec * 1_000_000_000 + nsec
 
 
 @dataclass
@@ -156,7 +146,7 @@ class FoxgloveSink:
         self.channels[topic].log(data, log_time=log_ns)
         ch = self.delay_channels.get(topic)
         if ch is not None:
-            stamp = _stamp_ns(data)
+            stamp = cdr.header_stamp_ns(data)
             if stamp is not None:
                 ch.log(cdr.serialize_float64(((received_ns or log_ns) - stamp) / 1e6), log_time=log_ns)
 
