@@ -44,6 +44,10 @@ from .parameters import RECORDER_PARAMETERS
 
 POLL_S = 0.01
 """The recorder takes and writes what arrived every this many seconds."""
+QUIET_S = 0.2
+"""At the end the recorder writes what still arrives until nothing has for this long, s."""
+END_DRAIN_MAX_S = 2.0
+"""... but for no longer than this, s (a publisher still running would keep it forever)."""
 
 HISTORY_DEPTH = 1000
 """Reader history per topic, samples (2 s of a 500 Hz stream)."""
@@ -95,14 +99,28 @@ class RecorderNode(NodeProcess):
     def ready(self) -> bool:
         return self._ready()
 
-    def _drain(self, bag: BagWriter) -> None:
-        write, counts = bag.write, self.counts
+    def _drain(self, bag: BagWriter) -> int:
+        """Write what arrived; how many messages that was."""
+        write, counts, n = bag.write, self.counts, 0
         for topic, sub in self.subs.items():
             got = sub.take()
             if got:
                 for data, received_ns in got:
                     write(topic, received_ns, data)
                 counts[topic] += len(got)
+                n += len(got)
+        return n
+
+    def _drain_until_quiet(self, bag: BagWriter) -> None:
+        """At the end: write what arrives until nothing has for :data:`QUIET_S` (at most :data:`END_DRAIN_MAX_S`),
+        so the samples still in flight when the recorder was told to stop are in the bag (a loaded machine
+        delivers them late)."""
+        now = time.monotonic()
+        quiet_until, deadline = now + QUIET_S, now + END_DRAIN_MAX_S
+        while (now := time.monotonic()) < min(quiet_until, deadline):
+            time.sleep(POLL_S)
+            if self._drain(bag):
+                quiet_until = time.monotonic() + QUIET_S
 
     def run(self) -> int:
         bag = BagWriter(self.path)
@@ -128,7 +146,7 @@ class RecorderNode(NodeProcess):
                 if time.monotonic() >= next_status:
                     self._status("recording")
                     next_status += STATUS_EVERY_S
-            self._drain(bag)
+            self._drain_until_quiet(bag)
             self._status("stopped")
             time.sleep(POLL_S)
             self._drain(bag)  # its own last status, into the bag

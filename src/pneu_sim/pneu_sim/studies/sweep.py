@@ -421,7 +421,8 @@ def _show_progress(done: int, total: int, eta_s: float) -> None:
     print(f"cells {done} of {total}, ETA {eta_s:.0f} s", file=sys.stderr, flush=True)
 
 
-def command(argv: list[str] | None) -> int:
+def build_parser() -> argparse.ArgumentParser:
+    """The command line: a specification file, a flag per axis, where it runs and what it draws."""
     parser = argparse.ArgumentParser(prog="python -m pneu_sim.sweep", description=__doc__.split("\n\n")[0])
     parser.add_argument("spec", nargs="?", type=Path, default=None, metavar="SPEC.yaml",
                         help="a specification file: axes: {axis: values}, params_dir:; a flag given overrides its axis")
@@ -444,7 +445,12 @@ def command(argv: list[str] | None) -> int:
                         help="also the linear model's delay margins and critical grips along the delay and grip "
                              "axes, located by bisection, beside the simulator's verdicts (DIR/margins.json)")
     parser.add_argument("--json", action="store_true", help="print the summary as one JSON object")
-    args = parser.parse_args(argv)
+    return parser
+
+
+def checked_axes(args: argparse.Namespace) -> tuple[dict[str, list[Any]], int | None]:
+    """The sweep's axes (the file's, then the flags given over them) and the local cluster's worker count, every
+    option checked against the model before any cell is computed (exit 2 naming the flag or the file's key)."""
     given = {a: getattr(args, FLAGS[a][2:].replace("-", "_")) for a in AXES}
     spec_texts: dict[str, str] = {}
     spec_axes = None
@@ -480,6 +486,12 @@ def command(argv: list[str] | None) -> int:
             raise ScenarioError("--facet", "--x, --y and --facet must be three different axes")
     if args.scheduler_file and not Path(args.scheduler_file).is_file():
         raise ScenarioError("--scheduler-file", f"{args.scheduler_file}: no such file")
+    return axes, workers
+
+
+def run_sweep(args: argparse.Namespace, axes: dict[str, list[Any]], workers: int | None) -> dict:
+    """The cells on the cluster (a running scheduler, or a local one of ``workers``), the margins if asked, the
+    map if asked: the sweep's summary."""
     from distributed import Client
 
     cluster = None
@@ -511,9 +523,11 @@ def command(argv: list[str] | None) -> int:
         plot_sweep_map(pq.read_table(res["results"]).to_pylist(), args.plot, x=args.x, y=args.y, facet=args.facet,
                        title=f"held contact, {res['cells']} cells:\nsimulator (fill), sampled-data model (rings, line)")
         res["plot"] = str(args.plot)
-    if args.json:
-        print(json.dumps({**res, "verdicts": {str(k): v for k, v in res["verdicts"].items()}}, sort_keys=True))
-        return 0
+    return res
+
+
+def print_summary(res: dict, args: argparse.Namespace) -> None:
+    """The sweep's summary on stdout: the verdicts, where the results are, the margins, the map."""
     v = res["verdicts"]
     print(f"{res['cells']} cells ({res['computed']} computed, {res['resumed']} from an earlier run) in "
           f"{res['elapsed_s']:.0f} s: {v['stable']} stable, {v['unstable']} unstable"
@@ -524,6 +538,16 @@ def command(argv: list[str] | None) -> int:
         print(f"margins {args.out / 'margins.json'}")
     if args.plot is not None:
         print(f"plot {args.plot}")
+
+
+def command(argv: list[str] | None) -> int:
+    args = build_parser().parse_args(argv)
+    axes, workers = checked_axes(args)
+    res = run_sweep(args, axes, workers)
+    if args.json:
+        print(json.dumps({**res, "verdicts": {str(k): v for k, v in res["verdicts"].items()}}, sort_keys=True))
+        return 0
+    print_summary(res, args)
     return 0
 
 

@@ -29,7 +29,7 @@ This module is ROS-free: it handles processes, files and the bag; the service ca
 """
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, NamedTuple
 
 if TYPE_CHECKING:
     from pneu_sim.config.loader import Model
@@ -528,7 +528,8 @@ def orchestrate(scenario: Scenario, model: Model, bag: Path, domain: int, progre
     return result
 
 
-def command(argv: list[str] | None) -> int:
+def build_parser() -> argparse.ArgumentParser:
+    """The command line: the scenario's options (:func:`pneu_sim.config.scenario.add_arguments`) and the run's."""
     parser = argparse.ArgumentParser(prog="python -m pneu_sim.orchestrate",
                                      description="Run a scenario on the node graph in real time and record it.")
     add_arguments(parser)
@@ -555,7 +556,28 @@ def command(argv: list[str] | None) -> int:
     parser.add_argument("--repeat", default="1", metavar="N",
                         help="run the scenario N times (graph runs differ from run to run): the medians and "
                              "spreads of the metrics; the bags in --out/run_1 ... run_N")
-    args = parser.parse_args(argv)
+    return parser
+
+
+class Request(NamedTuple):
+    """A checked command line: what to run, where, how often, and what to print."""
+
+    args: argparse.Namespace
+    scenario: Scenario
+    model: Model
+    bag: Path
+    domain: int
+    repeat: int
+    rt_priority: int
+    allow: tuple[str, ...]
+    drivers: dict[str, str]
+    driver_timeout_s: float
+    live: Any
+
+
+def checked_request(args: argparse.Namespace) -> Request:
+    """Every option checked, the scenario built and its model loaded, before anything starts (a bad one: a
+    ScenarioError naming it, exit 2)."""
     repeat = integer_in("--repeat", args.repeat, 1, 100)
     if repeat > 1 and (args.plot is not None or args.live is not None):
         raise ScenarioError("--plot" if args.plot is not None else "--live", "not with --repeat")
@@ -587,25 +609,11 @@ def command(argv: list[str] | None) -> int:
         check_writable("--plot", args.plot, ".png")
     if bag.parent.exists():
         check_writable("--out", bag)
-    def on_interrupt(_signum, _frame):  # SIGTERM like Ctrl-C: the finally blocks stop the children
-        INTERRUPTED.set()
-        raise KeyboardInterrupt
+    return Request(args, scenario, model, bag, domain, repeat, rt_priority, allow, drivers, driver_timeout, live)
 
-    signal.signal(signal.SIGTERM, on_interrupt)
-    signal.signal(signal.SIGINT, on_interrupt)
-    if repeat > 1:
-        return _repeated(args, scenario, model, bag, domain if args.domain_id is not None else None, repeat,
-                         rt_priority, allow, drivers, driver_timeout)
-    try:  # progress on stderr, with --json too
-        result = orchestrate(scenario, model, bag, domain, progress=True,
-                             plot=args.plot, rt_priority=rt_priority, allow_exit=allow, drivers=drivers, live=live,
-                             driver_timeout_s=driver_timeout)
-    except RunError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 1
-    if args.json:
-        print(json.dumps(result, sort_keys=True))
-        return 0
+
+def print_result(result: dict, scenario: Scenario, plot: Path | None) -> None:
+    """The run's summary on stdout: the metrics, what the recorder lost, the longest publish, the notes."""
     rec = result["nodes"].get("pneu_recorder", {})
     print(f"graph run {scenario.describe()}, domain {result['domain_id']}, "
           f"{rec.get('middleware', '?')} on {rec.get('rmw', '?')} (ROS 2 {rec.get('ros_distro', '?')})")
@@ -629,8 +637,34 @@ def command(argv: list[str] | None) -> int:
     if "recovered_messages" in result:
         print(f"note: the bag was recovered from its complete chunks ({sum(result['recovered_messages'].values())} "
               "messages); the metrics cover what it kept")
-    if args.plot is not None:
-        print(f"plot {args.plot}")
+    if plot is not None:
+        print(f"plot {plot}")
+
+
+def command(argv: list[str] | None) -> int:
+    args = build_parser().parse_args(argv)
+    req = checked_request(args)
+
+    def on_interrupt(_signum, _frame):  # SIGTERM like Ctrl-C: the finally blocks stop the children
+        INTERRUPTED.set()
+        raise KeyboardInterrupt
+
+    signal.signal(signal.SIGTERM, on_interrupt)
+    signal.signal(signal.SIGINT, on_interrupt)
+    if req.repeat > 1:
+        return _repeated(args, req.scenario, req.model, req.bag, req.domain if args.domain_id is not None else None,
+                         req.repeat, req.rt_priority, req.allow, req.drivers, req.driver_timeout_s)
+    try:  # progress on stderr, with --json too
+        result = orchestrate(req.scenario, req.model, req.bag, req.domain, progress=True, plot=args.plot,
+                             rt_priority=req.rt_priority, allow_exit=req.allow, drivers=req.drivers, live=req.live,
+                             driver_timeout_s=req.driver_timeout_s)
+    except RunError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 1
+    if args.json:
+        print(json.dumps(result, sort_keys=True))
+        return 0
+    print_result(result, req.scenario, args.plot)
     return 0
 
 
