@@ -10,8 +10,7 @@ import pytest
 from pneu_msgs_py.msg import Header, JointState, Time
 from pneu_sim.config.scenario import Scenario
 from pneu_sim.control.four_channel import FourChannel
-from pneu_sim.control.law import Remote
-from pneu_sim.control.law import linear_gains as controller_gains
+from pneu_sim.control.law import Remote, linear_gains
 from pneu_sim.control.safety import (
     REJECT_REASONS,
     SlaveSupervisor,
@@ -27,7 +26,7 @@ PERIOD = 2 * MS
 
 @pytest.fixture(scope="module")
 def gains(model):
-    return controller_gains(model, "4ch", "sim")
+    return linear_gains(model, "4ch", "sim")
 
 
 def _r(position_m: float, force_N: float) -> Remote:

@@ -11,7 +11,7 @@ from numpy.testing import assert_allclose
 from scipy import signal
 
 from pneu_sim.config.loader import load_model
-from pneu_sim.control.law import linear_gains as controller_gains
+from pneu_sim.control.law import linear_gains
 from pneu_sim.studies.transparency import (
     Experiment,
     Multisine,
@@ -140,7 +140,7 @@ def test_multisine_rms_and_derivative():
 
 def test_linear_prediction_tends_to_eq13_at_low_frequency(model):
     """C_5 = C_6 = C_f - 1/K_F makes the linear model approach Eq. (13) where Q/P ~ 1/K_F."""
-    g = controller_gains(model, "4ch", "sim")
+    g = linear_gains(model, "4ch", "sim")
     f = np.array([0.1, 0.2, 0.5])
     lin = predicted_hybrid(model, g, 0.0, f)
     ideal = ideal_hybrid(model, model.gain_sets["sim"].force_gain_V_per_N, 0.0, f)
@@ -158,7 +158,7 @@ def test_prediction_with_delay_matches_the_low_frequency_analysis(model, delay):
     h12 = 2e/(1 + e^2), C_f h11 = Z_s + C_y (1 - e^2)/(1 + e^2) = Z_s + j C_y tan(wT).)
     Tolerance 2 %: the neglected Z_s/C_y is below 1 % at these frequencies.
     """
-    g = controller_gains(model, "4ch", "exp")
+    g = linear_gains(model, "4ch", "exp")
     gs = model.gain_sets["exp"]
     f = np.array([0.02, 0.05])
     w = 2 * math.pi * f

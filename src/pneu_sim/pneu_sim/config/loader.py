@@ -15,7 +15,7 @@ from pathlib import Path
 from types import MappingProxyType
 from typing import Any, TypeVar
 
-from pneu_sim.base.errors import ParameterError
+from pneu_sim.base.errors import ParameterError, ScenarioError
 from pneu_sim.model.environment import ENVIRONMENTS, EnvironmentParams
 from pneu_sim.model.equilibrium import static_force_gain
 from pneu_sim.model.hand import HandParams
@@ -169,8 +169,6 @@ class Model:
             No such set (naming ``--gains``).
         """
         if name not in self.gain_sets:
-            from pneu_sim.base.errors import ScenarioError
-
             raise ScenarioError("--gains", f"unknown gain set {name!r}; choose one of {', '.join(sorted(self.gain_sets))}")
         return self.gain_sets[name]
 

@@ -142,7 +142,6 @@ def side_scenario(values: Mapping[str, Any], role: str) -> Scenario:
         if p.back is not None:
             fields[name] = p.back(values[p.name])
             flags[opt.flag] = p.name
-    fields.setdefault("environment", "stiff")
     try:
         return Scenario(delay_s=0.0, **fields)
     except ScenarioError as exc:

@@ -26,7 +26,6 @@ from pneu_sim.config.options import (
     options,
     parse_integer,
     parse_interval,
-    parse_number,
     parse_optional_number,
     parse_text,
     parse_times,
@@ -463,11 +462,6 @@ def scenario_from_args(ns: argparse.Namespace) -> Scenario:
     return scenario_from_texts({f.name: getattr(ns, f.name) for f, _opt in options(Scenario)})
 
 
-def parse_outage(text: str | None) -> tuple[float, float] | None:
-    """``"START:LENGTH"`` (s) as a tuple, None for None; a ScenarioError naming ``--outage`` otherwise."""
-    return None if text is None else parse_interval("--outage", text)
-
-
 __all__ = ["APPROACH_M", "MOTIONS", "ORDER_POLICIES", "PRESS_FORCE_N", "RISE_S", "Scenario", "add_arguments",
-           "default_bag_dir", "hand_motion", "parse_number", "parse_outage", "press_points", "scenario_from_args",
+           "default_bag_dir", "hand_motion", "press_points", "scenario_from_args",
            "scenario_from_texts"]

@@ -344,10 +344,9 @@ def build_side(model: Model, role: str, scenario: Scenario, *, driver: Simulated
     period_s = model.period_ns / 1e9
     noise = plant_for(model, scenario).velocity_noise_m_per_s(period_s)
     law = build_law(scenario.architecture, role, model, scenario.gains, velocity_noise_m_per_s=noise)
-    start, _reference = hand_motion(model, scenario.environment, scenario.motion)
     if driver is None:
         driver = side_driver(model, role, scenario)
     delay = scenario.expected_delay_ns if expected_delay_ns is None else expected_delay_ns
     sup = supervisor_for(role, law, model.safety, model.cylinder.stroke_m, model.force_gain_N_per_V, delay)
-    rest = start if rest_position_m is None else rest_position_m
+    rest = hand_motion(model, scenario.environment, scenario.motion)[0] if rest_position_m is None else rest_position_m
     return driver, ControlSide(role, sup, rest, attempt_clock_ns=attempt_clock_ns)

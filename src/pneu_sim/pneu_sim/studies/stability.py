@@ -136,7 +136,8 @@ def closed_loop(model: Model, environment: str, gains: str, architecture: str, d
     if not law_class(architecture).exact:
         raise ScenarioError("--arch", f"{architecture} switches its damping by the energy it observes: no linear model "
                             "(the simulator sweep covers it)")
-    g = linear_gains(model, Scenario(environment, 0.0, gains=gains, architecture=architecture).architecture, gains)
+    Scenario(environment, 0.0, gains=gains, architecture=architecture)  # the scenario's checks, naming the flags
+    g = linear_gains(model, architecture, gains)
     h, e = model.hand, model.environments[environment]
     if e.is_free:
         raise ScenarioError("--env", "the contact analysis needs soft or stiff")

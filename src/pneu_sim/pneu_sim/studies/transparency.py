@@ -416,7 +416,8 @@ def compare(model: Model, gains: str, delay_s: float, *, architecture: str = "4c
     from pneu_sim.config.scenario import Scenario
     from pneu_sim.control.law import linear_gains
 
-    fg = linear_gains(model, Scenario("free", delay_s, gains=gains, architecture=architecture).architecture, gains)
+    Scenario("free", delay_s, gains=gains, architecture=architecture)  # the scenario's checks, naming the flags
+    fg = linear_gains(model, architecture, gains)
     free, locked, exc = run_experiments(model, gains, delay_s, architecture=architecture, rig=rig)
     ident = identify_hybrid(free, locked, exc, rig.periods)
     f = ident.frequencies_Hz
