@@ -104,7 +104,7 @@ def remote_from_joint_state(msg: Any, peer: str, session: str, layout: SampleLay
     joints = len(names)
     if not (len(msg.name) == len(msg.position) == len(msg.velocity) == len(msg.effort) == joints):
         return "wrong_length"
-    if msg.name[0] != peer or msg.header.frame_id != session or tuple(msg.name) != names:
+    if tuple(msg.name) != names or msg.header.frame_id != session:  # names[0] is the peer's role
         return "wrong_peer"
     extras = [0.0] * len(layout.values)
     for k, slots in enumerate(layout.slots(), start=1):
